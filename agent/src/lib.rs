@@ -1,0 +1,1 @@
+//! The navigation agent: episode loop, fast-navigator skills, offline planners.

@@ -1,0 +1,48 @@
+//! # vlnbound-core
+//!
+//! The core model of vlnbound: everything the harness, the adapters and the plugins share, with
+//! no I/O and few dependencies (nalgebra, serde, thiserror).
+//!
+//! - [`geometry`]: oriented and axis-aligned boxes and their exact 3D IoU.
+//! - [`graph`]: the navigation graph (viewpoints, Euclidean edges, cached shortest paths).
+//! - [`episode`]: episodes, trajectories and predictions.
+//! - [`objects`]: per-scan object tables (the ideal observations).
+//! - [`perception`]: what a perception module receives (ideal objects or sensor frames) and returns.
+//! - [`bipartite`]: the temporal-object bipartite graph and its matching scores (Algorithm 1).
+//! - [`metrics`]: the R2R metrics (NE, SR, OSR, TL, SPL, nDTW, SDTW, CLS).
+//! - [`modules`]: the traits the system turns on: [`Perception`], [`Planner`], [`Navigator`],
+//!   [`VocabularyMapper`].
+//!
+//! Frames and units: positions are in the Matterport world frame (metres, z up); headings are
+//! radians, measured clockwise from the +y axis as in the Matterport3D simulator
+//! (`heading = atan2(dx, dy)`).
+#![deny(missing_docs)]
+
+pub mod bipartite;
+pub mod episode;
+mod error;
+pub mod geometry;
+pub mod graph;
+pub mod metrics;
+pub mod modules;
+pub mod objects;
+pub mod perception;
+
+pub use bipartite::{MatchScores, TemporalObjectGraph};
+pub use episode::{Episode, Prediction, Split, Trajectory, TrajectoryPoint};
+pub use error::CoreError;
+pub use geometry::{Aabb, OrientedBox};
+pub use graph::NavGraph;
+pub use modules::{
+    Candidate, Decision, EpisodeContext, ModuleError, Navigator, NavigatorInput, NavigatorOutput,
+    Perception, Planner, PlannerInput, Skill, Subgoal, VocabularyMapper,
+};
+pub use objects::{BoxProvenance, ObjectTable, SceneObject};
+pub use perception::{Detection, Observation, PerceptionInput, SensorFrame};
+
+/// Navigation heading of the vector `(dx, dy)` in the Matterport convention: radians clockwise
+/// from +y, in `[0, 2*pi)`.
+pub fn heading_of(dx: f64, dy: f64) -> f64 {
+    let h = dx.atan2(dy);
+    if h < 0.0 { h + std::f64::consts::TAU } else { h }
+}

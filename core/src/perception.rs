@@ -1,0 +1,84 @@
+//! What a perception module receives and what it returns.
+//!
+//! Architecture Invariant: [`PerceptionInput`] carries either the ideal object set of the
+//! viewpoint (simulated perception), or sensor frames (a real detector), or both; a module
+//! reads what it needs and ignores the rest. That is how real detectors and simulated
+//! perception run through one harness on identical episodes.
+
+use nalgebra::{Isometry3, Point3};
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::OrientedBox;
+use crate::objects::SceneObject;
+
+/// One perception call: the agent stands at `viewpoint` at time step `t`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PerceptionInput {
+    /// Scan id.
+    pub scan: String,
+    /// Current viewpoint id.
+    pub viewpoint: String,
+    /// Time node index (0 at the start viewpoint).
+    pub t: u32,
+    /// Camera position in the world frame (metres).
+    pub position_in_world: Point3<f64>,
+    /// Agent heading in radians.
+    pub heading_rad: f64,
+    /// The ideal observation: every object the viewpoint sees, in the object table's order.
+    /// Empty when the source provides only frames.
+    pub ideal: Vec<SceneObject>,
+    /// Sensor frames of a full turn at this viewpoint (empty for simulated perception).
+    pub frames: Vec<SensorFrame>,
+}
+
+/// One depth (and optionally colour) frame from a simulated or real sensor.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SensorFrame {
+    /// Heading of the camera in radians.
+    pub heading_rad: f64,
+    /// Elevation of the camera in radians.
+    pub elevation_rad: f64,
+    /// Camera pose: `world_from_camera` (camera looks along +z, x right, y down).
+    pub world_from_camera: Isometry3<f64>,
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Vertical field of view in radians.
+    pub vfov_rad: f64,
+    /// Depth in metres along the optical axis, row-major; 0 means no return.
+    pub depth_m: Vec<f32>,
+    /// Optional RGB8, row-major, `3 * width * height` bytes.
+    pub rgb: Option<Vec<u8>>,
+}
+
+/// One detected (or ideal) object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Detection {
+    /// Ground-truth object id when the module knows it (simulated perception, replay).
+    pub object_id: Option<String>,
+    /// The label in the module's vocabulary.
+    pub label: String,
+    /// Confidence in `[0, 1]` (1 for ideal objects).
+    pub score: f32,
+    /// Box in the world frame.
+    pub bbox: OrientedBox,
+    /// For drifted boxes: the IoU actually achieved against the ideal box, for audit.
+    pub achieved_iou: Option<f64>,
+}
+
+/// The output of one perception call.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Observation {
+    /// The vocabulary the labels are in (`"matterport-raw"`, `"scannet20"`, `"nav"`, ...).
+    pub vocabulary: String,
+    /// Detections in the module's order (for ideal masking: the fixed ideal ordering).
+    pub detections: Vec<Detection>,
+}
+
+impl Detection {
+    /// An ideal detection of a scene object, labelled with its raw name.
+    pub fn ideal(o: &SceneObject) -> Self {
+        Self { object_id: Some(o.id.clone()), label: o.raw_name.clone(), score: 1.0, bbox: o.bbox, achieved_iou: None }
+    }
+}

@@ -1,0 +1,1 @@
+//! The plugin SDK: the versioned C ABI, serialization across it, and the export macro.

@@ -1,0 +1,10 @@
+//! One module per subcommand; each owns its clap arguments and its `run` function.
+
+pub mod config;
+pub mod data;
+pub mod eval;
+pub mod perceive;
+pub mod plugins;
+pub mod report;
+pub mod run;
+pub mod synth;

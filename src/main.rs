@@ -1,0 +1,66 @@
+//! The `vlnbound` command line: evaluation, data checks, plugins, the synthetic world,
+//! experiment runs and reports.
+
+mod cli;
+
+use clap::{Parser, Subcommand};
+
+/// How good must 3D perception be for a zero-shot VLN agent to succeed?
+#[derive(Parser)]
+#[command(name = "vlnbound", version, about, long_about = None)]
+struct Cli {
+    /// Log filter (tracing EnvFilter syntax), e.g. `info` or `vlnbound=debug`.
+    #[arg(long, global = true, default_value = "warn", env = "VLNBOUND_LOG")]
+    log: String,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Score R2R predictions exactly as the official evaluation does.
+    Eval(cli::eval::EvalArgs),
+    /// Inspect a data directory.
+    #[command(subcommand)]
+    Data(cli::data::DataCommand),
+    /// Discover and inspect plugins.
+    #[command(subcommand)]
+    Plugins(cli::plugins::PluginsCommand),
+    /// Run one perception plugin at one viewpoint and print the observation as JSON.
+    Perceive(cli::perceive::PerceiveArgs),
+    /// Generate (or draw) the synthetic world.
+    Synth(cli::synth::SynthArgs),
+    /// Run an experiment file.
+    Run(cli::run::RunArgs),
+    /// Join the results of shard directories.
+    Merge(cli::run::MergeArgs),
+    /// Write the report (Markdown, CSV, JSON, plots) of a run directory.
+    Report(cli::report::ReportArgs),
+    /// Experiment-file tools.
+    #[command(subcommand)]
+    Config(cli::config::ConfigCommand),
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let filter = tracing_subscriber::EnvFilter::try_new(&cli.log).unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).init();
+    let result = match cli.command {
+        Command::Eval(a) => cli::eval::run(a),
+        Command::Data(c) => cli::data::run(c),
+        Command::Plugins(c) => cli::plugins::run(c),
+        Command::Perceive(a) => cli::perceive::run(a),
+        Command::Synth(a) => cli::synth::run(a),
+        Command::Run(a) => cli::run::run(a),
+        Command::Merge(a) => cli::run::merge(a),
+        Command::Report(a) => cli::report::run(a),
+        Command::Config(c) => cli::config::run(c),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
