@@ -10,6 +10,7 @@
 //! - [`perception`]: what a perception module receives (ideal objects or sensor frames) and returns.
 //! - [`bipartite`]: the temporal-object bipartite graph and its matching scores (Algorithm 1).
 //! - [`metrics`]: the R2R metrics (NE, SR, OSR, TL, SPL, nDTW, SDTW, CLS).
+//! - [`text`]: label and instruction normalisation shared by every module.
 //! - [`modules`]: the traits the system turns on: [`Perception`], [`Planner`], [`Navigator`],
 //!   [`VocabularyMapper`].
 //!
@@ -27,6 +28,7 @@ pub mod metrics;
 pub mod modules;
 pub mod objects;
 pub mod perception;
+pub mod text;
 
 pub use bipartite::{MatchScores, TemporalObjectGraph};
 pub use episode::{Episode, Prediction, Split, Trajectory, TrajectoryPoint};

@@ -1,0 +1,1 @@
+//! vlnbound plugin: ideal-masking.
