@@ -1,6 +1,7 @@
 use std::path::PathBuf;
 
 use thiserror::Error;
+use vlnbound_core::CoreError;
 
 /// Errors of the real-data adapter. Every variant names the file and, where there is one,
 /// the item (scan, viewpoint, instr_id) at fault.
@@ -34,6 +35,66 @@ pub enum R2rError {
         /// What is wrong, naming the item.
         message: String,
     },
+    /// A split names a scan that has no connectivity file.
+    #[error("{path}: {item} is in scan `{scan}`, which has no connectivity file ({connectivity} is missing)")]
+    UnknownScan {
+        /// The split file.
+        path: PathBuf,
+        /// The scan id.
+        scan: String,
+        /// The first item naming it (`path_id 4332`).
+        item: String,
+        /// Where its connectivity file was looked for.
+        connectivity: PathBuf,
+    },
+    /// A viewpoint that the scan's navigation graph does not contain.
+    #[error("{path}: {item}: viewpoint `{viewpoint}` is not an included viewpoint of scan `{scan}`")]
+    UnknownViewpoint {
+        /// The file naming the viewpoint (split or predictions).
+        path: PathBuf,
+        /// The item naming it (`path_id 4332`, `instr_id 4332_0`).
+        item: String,
+        /// The scan id.
+        scan: String,
+        /// The viewpoint id.
+        viewpoint: String,
+    },
+    /// A submission that does not cover every instruction of the split.
+    #[error(
+        "{path}: trajectories missing for {missing} of {total} instruction ids of split `{split}` \
+         (the official evaluation requires all of them), e.g. {}",
+        examples.join(", ")
+    )]
+    MissingInstrIds {
+        /// The predictions file.
+        path: PathBuf,
+        /// The split scored against.
+        split: String,
+        /// How many are missing.
+        missing: usize,
+        /// How many the split has.
+        total: usize,
+        /// The first few missing ids, sorted.
+        examples: Vec<String>,
+    },
+    /// A trajectory the official evaluation rejects (wrong start, move without an edge, empty,
+    /// malformed point).
+    #[error("{path}: {source}")]
+    Trajectory {
+        /// The predictions file.
+        path: PathBuf,
+        /// What is wrong, naming the instr_id and the viewpoints.
+        source: CoreError,
+    },
+    /// A split without goals (the R2R test split) cannot be scored locally.
+    #[error(
+        "split `{split}` has no goal viewpoints (R2R withholds the test paths), so it cannot be \
+         scored locally; submit test predictions to the R2R leaderboard, or score val_seen / val_unseen"
+    )]
+    NoGoals {
+        /// The split.
+        split: String,
+    },
     /// No data directory was given.
     #[error(
         "no data directory: pass --data DIR or set VLNBOUND_DATA. The real data (R2R, Matterport \
@@ -46,7 +107,11 @@ pub enum R2rError {
 impl R2rError {
     /// Wraps a serde_json error with the file it came from.
     pub fn json(path: impl Into<PathBuf>, e: serde_json::Error) -> Self {
-        R2rError::Json { path: path.into(), line: e.line(), column: e.column(), message: e.to_string() }
+        // serde_json appends " at line L column C"; the variant carries them already.
+        let full = e.to_string();
+        let suffix = format!(" at line {} column {}", e.line(), e.column());
+        let message = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
+        R2rError::Json { path: path.into(), line: e.line(), column: e.column(), message }
     }
 
     /// Wraps an I/O error with the file it came from.
