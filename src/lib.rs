@@ -3,3 +3,5 @@
 //! The harness and the command-line tool of vlnbound. See `ARCHITECTURE.md` for the crate map
 //! and the data flow dataset -> perception -> graph -> planner -> navigator -> metrics.
 #![deny(missing_docs)]
+
+pub mod config;

@@ -1,10 +1,34 @@
-//! `vlnbound config`.
+//! `vlnbound config`: check an experiment file, print its JSON Schema.
+
+use std::path::PathBuf;
 
 /// `vlnbound config` subcommands.
 #[derive(clap::Subcommand)]
-pub enum ConfigCommand {}
+pub enum ConfigCommand {
+    /// Parse and validate an experiment file; print the arms it expands to.
+    Check {
+        /// The experiment file.
+        file: PathBuf,
+    },
+    /// Print the JSON Schema of experiment files (for editors).
+    Schema,
+}
 
 /// Runs `vlnbound config`.
 pub fn run(cmd: ConfigCommand) -> anyhow::Result<()> {
-    match cmd {}
+    match cmd {
+        ConfigCommand::Check { file } => {
+            let exp = vlnbound::config::load(&file)?;
+            println!("{}: ok — experiment `{}`, {} arm(s) x {} seed(s)", file.display(), exp.name, exp.arms.len(), exp.seeds.len());
+            for a in &exp.arms {
+                let stages: Vec<&str> = a.stages.iter().map(|s| s.plugin.as_str()).collect();
+                println!("  {:<40} {}", a.name, stages.join(" -> "));
+            }
+            Ok(())
+        }
+        ConfigCommand::Schema => {
+            println!("{}", serde_json::to_string_pretty(&vlnbound::config::json_schema())?);
+            Ok(())
+        }
+    }
 }

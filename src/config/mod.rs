@@ -1,0 +1,59 @@
+//! Experiment files: TOML, parsed in two phases.
+//!
+//! Phase one ([`raw`]) deserializes the file with `deny_unknown_fields` everywhere, tracking
+//! the key path of any failure. Phase two ([`validate`]) checks meaning (ranges, names,
+//! sweeps) and expands sweeps into the list of arms that will actually run. Every error
+//! carries `file:line:col`, the key path and what was expected. Plugin parameters are
+//! validated by the plugins themselves when the harness instantiates them.
+
+mod error;
+pub mod raw;
+mod spec;
+mod validate;
+
+use std::path::Path;
+
+pub use error::{ConfigError, Location};
+pub use spec::{ArmSpec, DatasetSpec, Experiment, ModuleSource, ModuleSpec, Role, StageSpec};
+
+/// Reads, parses and validates an experiment file.
+pub fn load(path: &Path) -> Result<Experiment, ConfigError> {
+    let source = std::fs::read_to_string(path).map_err(|e| ConfigError {
+        file: path.to_path_buf(),
+        location: None,
+        key_path: String::new(),
+        message: format!("cannot read the file: {e}"),
+    })?;
+    parse(path, &source)
+}
+
+/// Parses and validates experiment `source` as if read from `path`.
+pub fn parse(path: &Path, source: &str) -> Result<Experiment, ConfigError> {
+    let raw = parse_raw(path, source)?;
+    validate::validate(path, source, raw)
+}
+
+/// Phase one only.
+pub fn parse_raw(path: &Path, source: &str) -> Result<raw::RawExperiment, ConfigError> {
+    let de = toml::de::Deserializer::parse(source).map_err(|e| toml_error(path, source, String::new(), &e))?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        // Spanned<T> shows up as a private field in serde's path: drop it.
+        let key_path = e.path().to_string().replace(".$__serde_spanned_private_value", "");
+        let key_path = if key_path == "." { String::new() } else { key_path };
+        toml_error(path, source, key_path, e.inner())
+    })
+}
+
+/// The JSON Schema of experiment files, for editors (`vlnbound config schema`).
+pub fn json_schema() -> serde_json::Value {
+    serde_json::to_value(schemars::schema_for!(raw::RawExperiment)).unwrap_or(serde_json::Value::Null)
+}
+
+fn toml_error(path: &Path, source: &str, key_path: String, e: &toml::de::Error) -> ConfigError {
+    ConfigError {
+        file: path.to_path_buf(),
+        location: e.span().map(|s| Location::of_offset(source, s.start)),
+        key_path,
+        message: e.message().trim().to_string(),
+    }
+}

@@ -1,0 +1,187 @@
+//! Phase one: the experiment file exactly as written. Every struct denies unknown fields, so
+//! a misspelt key is an error that names it; semantic checks live in `validate.rs`.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use schemars::JsonSchema;
+use serde::Deserialize;
+use toml::Spanned;
+
+/// A whole experiment file.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawExperiment {
+    /// Name, outputs and run-wide settings.
+    pub experiment: RawMeta,
+    /// Which episodes to run.
+    pub dataset: RawDataset,
+    /// The slow planner (default: the offline `landmark` planner).
+    #[serde(default)]
+    pub planner: Option<RawModule>,
+    /// The fast navigator (default: the built-in `skills` navigator).
+    #[serde(default)]
+    pub navigator: Option<RawModule>,
+    /// The vocabulary mapper (default: the `vocab-mapper` plugin).
+    #[serde(default)]
+    pub vocabulary: Option<RawModule>,
+    /// Perception arms; every arm runs on the identical episode list.
+    pub arms: Vec<RawArm>,
+    /// Analysis settings.
+    #[serde(default)]
+    pub analysis: Option<RawAnalysis>,
+}
+
+/// `[experiment]`.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawMeta {
+    /// Experiment name; also the default output directory `runs/<name>`.
+    #[schemars(with = "String")]
+    pub name: Spanned<String>,
+    /// One paragraph on what the experiment measures.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Output directory (relative paths are relative to the current directory).
+    #[serde(default)]
+    pub output_dir: Option<PathBuf>,
+    /// Seeds; each arm runs once per seed (default `[0]`).
+    #[serde(default)]
+    #[schemars(with = "Option<Vec<u64>>")]
+    pub seeds: Option<Spanned<Vec<u64>>>,
+    /// Step budget per episode (default 15).
+    #[serde(default)]
+    #[schemars(with = "Option<u32>")]
+    pub max_steps: Option<Spanned<u32>>,
+    /// Weight of S_obj in S_match (default 0.5).
+    #[serde(default)]
+    #[schemars(with = "Option<f64>")]
+    pub lambda: Option<Spanned<f64>>,
+    /// Extra directories searched for plugins.
+    #[serde(default)]
+    pub plugin_dirs: Vec<PathBuf>,
+    /// Per plugin call timeout in seconds (default 30; 0 disables it).
+    #[serde(default)]
+    #[schemars(with = "Option<f64>")]
+    pub call_timeout_s: Option<Spanned<f64>>,
+    /// Worker threads (default: all cores).
+    #[serde(default)]
+    #[schemars(with = "Option<usize>")]
+    pub workers: Option<Spanned<usize>>,
+    /// At most this many LLM requests in flight (default 4).
+    #[serde(default)]
+    #[schemars(with = "Option<usize>")]
+    pub max_concurrent_llm: Option<Spanned<usize>>,
+    /// Record every step of every episode in `steps.jsonl` (default false).
+    #[serde(default)]
+    pub record_steps: bool,
+}
+
+/// `[dataset]`: a real R2R split (`kind = "r2r"`) or the synthetic world
+/// (`kind = "synthetic"`). Keys that do not apply to the kind are rejected in phase two.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawDataset {
+    /// `r2r` or `synthetic`.
+    #[schemars(with = "String")]
+    pub kind: Spanned<String>,
+    /// `train`, `val_seen`, `val_unseen` (synthetic default: `val_unseen`).
+    #[serde(default)]
+    #[schemars(with = "Option<String>")]
+    pub split: Option<Spanned<String>>,
+    /// r2r: data directory (default: `$VLNBOUND_DATA`).
+    #[serde(default)]
+    #[schemars(with = "Option<PathBuf>")]
+    pub data: Option<Spanned<PathBuf>>,
+    /// r2r: keep only these scans.
+    #[serde(default)]
+    #[schemars(with = "Option<Vec<String>>")]
+    pub scans: Option<Spanned<Vec<String>>>,
+    /// Keep only these instruction ids.
+    #[serde(default)]
+    pub episodes: Vec<String>,
+    /// Seeded sample of this many episodes (after filters).
+    #[serde(default)]
+    #[schemars(with = "Option<usize>")]
+    pub sample: Option<Spanned<usize>>,
+    /// Seed of the sample (default 0).
+    #[serde(default)]
+    pub sample_seed: u64,
+    /// synthetic: world seed.
+    #[serde(default)]
+    #[schemars(with = "Option<u64>")]
+    pub seed: Option<Spanned<u64>>,
+    /// synthetic: number of houses.
+    #[serde(default)]
+    #[schemars(with = "Option<usize>")]
+    pub houses: Option<Spanned<usize>>,
+}
+
+/// A planner, navigator or vocabulary module: built in (`kind`) or a plugin (`plugin`).
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawModule {
+    /// A built-in module (`landmark`, `llm`, `random-walk`, `oracle`; `skills`).
+    #[serde(default)]
+    #[schemars(with = "Option<String>")]
+    pub kind: Option<Spanned<String>>,
+    /// A plugin, by manifest name or path.
+    #[serde(default)]
+    #[schemars(with = "Option<String>")]
+    pub plugin: Option<Spanned<String>>,
+    /// Parameters, validated strictly by the module.
+    #[serde(default)]
+    #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
+    pub params: Option<Spanned<toml::Table>>,
+}
+
+/// `[[arms]]`: one perception configuration (a chain of stages) and its sweeps.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawArm {
+    /// Arm name (sweep values are appended: `masking[retention=0.2]`).
+    #[schemars(with = "String")]
+    pub name: Spanned<String>,
+    /// `bound` for simulated perception (curves), `real` for detectors (points).
+    #[serde(default)]
+    #[schemars(with = "Option<String>")]
+    pub role: Option<Spanned<String>>,
+    /// Perception stages, run in order (drift may stack after masking).
+    #[schemars(with = "Vec<RawStage>")]
+    pub perception: Spanned<Vec<RawStage>>,
+    /// For real-perception arms: the measured proxies that place the arm on the plots
+    /// (`retention` = AP@25, `target_iou` = mean box IoU).
+    #[serde(default)]
+    pub measured: BTreeMap<String, f64>,
+    /// A planner for this arm only.
+    #[serde(default)]
+    pub planner: Option<RawModule>,
+}
+
+/// One perception stage.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawStage {
+    /// Plugin name or path.
+    #[schemars(with = "String")]
+    pub plugin: Spanned<String>,
+    /// Fixed parameters.
+    #[serde(default)]
+    #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
+    pub params: Option<Spanned<toml::Table>>,
+    /// Swept parameters: each key takes every listed value (cartesian product over keys and
+    /// over the stages of the arm).
+    #[serde(default)]
+    #[schemars(with = "Option<BTreeMap<String, Vec<serde_json::Value>>>")]
+    pub sweep: Option<Spanned<BTreeMap<String, Vec<toml::Value>>>>,
+}
+
+/// `[analysis]`.
+#[derive(Debug, Deserialize, JsonSchema, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawAnalysis {
+    /// Bucket edges of S_match for the S_match -> SR analysis (default 0, 0.2, ..., 1).
+    #[serde(default)]
+    #[schemars(with = "Option<Vec<f64>>")]
+    pub smatch_buckets: Option<Spanned<Vec<f64>>>,
+}

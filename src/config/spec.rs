@@ -1,0 +1,180 @@
+//! Phase two's output: a checked experiment with every sweep expanded.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use serde::Serialize;
+use vlnbound_core::Split;
+
+use super::Location;
+
+/// A validated experiment: what `vlnbound run` executes.
+#[derive(Debug, Clone, Serialize)]
+pub struct Experiment {
+    /// The file it came from.
+    pub source: PathBuf,
+    /// Experiment name.
+    pub name: String,
+    /// Description from the file.
+    pub description: String,
+    /// Output directory.
+    pub output_dir: PathBuf,
+    /// Seeds; every arm runs once per seed.
+    pub seeds: Vec<u64>,
+    /// Step budget per episode.
+    pub max_steps: u32,
+    /// Weight of S_obj in S_match.
+    pub lambda: f64,
+    /// Extra plugin directories.
+    pub plugin_dirs: Vec<PathBuf>,
+    /// Per plugin call timeout (`None`: no timeout).
+    #[serde(with = "opt_secs")]
+    pub call_timeout: Option<Duration>,
+    /// Worker threads (0: all cores).
+    pub workers: usize,
+    /// Concurrent LLM requests at most.
+    pub max_concurrent_llm: usize,
+    /// Whether per-step records are written.
+    pub record_steps: bool,
+    /// The episodes.
+    pub dataset: DatasetSpec,
+    /// Default planner.
+    pub planner: ModuleSpec,
+    /// Navigator.
+    pub navigator: ModuleSpec,
+    /// Vocabulary mapper.
+    pub vocabulary: ModuleSpec,
+    /// Expanded arms, in file order, sweeps in order of their values.
+    pub arms: Vec<ArmSpec>,
+    /// Bucket edges of S_match.
+    pub smatch_buckets: Vec<f64>,
+}
+
+/// Which episodes to run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum DatasetSpec {
+    /// A real R2R split.
+    R2r {
+        /// Split.
+        split: Split,
+        /// Data directory (`None`: `$VLNBOUND_DATA`).
+        data: Option<PathBuf>,
+        /// Scan filter (empty: all).
+        scans: Vec<String>,
+        /// Instruction-id filter (empty: all).
+        episodes: Vec<String>,
+        /// Seeded sample size.
+        sample: Option<usize>,
+        /// Sample seed.
+        sample_seed: u64,
+    },
+    /// The synthetic world.
+    Synthetic {
+        /// World seed.
+        seed: u64,
+        /// Houses.
+        houses: usize,
+        /// Split.
+        split: Split,
+        /// Instruction-id filter (empty: all).
+        episodes: Vec<String>,
+        /// Seeded sample size.
+        sample: Option<usize>,
+        /// Sample seed.
+        sample_seed: u64,
+    },
+}
+
+/// Where a module comes from.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModuleSource {
+    /// Compiled into vlnbound.
+    Builtin(String),
+    /// A plugin, by manifest name or path.
+    Plugin(String),
+}
+
+/// A module and its parameters.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModuleSpec {
+    /// Where it comes from.
+    pub source: ModuleSource,
+    /// Parameters as JSON (converted from the TOML table).
+    pub params: serde_json::Value,
+    /// Key path of its table in the file, for errors.
+    pub key_path: String,
+    /// Position of its parameters in the file, for errors.
+    pub location: Option<Location>,
+}
+
+/// Whether an arm is simulated perception (a bound) or a real detector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Role {
+    /// Simulated perception: drawn as bound curves.
+    Bound,
+    /// Real perception: drawn as points.
+    Real,
+}
+
+/// One perception stage of an expanded arm.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StageSpec {
+    /// Plugin name or path.
+    pub plugin: String,
+    /// Parameters, sweep values included.
+    pub params: serde_json::Value,
+    /// Key path of the stage, for errors.
+    pub key_path: String,
+    /// Position of the stage's parameters.
+    pub location: Option<Location>,
+}
+
+/// An arm as it runs: one point of its sweep.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ArmSpec {
+    /// Unique name, sweep values included (`masking[retention=0.2]`).
+    pub name: String,
+    /// The arm's name in the file.
+    pub base: String,
+    /// Bound or real.
+    pub role: Role,
+    /// Perception stages in order.
+    pub stages: Vec<StageSpec>,
+    /// The swept values of this point, by parameter name (`retention`, `target_iou`).
+    pub swept: BTreeMap<String, serde_json::Value>,
+    /// Measured proxies of a real arm (`retention` = AP@25, `target_iou` = box IoU).
+    pub measured: BTreeMap<String, f64>,
+    /// Planner override.
+    pub planner: Option<ModuleSpec>,
+}
+
+impl ArmSpec {
+    /// The value of control variable `key` (`retention` or `target_iou`) for this arm: the
+    /// measured proxy for real arms, else the swept or fixed parameter of any stage.
+    pub fn control(&self, key: &str) -> Option<f64> {
+        if let Some(v) = self.measured.get(key) {
+            return Some(*v);
+        }
+        if let Some(v) = self.swept.get(key).and_then(serde_json::Value::as_f64) {
+            return Some(v);
+        }
+        self.stages.iter().find_map(|s| s.params.get(key).and_then(serde_json::Value::as_f64))
+    }
+}
+
+mod opt_secs {
+    use std::time::Duration;
+
+    use serde::Serializer;
+
+    pub fn serialize<S: Serializer>(d: &Option<Duration>, s: S) -> Result<S::Ok, S::Error> {
+        match d {
+            Some(d) => s.serialize_some(&d.as_secs_f64()),
+            None => s.serialize_none(),
+        }
+    }
+}

@@ -1,0 +1,357 @@
+//! Phase two: semantic checks and sweep expansion.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use toml::Spanned;
+use vlnbound_core::Split;
+
+use super::raw::{RawArm, RawDataset, RawExperiment, RawModule};
+use super::{ArmSpec, ConfigError, DatasetSpec, Experiment, Location, ModuleSource, ModuleSpec, Role, StageSpec};
+
+/// Built-in planners.
+pub const BUILTIN_PLANNERS: [&str; 4] = ["landmark", "llm", "random-walk", "oracle"];
+/// Built-in navigators.
+pub const BUILTIN_NAVIGATORS: [&str; 1] = ["skills"];
+/// Built-in vocabulary mappers.
+pub const BUILTIN_VOCABULARIES: [&str; 1] = ["normalizing"];
+/// Control variables the analyses know.
+pub const CONTROLS: [&str; 2] = ["retention", "target_iou"];
+
+struct Ctx<'a> {
+    file: &'a Path,
+    source: &'a str,
+}
+
+impl Ctx<'_> {
+    fn at<T>(&self, spanned: &Spanned<T>, key_path: impl Into<String>, message: impl Into<String>) -> ConfigError {
+        ConfigError {
+            file: self.file.to_path_buf(),
+            location: Some(Location::of_offset(self.source, spanned.span().start)),
+            key_path: key_path.into(),
+            message: message.into(),
+        }
+    }
+
+    fn plain(&self, key_path: impl Into<String>, message: impl Into<String>) -> ConfigError {
+        ConfigError { file: self.file.to_path_buf(), location: None, key_path: key_path.into(), message: message.into() }
+    }
+
+    fn loc<T>(&self, spanned: &Spanned<T>) -> Option<Location> {
+        Some(Location::of_offset(self.source, spanned.span().start))
+    }
+}
+
+pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<Experiment, ConfigError> {
+    let cx = Ctx { file, source };
+    let meta = &raw.experiment;
+    let name = meta.name.get_ref().clone();
+    if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c)) {
+        return Err(cx.at(&meta.name, "experiment.name", "expected a non-empty name of letters, digits, `_`, `-` or `.`"));
+    }
+    let seeds = match &meta.seeds {
+        None => vec![0],
+        Some(s) => {
+            let v = s.get_ref().clone();
+            let unique: BTreeSet<u64> = v.iter().copied().collect();
+            if v.is_empty() || unique.len() != v.len() {
+                return Err(cx.at(s, "experiment.seeds", "expected a non-empty list of distinct seeds"));
+            }
+            v
+        }
+    };
+    let max_steps = match &meta.max_steps {
+        None => 15,
+        Some(s) if (1..=1000).contains(s.get_ref()) => *s.get_ref(),
+        Some(s) => return Err(cx.at(s, "experiment.max_steps", "expected an integer in 1..=1000")),
+    };
+    let lambda = match &meta.lambda {
+        None => 0.5,
+        Some(s) if (0.0..=1.0).contains(s.get_ref()) => *s.get_ref(),
+        Some(s) => return Err(cx.at(s, "experiment.lambda", "expected a number in [0, 1]")),
+    };
+    let call_timeout = match &meta.call_timeout_s {
+        None => Some(Duration::from_secs(30)),
+        Some(s) if *s.get_ref() == 0.0 => None,
+        Some(s) if s.get_ref().is_finite() && *s.get_ref() > 0.0 => Some(Duration::from_secs_f64(*s.get_ref())),
+        Some(s) => return Err(cx.at(s, "experiment.call_timeout_s", "expected seconds > 0, or 0 to disable the timeout")),
+    };
+    let workers = match &meta.workers {
+        None => 0,
+        Some(s) if *s.get_ref() >= 1 => *s.get_ref(),
+        Some(s) => return Err(cx.at(s, "experiment.workers", "expected at least 1 worker")),
+    };
+    let max_concurrent_llm = match &meta.max_concurrent_llm {
+        None => 4,
+        Some(s) if *s.get_ref() >= 1 => *s.get_ref(),
+        Some(s) => return Err(cx.at(s, "experiment.max_concurrent_llm", "expected at least 1")),
+    };
+    let output_dir = meta.output_dir.clone().unwrap_or_else(|| PathBuf::from("runs").join(&name));
+    let dataset = dataset(&cx, &raw.dataset)?;
+    let planner = module(&cx, raw.planner.as_ref(), "planner", "landmark", &BUILTIN_PLANNERS)?;
+    let navigator = module(&cx, raw.navigator.as_ref(), "navigator", "skills", &BUILTIN_NAVIGATORS)?;
+    let vocabulary = match raw.vocabulary.as_ref() {
+        None => ModuleSpec {
+            source: ModuleSource::Plugin("vocab-mapper".into()),
+            params: serde_json::json!({}),
+            key_path: "vocabulary".into(),
+            location: None,
+        },
+        Some(m) => module(&cx, Some(m), "vocabulary", "normalizing", &BUILTIN_VOCABULARIES)?,
+    };
+    if raw.arms.is_empty() {
+        return Err(cx.plain("arms", "expected at least one `[[arms]]` table"));
+    }
+    let mut arms = Vec::new();
+    let mut bases = BTreeSet::new();
+    for (i, arm) in raw.arms.iter().enumerate() {
+        if !bases.insert(arm.name.get_ref().clone()) {
+            return Err(cx.at(&arm.name, format!("arms[{i}].name"), format!("arm name `{}` is used twice", arm.name.get_ref())));
+        }
+        arms.extend(expand_arm(&cx, i, arm)?);
+    }
+    let mut names = BTreeSet::new();
+    for a in &arms {
+        if !names.insert(a.name.clone()) {
+            return Err(cx.plain("arms", format!("two arms expand to the same name `{}`", a.name)));
+        }
+    }
+    let smatch_buckets = match raw.analysis.as_ref().and_then(|a| a.smatch_buckets.as_ref()) {
+        None => vec![0.0, 0.2, 0.4, 0.6, 0.8, 1.0],
+        Some(b) => {
+            let v = b.get_ref().clone();
+            let ok = v.len() >= 2 && v.windows(2).all(|w| w[0] < w[1]) && v.iter().all(|x| (0.0..=1.0).contains(x));
+            if !ok {
+                return Err(cx.at(b, "analysis.smatch_buckets", "expected at least two strictly increasing edges in [0, 1]"));
+            }
+            v
+        }
+    };
+    Ok(Experiment {
+        source: file.to_path_buf(),
+        name,
+        description: meta.description.clone().unwrap_or_default(),
+        output_dir,
+        seeds,
+        max_steps,
+        lambda,
+        plugin_dirs: meta.plugin_dirs.clone(),
+        call_timeout,
+        workers,
+        max_concurrent_llm,
+        record_steps: meta.record_steps,
+        dataset,
+        planner,
+        navigator,
+        vocabulary,
+        arms,
+        smatch_buckets,
+    })
+}
+
+fn split(cx: &Ctx<'_>, s: &Spanned<String>, key: &str) -> Result<Split, ConfigError> {
+    let split: Split = s.get_ref().parse().map_err(|_| cx.at(s, key, format!("expected one of train, val_seen, val_unseen; got `{}`", s.get_ref())))?;
+    if split == Split::Test {
+        return Err(cx.at(s, key, "the test split has no goals to score; expected train, val_seen or val_unseen"));
+    }
+    Ok(split)
+}
+
+fn sample(cx: &Ctx<'_>, s: &Option<Spanned<usize>>) -> Result<Option<usize>, ConfigError> {
+    match s {
+        Some(v) if *v.get_ref() == 0 => Err(cx.at(v, "dataset.sample", "expected a sample size of at least 1")),
+        Some(v) => Ok(Some(*v.get_ref())),
+        None => Ok(None),
+    }
+}
+
+fn dataset(cx: &Ctx<'_>, raw: &RawDataset) -> Result<DatasetSpec, ConfigError> {
+    let kind = raw.kind.get_ref().as_str();
+    let split_of = |default: Option<Split>| -> Result<Split, ConfigError> {
+        match (&raw.split, default) {
+            (Some(s), _) => split(cx, s, "dataset.split"),
+            (None, Some(d)) => Ok(d),
+            (None, None) => Err(cx.at(&raw.kind, "dataset.split", "expected `split = \"val_unseen\"` (or train, val_seen)")),
+        }
+    };
+    match kind {
+        "r2r" => {
+            if let Some(s) = &raw.seed {
+                return Err(cx.at(s, "dataset.seed", "`seed` applies to `kind = \"synthetic\"`; for r2r use `sample_seed`"));
+            }
+            if let Some(h) = &raw.houses {
+                return Err(cx.at(h, "dataset.houses", "`houses` applies to `kind = \"synthetic\"`"));
+            }
+            Ok(DatasetSpec::R2r {
+                split: split_of(None)?,
+                data: raw.data.as_ref().map(|d| d.get_ref().clone()),
+                scans: raw.scans.as_ref().map(|s| s.get_ref().clone()).unwrap_or_default(),
+                episodes: raw.episodes.clone(),
+                sample: sample(cx, &raw.sample)?,
+                sample_seed: raw.sample_seed,
+            })
+        }
+        "synthetic" => {
+            if let Some(d) = &raw.data {
+                return Err(cx.at(d, "dataset.data", "`data` applies to `kind = \"r2r\"`; the synthetic world needs none"));
+            }
+            if let Some(s) = &raw.scans {
+                return Err(cx.at(s, "dataset.scans", "`scans` applies to `kind = \"r2r\"`"));
+            }
+            let Some(houses) = &raw.houses else {
+                return Err(cx.at(&raw.kind, "dataset.houses", "expected `houses = N` for the synthetic world"));
+            };
+            if !(1..=10_000).contains(houses.get_ref()) {
+                return Err(cx.at(houses, "dataset.houses", "expected 1..=10000 houses"));
+            }
+            Ok(DatasetSpec::Synthetic {
+                seed: raw.seed.as_ref().map_or(0, |s| *s.get_ref()),
+                houses: *houses.get_ref(),
+                split: split_of(Some(Split::ValUnseen))?,
+                episodes: raw.episodes.clone(),
+                sample: sample(cx, &raw.sample)?,
+                sample_seed: raw.sample_seed,
+            })
+        }
+        other => Err(cx.at(&raw.kind, "dataset.kind", format!("unknown dataset kind `{other}`; expected `r2r` or `synthetic`"))),
+    }
+}
+
+fn module(cx: &Ctx<'_>, raw: Option<&RawModule>, key: &str, default: &str, builtins: &[&str]) -> Result<ModuleSpec, ConfigError> {
+    let Some(m) = raw else {
+        return Ok(ModuleSpec {
+            source: ModuleSource::Builtin(default.to_string()),
+            params: serde_json::json!({}),
+            key_path: key.to_string(),
+            location: None,
+        });
+    };
+    let source = match (&m.kind, &m.plugin) {
+        (Some(k), None) => {
+            if !builtins.contains(&k.get_ref().as_str()) {
+                return Err(cx.at(k, format!("{key}.kind"), format!("unknown built-in `{}`; expected one of {}", k.get_ref(), builtins.join(", "))));
+            }
+            ModuleSource::Builtin(k.get_ref().clone())
+        }
+        (None, Some(p)) => ModuleSource::Plugin(p.get_ref().clone()),
+        (Some(k), Some(_)) => return Err(cx.at(k, key, "expected either `kind` (built in) or `plugin`, not both")),
+        (None, None) => return Err(cx.plain(key, "expected `kind = \"...\"` (built in) or `plugin = \"...\"`")),
+    };
+    Ok(ModuleSpec {
+        source,
+        params: table_json(m.params.as_ref()),
+        key_path: format!("{key}.params"),
+        location: m.params.as_ref().and_then(|p| cx.loc(p)),
+    })
+}
+
+/// Expands one arm's sweeps (cartesian product over stages and keys, in file order).
+fn expand_arm(cx: &Ctx<'_>, i: usize, arm: &RawArm) -> Result<Vec<ArmSpec>, ConfigError> {
+    let base = arm.name.get_ref().clone();
+    if base.is_empty() || base.contains(['[', ']', '/', '\\']) {
+        return Err(cx.at(&arm.name, format!("arms[{i}].name"), "expected a non-empty name without `[`, `]`, `/` or `\\`"));
+    }
+    let role = match arm.role.as_ref().map(|r| r.get_ref().as_str()) {
+        None | Some("bound") => Role::Bound,
+        Some("real") => Role::Real,
+        Some(other) => {
+            let r = arm.role.as_ref().map_or_else(|| unreachable_span(&arm.name), |r| cx.loc(r));
+            return Err(ConfigError {
+                file: cx.file.to_path_buf(),
+                location: r,
+                key_path: format!("arms[{i}].role"),
+                message: format!("expected `bound` or `real`, got `{other}`"),
+            });
+        }
+    };
+    for key in arm.measured.keys() {
+        if !CONTROLS.contains(&key.as_str()) {
+            return Err(cx.plain(format!("arms[{i}].measured.{key}"), format!("unknown proxy; expected one of {}", CONTROLS.join(", "))));
+        }
+    }
+    let stages = arm.perception.get_ref();
+    if stages.is_empty() {
+        return Err(cx.at(&arm.perception, format!("arms[{i}].perception"), "expected at least one perception stage"));
+    }
+    // Axes of the sweep: (stage index, key, values).
+    let mut axes: Vec<(usize, String, Vec<serde_json::Value>)> = Vec::new();
+    for (s, stage) in stages.iter().enumerate() {
+        let Some(sweep) = &stage.sweep else { continue };
+        for (key, values) in sweep.get_ref() {
+            let kp = format!("arms[{i}].perception[{s}].sweep.{key}");
+            if values.is_empty() {
+                return Err(cx.at(sweep, kp, "expected a non-empty list of values"));
+            }
+            if stage.params.as_ref().is_some_and(|p| p.get_ref().contains_key(key)) {
+                return Err(cx.at(sweep, kp, format!("`{key}` is both a fixed parameter and swept; keep one")));
+            }
+            axes.push((s, key.clone(), values.iter().map(toml_to_json).collect()));
+        }
+    }
+    let planner = match &arm.planner {
+        Some(p) => Some(module(cx, Some(p), &format!("arms[{i}].planner"), "landmark", &BUILTIN_PLANNERS)?),
+        None => None,
+    };
+    let mut out = Vec::new();
+    let total: usize = axes.iter().map(|a| a.2.len()).product();
+    for combo in 0..total {
+        let mut rest = combo;
+        let mut picks = vec![0usize; axes.len()];
+        for (k, axis) in axes.iter().enumerate().rev() {
+            picks[k] = rest % axis.2.len();
+            rest /= axis.2.len();
+        }
+        let mut specs: Vec<StageSpec> = stages
+            .iter()
+            .enumerate()
+            .map(|(s, st)| StageSpec {
+                plugin: st.plugin.get_ref().clone(),
+                params: table_json(st.params.as_ref()),
+                key_path: format!("arms[{i}].perception[{s}].params"),
+                location: st.params.as_ref().and_then(|p| cx.loc(p)).or_else(|| cx.loc(&st.plugin)),
+            })
+            .collect();
+        let mut swept = BTreeMap::new();
+        let mut label = Vec::new();
+        for (k, (s, key, values)) in axes.iter().enumerate() {
+            let v = values[picks[k]].clone();
+            if let Some(obj) = specs[*s].params.as_object_mut() {
+                obj.insert(key.clone(), v.clone());
+            }
+            label.push(format!("{key}={}", value_label(&v)));
+            swept.insert(key.clone(), v);
+        }
+        let name = if label.is_empty() { base.clone() } else { format!("{base}[{}]", label.join(",")) };
+        out.push(ArmSpec { name, base: base.clone(), role, stages: specs, swept, measured: arm.measured.clone(), planner: planner.clone() });
+    }
+    Ok(out)
+}
+
+fn table_json(t: Option<&Spanned<toml::Table>>) -> serde_json::Value {
+    t.map_or_else(|| serde_json::json!({}), |t| toml_to_json(&toml::Value::Table(t.get_ref().clone())))
+}
+
+fn unreachable_span<T>(_: &Spanned<T>) -> Option<Location> {
+    None
+}
+
+fn value_label(v: &serde_json::Value) -> String {
+    match v {
+        serde_json::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// Converts a TOML value to JSON (datetimes become strings).
+pub fn toml_to_json(v: &toml::Value) -> serde_json::Value {
+    match v {
+        toml::Value::String(s) => serde_json::Value::String(s.clone()),
+        toml::Value::Integer(i) => serde_json::Value::from(*i),
+        toml::Value::Float(f) => serde_json::Number::from_f64(*f).map_or(serde_json::Value::Null, serde_json::Value::Number),
+        toml::Value::Boolean(b) => serde_json::Value::Bool(*b),
+        toml::Value::Datetime(d) => serde_json::Value::String(d.to_string()),
+        toml::Value::Array(a) => serde_json::Value::Array(a.iter().map(toml_to_json).collect()),
+        toml::Value::Table(t) => serde_json::Value::Object(t.iter().map(|(k, v)| (k.clone(), toml_to_json(v))).collect()),
+    }
+}
