@@ -141,6 +141,12 @@ impl OrientedBox {
         Self { center: self.center + delta, ..*self }
     }
 
+    /// Exact intersection over union with `other` (see [`super::iou`]): 0 for disjoint,
+    /// touching or degenerate boxes.
+    pub fn iou(&self, other: &OrientedBox) -> f64 {
+        super::iou::iou(self, other)
+    }
+
     /// Radius of the vertical cylinder used for collision: half the horizontal diagonal of the
     /// box's footprint, measured in the world x-y plane.
     pub fn horizontal_radius(&self) -> f64 {
