@@ -1,5 +1,83 @@
-//! The plugin SDK: the versioned C ABI, serialization across it, and the export macro.
+//! # vlnbound-plugin-sdk
 //!
-//! Plugins depend on this crate only; it re-exports the core model as [`core`].
+//! Write a vlnbound module (perception, planner, navigator or vocabulary mapper) as a shared
+//! library that the harness loads at run time. Plugins depend on this crate only; it
+//! re-exports the core model as [`core`].
+//!
+//! A plugin author implements the core trait in plain Rust, plus [`PluginInfo`] (a manifest and
+//! construction from a parameter table), and adds one export line. Nothing else about the C
+//! ABI ([`abi`]) needs to be known: the macros generate the `extern "C"` shims, which decode
+//! requests (postcard), catch panics, and encode responses and errors.
+//!
+//! ```
+//! use serde::Deserialize;
+//! use vlnbound_plugin_sdk::core::{Detection, ModuleError, Observation, Perception, PerceptionInput};
+//! use vlnbound_plugin_sdk::{Manifest, ParamSpec, ParamType, PluginInfo, export_perception, parse_params};
+//!
+//! /// Keeps the `max_objects` ideal objects nearest to the camera.
+//! pub struct Nearest { params: Params }
+//!
+//! #[derive(Deserialize)]
+//! #[serde(deny_unknown_fields)]
+//! struct Params {
+//!     #[serde(default = "default_max")]
+//!     max_objects: usize,
+//! }
+//! fn default_max() -> usize { 5 }
+//!
+//! impl PluginInfo for Nearest {
+//!     fn manifest() -> Manifest {
+//!         Manifest::new("nearest-doc", env!("CARGO_PKG_VERSION"), "The nearest ideal objects.")
+//!             .param(ParamSpec::new("max_objects", ParamType::Integer, 5, "How many objects to keep."))
+//!     }
+//!     fn from_params(params: &serde_json::Value) -> Result<Self, ModuleError> {
+//!         Ok(Self { params: parse_params("nearest-doc", params)? })
+//!     }
+//! }
+//!
+//! impl Perception for Nearest {
+//!     fn observe(&mut self, input: &PerceptionInput) -> Result<Observation, ModuleError> {
+//!         let mut objects: Vec<_> = input.ideal.iter().collect();
+//!         let distance = |o: &&vlnbound_plugin_sdk::core::SceneObject| (o.bbox.center - input.position_in_world).norm();
+//!         objects.sort_by(|a, b| distance(a).total_cmp(&distance(b)));
+//!         let detections = objects.into_iter().take(self.params.max_objects).map(Detection::ideal).collect();
+//!         Ok(Observation { vocabulary: "matterport-raw".into(), detections })
+//!     }
+//! }
+//!
+//! export_perception!(Nearest);
+//!
+//! // An unknown key is an error naming the plugin and the key.
+//! let err = Nearest::from_params(&serde_json::json!({"max_object": 3})).err().unwrap();
+//! assert!(err.message.contains("plugin `nearest-doc`") && err.message.contains("`max_object`"));
+//! ```
+//!
+//! Build it with `crate-type = ["cdylib", "rlib"]`; `cargo build` writes `lib<crate>.so`, which
+//! `vlnbound plugins list` finds next to the `vlnbound` executable, on `VLNBOUND_PLUGIN_PATH`,
+//! or in an experiment's `plugin_dirs`. Keep the file name cargo gives it: the symbols carry the
+//! crate name. `vlnbound plugins check <name>` runs the conformance suite on it.
+#![deny(missing_docs)]
+
+pub mod abi;
+mod export;
+pub mod log;
+pub mod manifest;
+mod params;
+pub mod shim;
+pub mod wire;
 
 pub use vlnbound_core as core;
+
+pub use manifest::{CreateRequest, Hello, Manifest, ParamSpec, ParamType, PluginDescriptor, PluginKind};
+pub use params::{bad_param, parse_params};
+
+/// What every plugin type provides besides its core trait.
+pub trait PluginInfo: Sized {
+    /// The plugin's name, version, description and parameters.
+    fn manifest() -> Manifest;
+
+    /// Builds an instance from its parameter table (a JSON object; `Null` when the experiment
+    /// gives none). Parse it with [`parse_params`] into a `#[serde(deny_unknown_fields)]` struct
+    /// so that an unknown key is a `BadParameters` error naming the plugin and the key.
+    fn from_params(params: &serde_json::Value) -> Result<Self, core::ModuleError>;
+}

@@ -1,0 +1,244 @@
+//! The generic `extern "C"` entry points behind the export macros.
+//!
+//! Every entry point runs the plugin's code inside `catch_unwind`: since Rust 1.81 a panic
+//! unwinding out of an `extern "C"` function aborts the process, so a panic must become
+//! [`status::PANIC`] and a message here. (`panic = "abort"` in a plugin's profile would defeat
+//! this; the workspace's release profile keeps unwinding.)
+
+use std::ffi::c_void;
+use std::marker::PhantomData;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+use crate::PluginInfo;
+use crate::abi::{ABI_VERSION, FfiBuffer, LogFn, Method, PluginVTable, status};
+use crate::core::{Navigator, Perception, Planner, VocabularyMapper};
+use crate::manifest::{CreateRequest, PluginDescriptor, PluginKind};
+use crate::wire::{Failure, MapRequest, decode, decode_borrowed, encode, panic_message};
+
+/// One plugin type seen through one core trait. Implemented by the `*Export` markers below;
+/// the macros pick the marker, plugin authors never implement this.
+///
+/// # Safety
+/// `call` must only reinterpret `instance` as the `Box<Self::Plugin>` made by [`create`].
+pub unsafe trait Export: 'static {
+    /// The plugin's type.
+    type Plugin: PluginInfo + Send + 'static;
+    /// The kind written into the descriptor.
+    const KIND: PluginKind;
+    /// Runs `method` on the instance and encodes the response.
+    ///
+    /// # Safety
+    /// `instance` must be a live pointer returned by [`create`] for this `Export`.
+    unsafe fn call(instance: *mut c_void, method: u32, request: &[u8]) -> Result<Vec<u8>, Failure>;
+}
+
+/// Writes `bytes` into the out-pointer (if any).
+unsafe fn write_out(out: *mut FfiBuffer, bytes: Vec<u8>) {
+    if !out.is_null() {
+        // SAFETY: the host passes a valid, writable FfiBuffer slot.
+        unsafe { out.write(FfiBuffer::from_vec(bytes)) };
+    }
+}
+
+/// Runs `f` with panics caught, and turns its outcome into a status plus out-buffer.
+unsafe fn guarded(out: *mut FfiBuffer, f: impl FnOnce() -> Result<Vec<u8>, Failure>) -> i32 {
+    let (code, bytes) = match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(Ok(bytes)) => (status::OK, bytes),
+        Ok(Err(failure)) => failure.into_status(),
+        Err(payload) => (status::PANIC, panic_message(payload.as_ref()).into_bytes()),
+    };
+    // SAFETY: forwarded from the caller.
+    unsafe { write_out(out, bytes) };
+    code
+}
+
+/// `describe`: the JSON descriptor.
+///
+/// # Safety
+/// `out` must be null or a writable [`FfiBuffer`].
+pub unsafe extern "C" fn describe<E: Export>(out: *mut FfiBuffer) -> i32 {
+    // SAFETY: forwarded.
+    unsafe {
+        guarded(out, || {
+            let d = PluginDescriptor { hello: crate::Hello::sdk(), kind: E::KIND, manifest: E::Plugin::manifest() };
+            serde_json::to_vec(&d).map_err(|e| Failure::BadRequest(format!("descriptor encoding failed: {e}")))
+        })
+    }
+}
+
+/// `create`: parses the JSON request and builds an instance with [`PluginInfo::from_params`].
+///
+/// # Safety
+/// `request` must point to `request_len` readable bytes; `out_instance` and `out` must be null
+/// or writable.
+pub unsafe extern "C" fn create<E: Export>(
+    request: *const u8,
+    request_len: usize,
+    log: Option<LogFn>,
+    out_instance: *mut *mut c_void,
+    out: *mut FfiBuffer,
+) -> i32 {
+    // SAFETY: the host passes `request_len` readable bytes (or a null pointer with length 0).
+    let bytes = unsafe { borrow(request, request_len) };
+    // SAFETY: forwarded.
+    unsafe {
+        guarded(out, || {
+            if let Some(log) = log {
+                crate::log::install(log, &E::Plugin::manifest().name);
+            }
+            let req: CreateRequest =
+                serde_json::from_slice(bytes).map_err(|e| Failure::BadRequest(format!("bad create request: {e}")))?;
+            let plugin = E::Plugin::from_params(&req.params).map_err(Failure::Module)?;
+            if out_instance.is_null() {
+                return Err(Failure::BadRequest("null instance out-pointer".into()));
+            }
+            out_instance.write(Box::into_raw(Box::new(plugin)).cast::<c_void>());
+            Ok(Vec::new())
+        })
+    }
+}
+
+/// `call`: decodes the request, runs the method, encodes the response.
+///
+/// # Safety
+/// `instance` must come from [`create`] of the same `E` and not be destroyed; `request` must
+/// point to `request_len` readable bytes; `out` must be null or writable.
+pub unsafe extern "C" fn call<E: Export>(
+    instance: *mut c_void,
+    method: u32,
+    request: *const u8,
+    request_len: usize,
+    out: *mut FfiBuffer,
+) -> i32 {
+    // SAFETY: forwarded.
+    unsafe {
+        let bytes = borrow(request, request_len);
+        guarded(out, || {
+            if instance.is_null() {
+                return Err(Failure::BadRequest("null instance".into()));
+            }
+            E::call(instance, method, bytes)
+        })
+    }
+}
+
+/// `destroy`: drops the instance.
+///
+/// # Safety
+/// `instance` must come from [`create`] of the same `E`; it is invalid afterwards.
+pub unsafe extern "C" fn destroy<E: Export>(instance: *mut c_void) -> i32 {
+    if instance.is_null() {
+        return status::OK;
+    }
+    // SAFETY: the instance is the Box made by `create`.
+    let dropped = catch_unwind(AssertUnwindSafe(|| drop(unsafe { Box::from_raw(instance.cast::<E::Plugin>()) })));
+    if dropped.is_ok() { status::OK } else { status::PANIC }
+}
+
+/// `free_buffer`: frees a buffer written by this library.
+///
+/// # Safety
+/// `buffer` must have been written by this library and not freed before.
+pub unsafe extern "C" fn free_buffer(buffer: FfiBuffer) {
+    // SAFETY: guaranteed by the caller; Vec's drop does not panic.
+    drop(unsafe { buffer.into_vec() });
+}
+
+/// The vtable of `E`, for the export macros.
+pub const fn vtable<E: Export>() -> PluginVTable {
+    PluginVTable {
+        abi_version: ABI_VERSION,
+        describe: describe::<E>,
+        create: create::<E>,
+        call: call::<E>,
+        destroy: destroy::<E>,
+        free_buffer,
+    }
+}
+
+unsafe fn borrow<'a>(ptr: *const u8, len: usize) -> &'a [u8] {
+    if ptr.is_null() || len == 0 {
+        &[]
+    } else {
+        // SAFETY: guaranteed by the caller.
+        unsafe { std::slice::from_raw_parts(ptr, len) }
+    }
+}
+
+fn module<T>(r: Result<T, crate::core::ModuleError>) -> Result<T, Failure> {
+    r.map_err(Failure::Module)
+}
+
+fn req<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, Failure> {
+    decode(bytes).map_err(Failure::BadRequest)
+}
+
+fn resp<T: serde::Serialize>(value: &T) -> Result<Vec<u8>, Failure> {
+    encode(value).map_err(Failure::BadRequest)
+}
+
+macro_rules! marker {
+    ($(#[$doc:meta])* $name:ident) => {
+        $(#[$doc])*
+        pub struct $name<T>(PhantomData<fn() -> T>);
+    };
+}
+
+marker!(
+    /// A [`Perception`] plugin (`reset`, `observe`).
+    PerceptionExport
+);
+marker!(
+    /// A [`Planner`] plugin (`reset`, `plan`).
+    PlannerExport
+);
+marker!(
+    /// A [`Navigator`] plugin (`reset`, `step`).
+    NavigatorExport
+);
+marker!(
+    /// A [`VocabularyMapper`] plugin (`map`).
+    VocabularyExport
+);
+
+/// Implements [`Export`] for a kind whose trait has `reset(&EpisodeContext)` plus one `&mut self`
+/// method (perception, planner, navigator).
+macro_rules! stateful_export {
+    ($marker:ident, $trait:ident, $kind:ident, $method:ident, $fn:ident) => {
+        // SAFETY: `call` reinterprets the instance as the `Box<T>` made by `create::<Self>`.
+        unsafe impl<T: $trait + PluginInfo + 'static> Export for $marker<T> {
+            type Plugin = T;
+            const KIND: PluginKind = PluginKind::$kind;
+            unsafe fn call(instance: *mut c_void, method: u32, request: &[u8]) -> Result<Vec<u8>, Failure> {
+                // SAFETY: see above; the host never calls one instance from two threads at once.
+                let this = unsafe { &mut *instance.cast::<T>() };
+                match Method::from_code(method) {
+                    Some(Method::Reset) => resp(&module(this.reset(&req(request)?))?),
+                    Some(Method::$method) => resp(&module(this.$fn(&req(request)?))?),
+                    _ => Err(Failure::BadMethod(method)),
+                }
+            }
+        }
+    };
+}
+
+stateful_export!(PerceptionExport, Perception, Perception, Observe, observe);
+stateful_export!(PlannerExport, Planner, Planner, Plan, plan);
+stateful_export!(NavigatorExport, Navigator, Navigator, Step, step);
+
+// SAFETY: as for the stateful kinds; `map` takes `&self` and `T: Sync`, so concurrent calls are sound.
+unsafe impl<T: VocabularyMapper + PluginInfo + 'static> Export for VocabularyExport<T> {
+    type Plugin = T;
+    const KIND: PluginKind = PluginKind::Vocabulary;
+    unsafe fn call(instance: *mut c_void, method: u32, request: &[u8]) -> Result<Vec<u8>, Failure> {
+        // SAFETY: see the impl.
+        let this = unsafe { &*instance.cast::<T>() };
+        match Method::from_code(method) {
+            Some(Method::Map) => {
+                let r: MapRequest<'_> = decode_borrowed(request).map_err(Failure::BadRequest)?;
+                resp(&this.map(r.vocabulary, r.label))
+            }
+            _ => Err(Failure::BadMethod(method)),
+        }
+    }
+}
