@@ -128,6 +128,10 @@ pub struct Candidate {
     pub heading_rad: f64,
     /// Euclidean distance, metres.
     pub distance_m: f64,
+    /// Height of the candidate above the current viewpoint, metres (negative: below); how
+    /// planners tell "up the stairs" from "down the stairs".
+    #[serde(default)]
+    pub rise_m: f64,
     /// Observed object names (navigation vocabulary) in that direction.
     pub objects: Vec<String>,
 }
