@@ -141,7 +141,7 @@ impl OrientedBox {
         Self { center: self.center + delta, ..*self }
     }
 
-    /// Exact intersection over union with `other` (see [`super::iou`]): 0 for disjoint,
+    /// Exact intersection over union with `other` (see [`crate::geometry::iou()`]): 0 for disjoint,
     /// touching or degenerate boxes.
     pub fn iou(&self, other: &OrientedBox) -> f64 {
         super::iou::iou(self, other)
