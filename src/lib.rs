@@ -5,3 +5,7 @@
 #![deny(missing_docs)]
 
 pub mod config;
+mod error;
+pub mod run;
+
+pub use error::HarnessError;
