@@ -1,1 +1,33 @@
-//! The plugin host: finds, loads and calls plugins through the C ABI, never crashing on a bad one.
+//! # vlnbound-plugin-host
+//!
+//! Finds, loads and calls plugins through the C ABI of `vlnbound-plugin-sdk`, and never
+//! crashes on a bad one: a library that is not a plugin, lacks a symbol or speaks another ABI
+//! version is refused with an error naming it; a panic, malformed data or an error inside a
+//! call comes back as a [`HostError`] naming the plugin and method; a call that hangs is cut
+//! off by the [`exec`] watchdog, which fails the job and replaces the worker.
+//!
+//! - [`SearchPath`]: where plugins are found; [`PluginLibrary`]: one loaded library.
+//! - [`PluginPerception`], [`PluginPlanner`], [`PluginNavigator`], [`PluginVocabulary`]: loaded
+//!   instances behind the core traits.
+//! - [`exec::Executor`]: worker pool with per-call deadlines.
+//! - [`conformance`]: the suite every perception plugin passes (`vlnbound plugins check`).
+#![deny(missing_docs)]
+
+pub mod conformance;
+mod error;
+pub mod exec;
+mod instance;
+mod library;
+mod log;
+mod modules;
+mod params;
+mod search;
+
+pub use error::HostError;
+pub use exec::{ExecOptions, Executor, JobHandle};
+pub use instance::{HOST_FEATURES, InstanceOptions};
+pub use library::{PluginLibrary, check_manifest, library_name};
+pub use modules::{PluginNavigator, PluginPerception, PluginPlanner, PluginVocabulary};
+pub use params::{params_from_toml, params_from_toml_str};
+pub use search::{Found, PLUGIN_PATH_ENV, SearchPath};
+pub use vlnbound_plugin_sdk::{Manifest, ParamSpec, PluginKind};

@@ -168,6 +168,7 @@ impl Method {
 /// The entry points of a plugin library. The first field is the ABI version again, so a host
 /// can double-check the table it was given.
 #[repr(C)]
+#[derive(Clone, Copy)]
 pub struct PluginVTable {
     /// Equal to [`ABI_VERSION`] of the SDK that built the library.
     pub abi_version: u32,

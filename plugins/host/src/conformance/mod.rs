@@ -1,0 +1,290 @@
+//! The conformance suite every perception plugin passes, run against the loaded library
+//! (`vlnbound plugins check`, or [`check_perception`] from a third-party plugin's tests).
+//!
+//! Checks, in order: `manifest` (sane, kind perception), `strict-params` (an unknown key is
+//! refused naming the key), `create`, `lifecycle` (observe before reset is an error or a
+//! defined answer, never a crash; reset then observe works), `determinism` (same seed, same
+//! output, also after a second reset), `inside-scene` (boxes valid and finite, inside the
+//! scene's bounds plus a margin, object ids among the scene's, scores in [0, 1]) and `timing`
+//! (median and maximum per `observe` call). Every check runs as a job on an [`Executor`] with
+//! one worker, so a hanging plugin fails its check with a timeout instead of hanging the suite.
+
+mod scene;
+
+use std::fmt::Write as _;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+pub use scene::Scene;
+use vlnbound_core::modules::ModuleErrorKind;
+use vlnbound_core::{EpisodeContext, Observation};
+use vlnbound_plugin_sdk::PluginKind;
+
+use crate::{ExecOptions, Executor, HostError, InstanceOptions, PluginLibrary, PluginPerception};
+
+/// The key the `strict-params` check adds; no plugin should accept it.
+pub const UNKNOWN_KEY: &str = "conformance_unknown_key";
+
+/// How the suite runs.
+#[derive(Debug, Clone)]
+pub struct CheckOptions {
+    /// The plugin's parameter table.
+    pub params: serde_json::Value,
+    /// The scene observed.
+    pub scene: Scene,
+    /// Number of timed `observe` calls.
+    pub timing_calls: usize,
+    /// How far outside the scene's bounds a box centre or corner may lie, metres.
+    pub margin_m: f64,
+    /// Per-call deadline.
+    pub call_timeout: Duration,
+    /// The episode seed used.
+    pub seed: u64,
+}
+
+impl Default for CheckOptions {
+    fn default() -> Self {
+        Self {
+            params: serde_json::Value::Object(serde_json::Map::new()),
+            scene: Scene::room(30),
+            timing_calls: 200,
+            margin_m: 1.0,
+            call_timeout: Duration::from_secs(10),
+            seed: 20240917,
+        }
+    }
+}
+
+/// The outcome of one check.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckResult {
+    /// Check name (`"determinism"`).
+    pub name: &'static str,
+    /// Whether it passed.
+    pub passed: bool,
+    /// What was seen (why it failed, or what the plugin did).
+    pub detail: String,
+}
+
+/// Per-call time of `observe`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timing {
+    /// Number of calls timed.
+    pub calls: usize,
+    /// Median.
+    pub median: Duration,
+    /// Maximum.
+    pub max: Duration,
+}
+
+/// The suite's report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckReport {
+    /// Plugin name.
+    pub plugin: String,
+    /// One entry per check, in order.
+    pub results: Vec<CheckResult>,
+    /// The timing, when the timing check ran.
+    pub timing: Option<Timing>,
+}
+
+impl CheckReport {
+    /// Whether every check passed.
+    pub fn passed(&self) -> bool {
+        self.results.iter().all(|r| r.passed)
+    }
+
+    /// The result of the check `name`.
+    pub fn get(&self, name: &str) -> Option<&CheckResult> {
+        self.results.iter().find(|r| r.name == name)
+    }
+}
+
+impl std::fmt::Display for CheckReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "conformance of plugin `{}`:", self.plugin)?;
+        for r in &self.results {
+            writeln!(f, "  {:<5} {:<14} {}", if r.passed { "ok" } else { "FAIL" }, r.name, r.detail)?;
+        }
+        let verdict = if self.passed() { "passed" } else { "FAILED" };
+        write!(f, "{verdict}: {}/{} checks", self.results.iter().filter(|r| r.passed).count(), self.results.len())
+    }
+}
+
+type Check = fn(&Ctx) -> Result<String, String>;
+
+/// What every check job receives.
+struct Ctx {
+    library: PluginLibrary,
+    options: CheckOptions,
+    timing: std::sync::Mutex<Option<Timing>>,
+}
+
+/// Runs the suite on a perception plugin. Fails only if the executor cannot start.
+pub fn check_perception(library: &PluginLibrary, options: &CheckOptions) -> Result<CheckReport, HostError> {
+    let mut report = CheckReport { plugin: library.name().to_string(), results: Vec::new(), timing: None };
+    let manifest = manifest_check(library);
+    let kind_ok = library.kind() == PluginKind::Perception;
+    report.results.push(manifest);
+    if !kind_ok {
+        return Ok(report);
+    }
+    let exec = Executor::new(ExecOptions { workers: 1, ..ExecOptions::default() })?;
+    let ctx = Arc::new(Ctx { library: library.clone(), options: options.clone(), timing: std::sync::Mutex::new(None) });
+    let checks: [(&'static str, Check); 6] = [
+        ("strict-params", strict_params),
+        ("create", create),
+        ("lifecycle", lifecycle),
+        ("determinism", determinism),
+        ("inside-scene", inside_scene),
+        ("timing", timing),
+    ];
+    for (name, check) in checks {
+        let job_ctx = ctx.clone();
+        let outcome = exec.run(move || check(&job_ctx)).unwrap_or_else(|e| Err(e.to_string()));
+        let (passed, detail) = match outcome {
+            Ok(d) => (true, d),
+            Err(d) => (false, d),
+        };
+        report.results.push(CheckResult { name, passed, detail });
+    }
+    report.timing = *ctx.timing.lock().unwrap_or_else(|p| p.into_inner());
+    Ok(report)
+}
+
+fn manifest_check(library: &PluginLibrary) -> CheckResult {
+    let m = library.manifest();
+    let detail = match (crate::check_manifest(m), library.kind()) {
+        (Err(e), _) => Err(e),
+        (Ok(()), PluginKind::Perception) if m.description.trim().is_empty() => Err("empty description".to_string()),
+        (Ok(()), PluginKind::Perception) => Ok(format!("{} {} (ABI {}, SDK {}), {} parameters", m.name, m.version, library.hello().abi_version, library.hello().version, m.params.len())),
+        (Ok(()), other) => Err(format!("a {other} plugin, not a perception plugin")),
+    };
+    CheckResult { name: "manifest", passed: detail.is_ok(), detail: detail.unwrap_or_else(|e| e) }
+}
+
+impl Ctx {
+    fn instance(&self, params: &serde_json::Value) -> Result<PluginPerception, HostError> {
+        PluginPerception::new(&self.library, params, &InstanceOptions { call_timeout: self.options.call_timeout })
+    }
+
+    fn episode(&self) -> EpisodeContext {
+        let start = self.options.scene.viewpoints.first().map(|(id, _)| id.clone()).unwrap_or_default();
+        EpisodeContext {
+            instr_id: "conformance_0".into(),
+            scan: self.options.scene.table.scan().into(),
+            instruction: "Walk past the table and stop at the door.".into(),
+            start_viewpoint: start,
+            heading_rad: 0.0,
+            seed: self.options.seed,
+        }
+    }
+
+    /// Resets `p` and observes every viewpoint once, in order.
+    fn run_episode(&self, p: &mut PluginPerception) -> Result<Vec<Observation>, HostError> {
+        p.try_reset(&self.episode())?;
+        let scene = &self.options.scene;
+        (0..scene.viewpoints.len()).map(|k| p.try_observe(&scene.input(k, k as u32, 0.5 * k as f64))).collect()
+    }
+}
+
+fn strict_params(c: &Ctx) -> Result<String, String> {
+    let mut params = c.options.params.as_object().cloned().unwrap_or_default();
+    params.insert(UNKNOWN_KEY.into(), serde_json::Value::Bool(true));
+    match c.instance(&serde_json::Value::Object(params)) {
+        Ok(_) => Err(format!("accepted the unknown parameter `{UNKNOWN_KEY}`")),
+        Err(HostError::Module { error, .. }) if error.kind == ModuleErrorKind::BadParameters && error.message.contains(UNKNOWN_KEY) => {
+            Ok(format!("refused: {}", error.message))
+        }
+        Err(e) => Err(format!("refused, but not as BadParameters naming `{UNKNOWN_KEY}`: {e}")),
+    }
+}
+
+fn create(c: &Ctx) -> Result<String, String> {
+    c.instance(&c.options.params).map(|_| format!("created with {}", c.options.params)).map_err(|e| e.to_string())
+}
+
+fn lifecycle(c: &Ctx) -> Result<String, String> {
+    let mut p = c.instance(&c.options.params).map_err(|e| e.to_string())?;
+    let early = match p.try_observe(&c.options.scene.input(0, 0, 0.0)) {
+        Ok(o) => format!("observe before reset answers ({} detections)", o.detections.len()),
+        Err(HostError::Module { error, .. }) => format!("observe before reset is an error ({:?})", error.kind),
+        Err(e) => return Err(format!("observe before reset: {e}")),
+    };
+    c.run_episode(&mut p).map_err(|e| format!("reset then observe: {e}"))?;
+    Ok(format!("{early}; reset then observe works"))
+}
+
+fn determinism(c: &Ctx) -> Result<String, String> {
+    let err = |e: HostError| e.to_string();
+    let mut a = c.instance(&c.options.params).map_err(err)?;
+    let mut b = c.instance(&c.options.params).map_err(err)?;
+    let first = c.run_episode(&mut a).map_err(err)?;
+    let other = c.run_episode(&mut b).map_err(err)?;
+    if first != other {
+        return Err(format!("two instances with seed {} disagree at {}", c.options.seed, first_difference(&first, &other)));
+    }
+    let again = c.run_episode(&mut a).map_err(err)?;
+    if first != again {
+        return Err(format!("a second reset with the same seed gives different output at {}", first_difference(&first, &again)));
+    }
+    Ok(format!("{} observations identical across instances and resets", first.len()))
+}
+
+fn first_difference(a: &[Observation], b: &[Observation]) -> String {
+    let k = a.iter().zip(b).position(|(x, y)| x != y).unwrap_or(a.len().min(b.len()));
+    format!("viewpoint #{k}")
+}
+
+fn inside_scene(c: &Ctx) -> Result<String, String> {
+    let mut p = c.instance(&c.options.params).map_err(|e| e.to_string())?;
+    let observations = c.run_episode(&mut p).map_err(|e| e.to_string())?;
+    let bounds = c.options.scene.bounds();
+    let m = nalgebra::Vector3::repeat(c.options.margin_m);
+    let (lo, hi) = (bounds.min - m, bounds.max + m);
+    let inside = |q: &nalgebra::Point3<f64>| (0..3).all(|i| q[i] >= lo[i] && q[i] <= hi[i]);
+    let ids: std::collections::BTreeSet<&str> = c.options.scene.table.objects().iter().map(|o| o.id.as_str()).collect();
+    let mut problems = String::new();
+    let mut count = 0usize;
+    for (k, obs) in observations.iter().enumerate() {
+        for (j, d) in obs.detections.iter().enumerate() {
+            count += 1;
+            let at = format!("viewpoint #{k}, detection #{j} ({})", d.label);
+            if let Err(e) = d.bbox.validate() {
+                let _ = write!(problems, "; {at}: {e}");
+            } else if !d.bbox.corners().iter().all(inside) {
+                let _ = write!(problems, "; {at}: box centred at {:?} leaves the scene bounds + {} m", d.bbox.center, c.options.margin_m);
+            }
+            if !(d.score.is_finite() && (0.0..=1.0).contains(&d.score)) {
+                let _ = write!(problems, "; {at}: score {} outside [0, 1]", d.score);
+            }
+            if let Some(id) = d.object_id.as_deref().filter(|id| !ids.contains(id)) {
+                let _ = write!(problems, "; {at}: object id `{id}` is not in the scene");
+            }
+            if let Some(iou) = d.achieved_iou.filter(|v| !(v.is_finite() && (0.0..=1.0).contains(v))) {
+                let _ = write!(problems, "; {at}: achieved IoU {iou} outside [0, 1]");
+            }
+        }
+    }
+    if problems.is_empty() {
+        Ok(format!("{count} detections, all inside the scene"))
+    } else {
+        Err(problems.trim_start_matches("; ").to_string())
+    }
+}
+
+fn timing(c: &Ctx) -> Result<String, String> {
+    let mut p = c.instance(&c.options.params).map_err(|e| e.to_string())?;
+    p.try_reset(&c.episode()).map_err(|e| e.to_string())?;
+    let input = c.options.scene.input(0, 0, 0.0);
+    let mut times = Vec::with_capacity(c.options.timing_calls);
+    for _ in 0..c.options.timing_calls.max(1) {
+        let start = Instant::now();
+        p.try_observe(&input).map_err(|e| e.to_string())?;
+        times.push(start.elapsed());
+    }
+    times.sort();
+    let t = Timing { calls: times.len(), median: times[times.len() / 2], max: times[times.len() - 1] };
+    *c.timing.lock().unwrap_or_else(|p| p.into_inner()) = Some(t);
+    Ok(format!("{} calls with {} objects: median {:.1} us, max {:.1} us", t.calls, input.ideal.len(), t.median.as_secs_f64() * 1e6, t.max.as_secs_f64() * 1e6))
+}

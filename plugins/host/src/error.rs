@@ -1,0 +1,202 @@
+//! The host's error type: every variant names the plugin (or, before its manifest is read,
+//! the library file) and, for calls, the method.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use thiserror::Error;
+use vlnbound_core::ModuleError;
+
+/// Everything that can go wrong finding, loading or calling a plugin.
+#[derive(Debug, Error)]
+pub enum HostError {
+    /// The file could not be loaded as a shared library (not a library, wrong architecture,
+    /// missing dependency).
+    #[error("plugin library `{library}`: cannot load: {reason} ({})", path.display())]
+    Open {
+        /// Library name derived from the file name.
+        library: String,
+        /// Why the dynamic loader refused.
+        reason: String,
+        /// The file.
+        path: PathBuf,
+    },
+    /// The file name does not look like a plugin library (`lib<crate>.so`).
+    #[error("not a plugin library file name (expected `{expected}`) ({})", path.display())]
+    BadFileName {
+        /// The expected shape.
+        expected: String,
+        /// The file.
+        path: PathBuf,
+    },
+    /// A required symbol is missing: not a vlnbound plugin, or built for a different file name.
+    #[error("plugin library `{library}`: missing symbol `{symbol}` (not a vlnbound plugin, or renamed after building: keep the file name cargo gave it) ({})", path.display())]
+    MissingSymbol {
+        /// Library name derived from the file name.
+        library: String,
+        /// The symbol looked up.
+        symbol: String,
+        /// The file.
+        path: PathBuf,
+    },
+    /// The library speaks another ABI version; nothing else in it was touched.
+    #[error("plugin library `{library}`: ABI version {found}, this host speaks {expected}: rebuild it against vlnbound-plugin-sdk with ABI {expected} ({})", path.display())]
+    AbiMismatch {
+        /// Library name derived from the file name.
+        library: String,
+        /// Version the library reports.
+        found: u32,
+        /// Version of this host.
+        expected: u32,
+        /// The file.
+        path: PathBuf,
+    },
+    /// The descriptor (hello, kind, manifest) could not be read or is not sane.
+    #[error("plugin library `{library}`: bad descriptor: {detail} ({})", path.display())]
+    BadDescriptor {
+        /// Library name (or plugin name, when the manifest was readable).
+        library: String,
+        /// What is wrong.
+        detail: String,
+        /// The file.
+        path: PathBuf,
+    },
+    /// The plugin provides another kind of module than the caller needs.
+    #[error("plugin `{plugin}` is a {found} plugin, not a {expected} plugin")]
+    WrongKind {
+        /// Plugin name.
+        plugin: String,
+        /// Its kind.
+        found: String,
+        /// The kind asked for.
+        expected: String,
+    },
+    /// No plugin of that name on the search path.
+    #[error("plugin `{plugin}` not found; searched: {searched}")]
+    NotFound {
+        /// The name asked for.
+        plugin: String,
+        /// The directories searched, separated by `:`.
+        searched: String,
+    },
+    /// The parameter table is not valid TOML.
+    #[error("plugin `{plugin}`: parameters are not a valid TOML table: {detail}")]
+    ParamsSyntax {
+        /// Plugin name (as given by the caller).
+        plugin: String,
+        /// The TOML parser's message, with line and column.
+        detail: String,
+    },
+    /// The module returned an error (bad parameters, incompatible input, failure).
+    #[error("plugin `{plugin}`: {method}: {error}")]
+    Module {
+        /// Plugin name.
+        plugin: String,
+        /// Method name (`create`, `reset`, `observe`, ...).
+        method: &'static str,
+        /// The module's error.
+        error: ModuleError,
+    },
+    /// The plugin panicked inside a call (caught by its shim).
+    #[error("plugin `{plugin}` panicked in {method}: {message}")]
+    Panicked {
+        /// Plugin name.
+        plugin: String,
+        /// Method name.
+        method: &'static str,
+        /// The panic message.
+        message: String,
+    },
+    /// The plugin returned bytes that do not decode as the expected response.
+    #[error("plugin `{plugin}`: {method} returned malformed data: {detail}")]
+    Malformed {
+        /// Plugin name.
+        plugin: String,
+        /// Method name.
+        method: &'static str,
+        /// Decoder message.
+        detail: String,
+    },
+    /// The plugin rejected the request itself (could not decode it, unknown method).
+    #[error("plugin `{plugin}`: {method}: request rejected: {detail}")]
+    Rejected {
+        /// Plugin name.
+        plugin: String,
+        /// Method name.
+        method: &'static str,
+        /// The plugin's message.
+        detail: String,
+    },
+    /// A call passed its deadline; the job was reported failed and the instance abandoned.
+    #[error("plugin `{plugin}`: {method} timed out after {:.3} s; the instance was abandoned", elapsed.as_secs_f64())]
+    Timeout {
+        /// Plugin name.
+        plugin: String,
+        /// Method name.
+        method: String,
+        /// Time spent in the call when the watchdog noticed.
+        elapsed: Duration,
+    },
+    /// The instance was abandoned after a timeout and is never called again.
+    #[error("plugin `{plugin}`: the instance was abandoned after a timeout and cannot be called ({method})")]
+    Abandoned {
+        /// Plugin name.
+        plugin: String,
+        /// Method that was asked for.
+        method: &'static str,
+    },
+    /// A job panicked outside plugin code.
+    #[error("job panicked: {message}")]
+    JobPanicked {
+        /// The panic message.
+        message: String,
+    },
+    /// The executor could not start a thread, or went away before reporting the job.
+    #[error("executor: {detail}")]
+    Executor {
+        /// What happened.
+        detail: String,
+    },
+    /// Reading a plugin directory failed.
+    #[error("reading plugin directory: {source} ({})", path.display())]
+    Io {
+        /// The I/O error.
+        source: std::io::Error,
+        /// The directory.
+        path: PathBuf,
+    },
+}
+
+impl HostError {
+    /// The plugin (or library) the error is about, when known.
+    pub fn plugin(&self) -> Option<&str> {
+        use HostError::*;
+        match self {
+            Open { library, .. } | MissingSymbol { library, .. } | AbiMismatch { library, .. } | BadDescriptor { library, .. } => {
+                Some(library)
+            }
+            WrongKind { plugin, .. }
+            | NotFound { plugin, .. }
+            | ParamsSyntax { plugin, .. }
+            | Module { plugin, .. }
+            | Panicked { plugin, .. }
+            | Malformed { plugin, .. }
+            | Rejected { plugin, .. }
+            | Timeout { plugin, .. }
+            | Abandoned { plugin, .. } => Some(plugin),
+            BadFileName { .. } | JobPanicked { .. } | Executor { .. } | Io { .. } => None,
+        }
+    }
+}
+
+/// A host error seen through a core trait: the module's own error keeps its kind; any other
+/// failure becomes `Failed` with the host's message (which names the plugin and method).
+impl From<HostError> for ModuleError {
+    fn from(e: HostError) -> Self {
+        let message = e.to_string();
+        match e {
+            HostError::Module { error, .. } => ModuleError { kind: error.kind, message },
+            _ => ModuleError::failed(message),
+        }
+    }
+}

@@ -1,0 +1,185 @@
+//! Loading one plugin library: ABI version first, then the vtable, then the descriptor.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use libloading::Library;
+use vlnbound_plugin_sdk::abi::{self, ABI_VERSION, FfiBuffer, PluginVTable, status};
+use vlnbound_plugin_sdk::{Hello, Manifest, PluginDescriptor, PluginKind};
+
+use crate::HostError;
+
+/// A loaded plugin library. Cheap to clone; the library stays mapped while any clone, or any
+/// instance created from it, lives (instances hold a clone).
+#[derive(Clone)]
+pub struct PluginLibrary {
+    inner: Arc<Inner>,
+}
+
+struct Inner {
+    path: PathBuf,
+    library_name: String,
+    descriptor: PluginDescriptor,
+    vtable: PluginVTable,
+    // Dropped last: unmapping the code while a vtable pointer is in use would be fatal.
+    _library: Library,
+}
+
+/// The library name cargo encodes in a plugin's file name: `lib<name>.so` (`<name>.dll` on
+/// Windows), dashes already turned into underscores.
+pub fn library_name(path: &Path) -> Option<&str> {
+    let file = path.file_name()?.to_str()?;
+    let stem = file.strip_prefix(std::env::consts::DLL_PREFIX)?.strip_suffix(std::env::consts::DLL_SUFFIX)?;
+    let valid = !stem.is_empty() && stem.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+    valid.then_some(stem)
+}
+
+impl PluginLibrary {
+    /// Loads the library at `path` and reads its descriptor.
+    ///
+    /// Loading runs the library's initialisers, as any `dlopen` does; everything after that is
+    /// checked: the ABI version is read before any other symbol, and a version mismatch stops
+    /// there.
+    pub fn load(path: &Path) -> Result<Self, HostError> {
+        let expected = format!("{}<crate>{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX);
+        let name = library_name(path).ok_or_else(|| HostError::BadFileName { expected, path: path.to_path_buf() })?;
+        let library_name = name.to_string();
+        let err_path = || path.to_path_buf();
+        // SAFETY: loading a library runs its initialisers; plugins are trusted code, and the
+        // rest of the ABI is checked before use.
+        let library = unsafe { Library::new(path) }
+            .map_err(|e| HostError::Open { library: library_name.clone(), reason: e.to_string(), path: err_path() })?;
+
+        let missing = |symbol: String| HostError::MissingSymbol { library: library_name.clone(), symbol, path: err_path() };
+        let abi_symbol = abi::abi_symbol(name);
+        // SAFETY: the symbol's type is fixed by every ABI version: `extern "C" fn() -> u32`.
+        let found = unsafe {
+            let f = library.get::<extern "C" fn() -> u32>(abi_symbol.as_bytes()).map_err(|_| missing(abi_symbol.clone()))?;
+            f()
+        };
+        if found != ABI_VERSION {
+            return Err(HostError::AbiMismatch { library: library_name, found, expected: ABI_VERSION, path: err_path() });
+        }
+        let vtable_symbol = abi::vtable_symbol(name);
+        // SAFETY: ABI version 1 fixes the vtable symbol's type; the table is 'static in the
+        // library and is copied out while the library is mapped.
+        let vtable = unsafe {
+            let f = library
+                .get::<extern "C" fn() -> *const PluginVTable>(vtable_symbol.as_bytes())
+                .map_err(|_| missing(vtable_symbol.clone()))?;
+            let table = f();
+            if table.is_null() {
+                return Err(bad(&library_name, path, "the vtable symbol returned a null pointer"));
+            }
+            *table
+        };
+        if vtable.abi_version != ABI_VERSION {
+            let detail = format!("vtable ABI version {} differs from the exported version {ABI_VERSION}", vtable.abi_version);
+            return Err(bad(&library_name, path, detail));
+        }
+        let descriptor = describe(&vtable, &library_name, path)?;
+        Ok(Self { inner: Arc::new(Inner { path: path.to_path_buf(), library_name, descriptor, vtable, _library: library }) })
+    }
+
+    /// The plugin's name (from its manifest).
+    pub fn name(&self) -> &str {
+        &self.inner.descriptor.manifest.name
+    }
+
+    /// The plugin's kind.
+    pub fn kind(&self) -> PluginKind {
+        self.inner.descriptor.kind
+    }
+
+    /// The plugin's manifest.
+    pub fn manifest(&self) -> &Manifest {
+        &self.inner.descriptor.manifest
+    }
+
+    /// The plugin's side of the handshake (ABI and SDK versions, features).
+    pub fn hello(&self) -> &Hello {
+        &self.inner.descriptor.hello
+    }
+
+    /// The library file.
+    pub fn path(&self) -> &Path {
+        &self.inner.path
+    }
+
+    /// The library name derived from the file name (the crate name).
+    pub fn library_name(&self) -> &str {
+        &self.inner.library_name
+    }
+
+    /// The entry points (valid while `self` lives).
+    pub(crate) fn vtable(&self) -> &PluginVTable {
+        &self.inner.vtable
+    }
+
+    /// Fails unless the plugin is of `kind`.
+    pub fn require_kind(&self, kind: PluginKind) -> Result<(), HostError> {
+        if self.kind() == kind {
+            return Ok(());
+        }
+        Err(HostError::WrongKind { plugin: self.name().into(), found: self.kind().to_string(), expected: kind.to_string() })
+    }
+}
+
+impl std::fmt::Debug for PluginLibrary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PluginLibrary").field("name", &self.name()).field("kind", &self.kind()).field("path", &self.path()).finish()
+    }
+}
+
+fn bad(library: &str, path: &Path, detail: impl Into<String>) -> HostError {
+    HostError::BadDescriptor { library: library.into(), detail: detail.into(), path: path.to_path_buf() }
+}
+
+/// Calls `describe`, decodes the JSON descriptor and checks it.
+fn describe(vtable: &PluginVTable, library: &str, path: &Path) -> Result<PluginDescriptor, HostError> {
+    let mut out = FfiBuffer::empty();
+    // SAFETY: `describe` writes an owned buffer into `out`, which is freed by the same library.
+    let (code, parsed) = unsafe {
+        let code = (vtable.describe)(&mut out);
+        let bytes = out.as_slice();
+        let parsed = if code == status::OK {
+            serde_json::from_slice::<PluginDescriptor>(bytes).map_err(|e| format!("not a valid descriptor: {e}"))
+        } else {
+            Err(String::from_utf8_lossy(bytes).into_owned())
+        };
+        (vtable.free_buffer)(out);
+        (code, parsed)
+    };
+    let descriptor = parsed.map_err(|detail| bad(library, path, format!("describe (status {code}): {detail}")))?;
+    if descriptor.hello.abi_version != ABI_VERSION {
+        let detail = format!("hello says ABI version {}, the library exports {ABI_VERSION}", descriptor.hello.abi_version);
+        return Err(bad(library, path, detail));
+    }
+    check_manifest(&descriptor.manifest).map_err(|detail| bad(library, path, detail))?;
+    Ok(descriptor)
+}
+
+/// The sanity rules every manifest must follow (also a conformance check).
+pub fn check_manifest(m: &Manifest) -> Result<(), String> {
+    let name_ok = !m.name.is_empty()
+        && m.name.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-' || c == '_' || c == '.');
+    if !name_ok {
+        return Err(format!("plugin name `{}` must be non-empty lowercase ASCII letters, digits, `-`, `_` or `.`", m.name));
+    }
+    let prefix = format!("plugin `{}`: manifest", m.name);
+    if m.version.trim().is_empty() {
+        return Err(format!("{prefix}: empty version"));
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    for p in &m.params {
+        if p.name.is_empty() || !seen.insert(p.name.as_str()) {
+            return Err(format!("{prefix}: parameter name `{}` is empty or repeated", p.name));
+        }
+        if let Some(d) = &p.default {
+            if !p.ty.admits(d) {
+                return Err(format!("{prefix}: default `{d}` of parameter `{}` is not of type {:?}", p.name, p.ty));
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,104 @@
+//! Where plugins are found: the directory of the executable, `VLNBOUND_PLUGIN_PATH`, and the
+//! caller's `plugin_dirs` (from an experiment file), in that order; the first plugin of a name
+//! wins, as on `PATH`.
+
+use std::path::{Path, PathBuf};
+
+use crate::{HostError, PluginLibrary};
+
+/// Environment variable with extra plugin directories, separated like `PATH` (`:` on Unix).
+pub const PLUGIN_PATH_ENV: &str = "VLNBOUND_PLUGIN_PATH";
+
+/// An ordered list of directories to search for plugin libraries.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SearchPath {
+    dirs: Vec<PathBuf>,
+}
+
+/// A library file found on the search path, loaded or not.
+#[derive(Debug)]
+pub struct Found {
+    /// The file.
+    pub path: PathBuf,
+    /// The loaded library, or why it is not a usable plugin.
+    pub library: Result<PluginLibrary, HostError>,
+}
+
+impl SearchPath {
+    /// The standard search path: the directory of the running executable, then each directory
+    /// of [`PLUGIN_PATH_ENV`], then `plugin_dirs`.
+    pub fn standard(plugin_dirs: &[PathBuf]) -> Self {
+        let mut dirs = Vec::new();
+        if let Some(dir) = std::env::current_exe().ok().and_then(|e| e.parent().map(Path::to_path_buf)) {
+            dirs.push(dir);
+        }
+        if let Some(paths) = std::env::var_os(PLUGIN_PATH_ENV) {
+            dirs.extend(std::env::split_paths(&paths).filter(|p| !p.as_os_str().is_empty()));
+        }
+        dirs.extend(plugin_dirs.iter().cloned());
+        Self::from_dirs(dirs)
+    }
+
+    /// Exactly these directories, in order (duplicates removed).
+    pub fn from_dirs(dirs: impl IntoIterator<Item = PathBuf>) -> Self {
+        let mut unique: Vec<PathBuf> = Vec::new();
+        for d in dirs {
+            if !unique.contains(&d) {
+                unique.push(d);
+            }
+        }
+        Self { dirs: unique }
+    }
+
+    /// The directories, in search order.
+    pub fn dirs(&self) -> &[PathBuf] {
+        &self.dirs
+    }
+
+    /// Library files (`lib*.so`) in the directories, in search order, sorted by name within a
+    /// directory. Missing directories are skipped.
+    pub fn candidates(&self) -> Result<Vec<PathBuf>, HostError> {
+        let mut out = Vec::new();
+        for dir in &self.dirs {
+            let entries = match std::fs::read_dir(dir) {
+                Ok(e) => e,
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+                Err(source) => return Err(HostError::Io { source, path: dir.clone() }),
+            };
+            let mut files: Vec<PathBuf> = entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.is_file() && crate::library::library_name(p).is_some())
+                .collect();
+            files.sort();
+            out.extend(files);
+        }
+        Ok(out)
+    }
+
+    /// Loads every candidate (to read its manifest).
+    pub fn discover(&self) -> Result<Vec<Found>, HostError> {
+        Ok(self.candidates()?.into_iter().map(|path| Found { library: PluginLibrary::load(&path), path }).collect())
+    }
+
+    /// The plugin named `name_or_path`: a path (it contains a separator or ends with the
+    /// library suffix) is loaded directly; a name is the first plugin whose manifest has that
+    /// name. Libraries that fail to load are skipped (`vlnbound plugins list` shows why).
+    pub fn find(&self, name_or_path: &str) -> Result<PluginLibrary, HostError> {
+        if is_path(name_or_path) {
+            return PluginLibrary::load(Path::new(name_or_path));
+        }
+        for path in self.candidates()? {
+            if let Ok(lib) = PluginLibrary::load(&path) {
+                if lib.name() == name_or_path {
+                    return Ok(lib);
+                }
+            }
+        }
+        let searched = self.dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(":");
+        Err(HostError::NotFound { plugin: name_or_path.into(), searched })
+    }
+}
+
+fn is_path(s: &str) -> bool {
+    s.contains(std::path::MAIN_SEPARATOR) || s.contains('/') || s.ends_with(std::env::consts::DLL_SUFFIX)
+}
