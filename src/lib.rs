@@ -4,6 +4,7 @@
 //! and the data flow dataset -> perception -> graph -> planner -> navigator -> metrics.
 #![deny(missing_docs)]
 
+pub mod analysis;
 pub mod config;
 mod error;
 pub mod run;

@@ -111,7 +111,7 @@ pub struct ModuleSpec {
 }
 
 /// Whether an arm is simulated perception (a bound) or a real detector.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Role {
     /// Simulated perception: drawn as bound curves.

@@ -1,0 +1,129 @@
+//! Sweep curves (control value -> SR, S_match), S_match buckets, saturation.
+
+use serde::{Deserialize, Serialize};
+
+use super::stats::{LinearFit, Rate, linear_fit};
+use super::ArmSummary;
+use crate::config::Role;
+use crate::run::ResultRecord;
+
+/// One arm on a curve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CurvePoint {
+    /// Arm name.
+    pub arm: String,
+    /// Control value.
+    pub x: f64,
+    /// Success rate with interval.
+    pub sr: Rate,
+    /// Mean S_match.
+    pub s_match: f64,
+    /// Mean SPL.
+    pub spl: f64,
+    /// Oracle success rate.
+    pub osr: Rate,
+}
+
+/// The arms of one base name over one control variable, sorted by the control.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Curve {
+    /// Arm base name.
+    pub base: String,
+    /// `retention` or `target_iou`.
+    pub control: String,
+    /// Bound (simulated) or real perception.
+    pub role: Role,
+    /// Points sorted by `x`.
+    pub points: Vec<CurvePoint>,
+    /// Least-squares line of S_match on the control over arm means.
+    pub smatch_fit_means: Option<LinearFit>,
+    /// The same over every episode run.
+    pub smatch_fit_episodes: Option<LinearFit>,
+    /// Smallest control value whose SR interval overlaps the best point's interval.
+    pub saturation: Option<f64>,
+}
+
+/// One S_match bucket `[lo, hi)` (the last one closed).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Bucket {
+    /// Lower edge.
+    pub lo: f64,
+    /// Upper edge.
+    pub hi: f64,
+    /// Success rate of the episodes in the bucket.
+    pub sr: Rate,
+    /// Mean S_match of the episodes in the bucket.
+    pub mean_s_match: f64,
+}
+
+/// Whether the arm is controlled by `control` alone (not a stacked arm).
+pub(super) fn is_pure(a: &ArmSummary, control: &str) -> bool {
+    a.controls.contains_key(control) && a.controls.len() == 1
+}
+
+/// One curve per base name whose arms all carry `control` alone.
+pub(super) fn curves(arms: &[ArmSummary], control: &str) -> Vec<Curve> {
+    let mut bases: Vec<&str> = Vec::new();
+    for a in arms {
+        if is_pure(a, control) && !bases.contains(&a.base.as_str()) {
+            bases.push(&a.base);
+        }
+    }
+    bases
+        .into_iter()
+        .map(|base| {
+            let members: Vec<&ArmSummary> = arms.iter().filter(|a| a.base == base && is_pure(a, control)).collect();
+            let mut points: Vec<CurvePoint> = members
+                .iter()
+                .map(|a| CurvePoint { arm: a.name.clone(), x: a.controls[control], sr: a.sr, s_match: a.s_match, spl: a.summary.spl, osr: a.osr })
+                .collect();
+            points.sort_by(|p, q| p.x.total_cmp(&q.x));
+            let means: Vec<(f64, f64)> = points.iter().map(|p| (p.x, p.s_match)).collect();
+            Curve {
+                base: base.to_string(),
+                control: control.to_string(),
+                role: members[0].role,
+                smatch_fit_means: linear_fit(&means),
+                smatch_fit_episodes: None,
+                saturation: saturation(&points),
+                points,
+            }
+        })
+        .collect()
+}
+
+/// Adds the per-episode S_match fit to each curve.
+pub(super) fn fit_episodes(curves: &mut [Curve], records: &[ResultRecord]) {
+    for c in curves {
+        let pts: Vec<(f64, f64)> = c
+            .points
+            .iter()
+            .flat_map(|p| records.iter().filter(move |r| r.arm == p.arm).map(move |r| (p.x, r.scores.s_match)))
+            .collect();
+        c.smatch_fit_episodes = linear_fit(&pts);
+    }
+}
+
+fn saturation(points: &[CurvePoint]) -> Option<f64> {
+    let best = points.iter().max_by(|a, b| a.sr.value.total_cmp(&b.sr.value))?;
+    points.iter().find(|p| p.sr.overlaps(&best.sr)).map(|p| p.x)
+}
+
+/// SR per S_match bucket; `edges` are strictly increasing.
+pub(super) fn buckets(records: &[&ResultRecord], edges: &[f64]) -> Vec<Bucket> {
+    let last = edges.len() - 1;
+    (0..last)
+        .map(|b| {
+            let (lo, hi) = (edges[b], edges[b + 1]);
+            let inside: Vec<&&ResultRecord> = records
+                .iter()
+                .filter(|r| {
+                    let s = r.scores.s_match;
+                    s >= lo && (s < hi || (b + 1 == last && s <= hi))
+                })
+                .collect();
+            let k = inside.iter().filter(|r| r.metrics.success).count();
+            Bucket { lo, hi, sr: Rate::new(k, inside.len()), mean_s_match: super::stats::mean(inside.iter().map(|r| r.scores.s_match)) }
+        })
+        .collect()
+}

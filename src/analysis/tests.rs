@@ -1,0 +1,114 @@
+//! Analyses on crafted results with hand-computed answers.
+
+use std::path::Path;
+
+use vlnbound_core::metrics::EpisodeMetrics;
+use vlnbound_core::modules::PlanUsage;
+use vlnbound_core::{MatchScores, TrajectoryPoint};
+
+use super::*;
+use crate::config;
+
+const TOML: &str = r#"
+[experiment]
+name = "t"
+seeds = [0]
+[dataset]
+kind = "synthetic"
+houses = 1
+[[arms]]
+name = "mask"
+[[arms.perception]]
+plugin = "ideal-masking"
+sweep = { retention = [0.0, 0.5, 1.0] }
+[[arms]]
+name = "esam"
+role = "real"
+measured = { retention = 0.4 }
+[[arms.perception]]
+plugin = "esam-replay"
+"#;
+
+fn record(arm: &str, i: usize, scan: &str, success: bool, s_match: f64) -> ResultRecord {
+    let d = if success { 1.0 } else { 5.0 };
+    ResultRecord {
+        arm: arm.into(),
+        seed: 0,
+        instr_id: format!("{i}_0"),
+        scan: scan.into(),
+        outcome: "stopped:planner".into(),
+        failure: None,
+        trajectory: vec![TrajectoryPoint::at("a")],
+        metrics: EpisodeMetrics {
+            nav_error_m: d,
+            oracle_error_m: d,
+            success,
+            oracle_success: success,
+            trajectory_length_m: 4.0,
+            shortest_path_m: 4.0,
+            reference_length_m: 4.0,
+            spl: if success { 1.0 } else { 0.0 },
+            spl_ref: if success { 1.0 } else { 0.0 },
+            ndtw: 0.5,
+            sdtw: 0.0,
+            cls: 0.5,
+            steps: 2,
+        },
+        scores: MatchScores { s_obj: s_match, s_edge: s_match, s_match },
+        time_nodes: 3,
+        detections: 0,
+        ideal_objects: 0,
+        planner_calls: 1,
+        usage: PlanUsage::default(),
+        fallbacks: 0,
+    }
+}
+
+/// 10 episodes per arm: mask[0.0] succeeds on 0, mask[0.5] on 6, mask[1.0] on 7, esam on 5.
+fn records() -> Vec<ResultRecord> {
+    let mut out = Vec::new();
+    for (arm, wins, sm) in [("mask[retention=0.0]", 0, 0.0), ("mask[retention=0.5]", 6, 0.5), ("mask[retention=1.0]", 7, 1.0), ("esam", 5, 0.45)] {
+        for i in 0..10 {
+            out.push(record(arm, i, if i < 5 { "s1" } else { "s2" }, i < wins, sm));
+        }
+    }
+    out
+}
+
+#[test]
+fn arm_rates_curves_and_saturation() {
+    let exp = config::parse(Path::new("t.toml"), TOML).unwrap();
+    let a = analyse(&exp, &records(), 10, "h");
+    assert_eq!(a.arms.len(), 4);
+    let half = &a.arms[1];
+    assert_eq!((half.sr.k, half.sr.n), (6, 10));
+    assert!((half.summary.sr - 0.6).abs() < 1e-12);
+    assert_eq!(half.by_scene["s1"].sr.k, 5);
+    assert_eq!(half.by_scene["s2"].sr.k, 1);
+    assert!((half.planner.calls_per_step - 1.0 / 3.0).abs() < 1e-12);
+    // Two retention curves: the bound sweep and the real arm as a one-point curve.
+    assert_eq!(a.retention.len(), 2);
+    let bound = &a.retention[0];
+    assert_eq!(bound.role, Role::Bound);
+    assert_eq!(bound.points.iter().map(|p| p.x).collect::<Vec<_>>(), vec![0.0, 0.5, 1.0]);
+    let fit = bound.smatch_fit_means.unwrap();
+    assert!((fit.slope - 1.0).abs() < 1e-12 && (fit.r2 - 1.0).abs() < 1e-12);
+    // Best is 7/10; 6/10 overlaps it, 0/10 does not: saturation at 0.5.
+    assert_eq!(bound.saturation, Some(0.5));
+    assert_eq!(a.retention[1].points[0].x, 0.4);
+    assert!(a.drift.is_empty());
+}
+
+#[test]
+fn smatch_buckets_pool_bound_arms_only() {
+    let exp = config::parse(Path::new("t.toml"), TOML).unwrap();
+    let a = analyse(&exp, &records(), 10, "h");
+    let b = &a.smatch_buckets;
+    assert_eq!(b.len(), 5);
+    // [0, 0.2): mask 0.0 (0 of 10); [0.4, 0.6): mask 0.5 (6 of 10), esam excluded;
+    // [0.8, 1.0]: mask 1.0 (7 of 10), closed at 1.
+    assert_eq!((b[0].sr.k, b[0].sr.n), (0, 10));
+    assert_eq!((b[2].sr.k, b[2].sr.n), (6, 10));
+    assert_eq!((b[4].sr.k, b[4].sr.n), (7, 10));
+    assert_eq!(b[1].sr.n + b[3].sr.n, 0);
+}
