@@ -11,6 +11,7 @@
 //! - [`bipartite`]: the temporal-object bipartite graph and its matching scores (Algorithm 1).
 //! - [`metrics`]: the R2R metrics (NE, SR, OSR, TL, SPL, nDTW, SDTW, CLS).
 //! - [`text`]: label and instruction normalisation shared by every module.
+//! - [`seed`]: a stable hash for deriving RNG seeds from explicit inputs.
 //! - [`modules`]: the traits the system turns on: [`Perception`], [`Planner`], [`Navigator`],
 //!   [`VocabularyMapper`].
 //!
@@ -28,6 +29,7 @@ pub mod metrics;
 pub mod modules;
 pub mod objects;
 pub mod perception;
+pub mod seed;
 pub mod text;
 
 pub use bipartite::{MatchScores, TemporalObjectGraph};
