@@ -1,0 +1,137 @@
+//! The content-addressed response cache.
+//!
+//! Key: sha256 of a version tag and the canonical request body ([`crate::wire::request_body`]:
+//! model, messages, sampling parameters, constraint). The API key is a header, never part of
+//! the body, so it never reaches a key or a file. Value: the raw response JSON, written to a
+//! temporary file and renamed into place so a reader never sees half a file. Layout:
+//! `<dir>/<key[..2]>/<key>.json`.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use serde_json::Value;
+use sha2::{Digest, Sha256};
+
+use crate::error::LlmError;
+
+/// Bump when the key derivation or the stored value changes meaning.
+const KEY_VERSION: &str = "vlnbound-llm-cache-v1";
+
+static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// The on-disk cache.
+#[derive(Debug, Clone)]
+pub struct ResponseCache {
+    dir: PathBuf,
+}
+
+impl ResponseCache {
+    /// A cache in `dir` (created on first write).
+    pub fn new(dir: impl Into<PathBuf>) -> Self {
+        Self { dir: dir.into() }
+    }
+
+    /// The cache directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// The key of a request body.
+    pub fn key(body: &Value) -> String {
+        let mut h = Sha256::new();
+        h.update(KEY_VERSION.as_bytes());
+        h.update(b"\n");
+        // serde_json writes a Value deterministically for a given construction order.
+        h.update(body.to_string().as_bytes());
+        h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    }
+
+    /// Where the value of `key` lives.
+    pub fn path_of(&self, key: &str) -> PathBuf {
+        self.dir.join(&key[..2.min(key.len())]).join(format!("{key}.json"))
+    }
+
+    /// The raw response stored under `key`; `None` on a miss. An unreadable entry is a miss
+    /// (it is overwritten by the next `put`).
+    pub fn get(&self, key: &str) -> Option<String> {
+        let path = self.path_of(key);
+        let text = fs::read_to_string(&path).ok()?;
+        if serde_json::from_str::<Value>(&text).is_err() {
+            tracing::warn!(path = %path.display(), "llm cache: ignoring an entry that is not JSON");
+            return None;
+        }
+        Some(text)
+    }
+
+    /// Stores the raw response under `key` atomically.
+    pub fn put(&self, key: &str, raw_response: &str) -> Result<(), LlmError> {
+        let path = self.path_of(key);
+        let parent = path.parent().unwrap_or(&self.dir);
+        let err = |detail: &str, p: &Path, e: std::io::Error| LlmError::Cache { detail: format!("{detail} ({e})"), path: p.to_path_buf() };
+        fs::create_dir_all(parent).map_err(|e| err("cannot create directory", parent, e))?;
+        let n = TMP_COUNTER.fetch_add(1, Ordering::Relaxed);
+        let tmp = parent.join(format!(".{key}.{}.{n}.tmp", std::process::id()));
+        let write = || -> std::io::Result<()> {
+            let mut f = fs::File::create(&tmp)?;
+            f.write_all(raw_response.as_bytes())?;
+            f.sync_all()
+        };
+        if let Err(e) = write() {
+            let _ = fs::remove_file(&tmp);
+            return Err(err("cannot write", &tmp, e));
+        }
+        fs::rename(&tmp, &path).map_err(|e| {
+            let _ = fs::remove_file(&tmp);
+            err("cannot rename into place", &path, e)
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn tmpdir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("vlnbound-llm-cache-unit-{name}-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&d);
+        d
+    }
+
+    #[test]
+    fn keys_depend_on_every_answer_relevant_field() {
+        let a = json!({"model": "m", "messages": [{"role": "user", "content": "hi"}], "temperature": 0.0});
+        let k = ResponseCache::key(&a);
+        assert_eq!(k.len(), 64);
+        assert_eq!(k, ResponseCache::key(&a.clone()));
+        let mut b = a.clone();
+        b["model"] = json!("n");
+        assert_ne!(k, ResponseCache::key(&b));
+        let mut c = a.clone();
+        c["temperature"] = json!(0.5);
+        assert_ne!(k, ResponseCache::key(&c));
+        let mut d = a.clone();
+        d["grammar"] = json!("root ::= \"x\"");
+        assert_ne!(k, ResponseCache::key(&d));
+    }
+
+    #[test]
+    fn put_then_get_round_trips_and_leaves_no_temp_files() {
+        let dir = tmpdir("roundtrip");
+        let cache = ResponseCache::new(&dir);
+        let key = ResponseCache::key(&json!({"x": 1}));
+        assert_eq!(cache.get(&key), None);
+        cache.put(&key, r#"{"choices":[]}"#).unwrap();
+        assert_eq!(cache.get(&key).as_deref(), Some(r#"{"choices":[]}"#));
+        let names: Vec<String> = fs::read_dir(cache.path_of(&key).parent().unwrap())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names, vec![format!("{key}.json")]);
+        fs::write(cache.path_of(&key), "truncated{").unwrap();
+        assert_eq!(cache.get(&key), None, "a corrupt entry is a miss");
+        let _ = fs::remove_dir_all(&dir);
+    }
+}

@@ -1,0 +1,110 @@
+//! Configuration of the chat client and the `llm` planner (raw serde structs; the semantic
+//! checks live in [`crate::validate`]).
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+/// How the answer is constrained to the offered options.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ConstraintMode {
+    /// OpenAI-style `response_format: {"type": "json_schema", ...}` (also understood by
+    /// llama.cpp's server, which compiles it to a grammar).
+    #[default]
+    JsonSchema,
+    /// A GBNF `grammar` field (llama.cpp servers only).
+    Grammar,
+    /// No constraint: the answer is still parsed strictly.
+    None,
+}
+
+/// Parameters of the OpenAI-compatible chat-completions client.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LlmConfig {
+    /// Base URL of the API, up to and including the version: `http://127.0.0.1:8080/v1`.
+    pub base_url: String,
+    /// Model name sent with each request.
+    pub model: String,
+    /// Sampling temperature.
+    pub temperature: f64,
+    /// Completion token limit.
+    pub max_tokens: u32,
+    /// Sampling seed sent with each request (servers that support it are then repeatable).
+    pub seed: Option<u64>,
+    /// The NAME of the environment variable holding the API key (never the key itself).
+    /// `None` sends no `Authorization` header (local servers).
+    pub api_key_env: Option<String>,
+    /// Per-request timeout (connect + answer), seconds.
+    pub timeout_s: f64,
+    /// Retries after the first attempt, on timeouts, connection errors, 429, 5xx and
+    /// unreadable bodies.
+    pub max_retries: u32,
+    /// First backoff delay, seconds; doubled on every retry.
+    pub backoff_initial_s: f64,
+    /// Backoff ceiling, seconds.
+    pub backoff_max_s: f64,
+    /// Longest `Retry-After` honoured, seconds (longer values are cut to this).
+    pub retry_after_max_s: f64,
+    /// Seed of the backoff jitter (jitter changes timing only, never answers).
+    pub jitter_seed: u64,
+    /// How answers are constrained.
+    pub constraint: ConstraintMode,
+    /// Directory of the content-addressed response cache; `None` disables caching.
+    pub cache_dir: Option<PathBuf>,
+}
+
+impl Default for LlmConfig {
+    fn default() -> Self {
+        Self {
+            base_url: "http://127.0.0.1:8080/v1".into(),
+            model: "gemma-3-270m-q4_k_m".into(),
+            temperature: 0.0,
+            max_tokens: 24,
+            seed: Some(0),
+            api_key_env: None,
+            timeout_s: 60.0,
+            max_retries: 4,
+            backoff_initial_s: 0.5,
+            backoff_max_s: 20.0,
+            retry_after_max_s: 60.0,
+            jitter_seed: 0,
+            constraint: ConstraintMode::JsonSchema,
+            cache_dir: None,
+        }
+    }
+}
+
+/// Parameters of the `llm` planner.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LlmPlannerConfig {
+    /// The chat client.
+    pub client: LlmConfig,
+    /// Most recent time nodes of the temporal-object graph shown in the prompt.
+    pub max_graph_nodes: usize,
+    /// Object names shown per time node.
+    pub max_names_per_node: usize,
+    /// Object names shown per candidate direction.
+    pub max_objects_per_candidate: usize,
+    /// Observed objects offered as box-skill targets.
+    pub max_box_targets: usize,
+    /// Labels the Through skill is offered for (doors and other traversable openings).
+    pub through_labels: Vec<String>,
+}
+
+impl Default for LlmPlannerConfig {
+    fn default() -> Self {
+        Self {
+            client: LlmConfig::default(),
+            max_graph_nodes: 4,
+            max_names_per_node: 6,
+            max_objects_per_candidate: 3,
+            max_box_targets: 4,
+            through_labels: ["door", "doorway", "archway", "arch", "entrance", "entryway", "opening", "gate"]
+                .map(String::from)
+                .to_vec(),
+        }
+    }
+}
