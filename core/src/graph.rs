@@ -37,6 +37,20 @@ pub struct NavGraph {
     cache: Vec<OnceLock<ShortestPaths>>,
 }
 
+impl Clone for NavGraph {
+    /// Copies the graph's structure; the shortest-path cache starts empty.
+    fn clone(&self) -> Self {
+        Self {
+            scan: self.scan.clone(),
+            ids: self.ids.clone(),
+            index: self.index.clone(),
+            positions: self.positions.clone(),
+            adjacency: self.adjacency.clone(),
+            cache: (0..self.ids.len()).map(|_| OnceLock::new()).collect(),
+        }
+    }
+}
+
 impl NavGraph {
     /// Builds a graph from viewpoints `(id, position_in_world)` and undirected edges between
     /// viewpoint indices. Duplicate edges and self loops are ignored.
