@@ -1,0 +1,190 @@
+//! Per-worker scratch state of the episode loop, reused across episodes so the hot path does
+//! not rebuild per-scan data or reallocate its buffers.
+
+use std::collections::VecDeque;
+
+use nalgebra::Point3;
+use vlnbound_core::graph::NodeIdx;
+use vlnbound_core::modules::{NavigableViewpoint, PlanReason};
+use vlnbound_core::{Navigator, NavigatorInput, Perception, PerceptionInput, Planner, PlannerInput, TemporalObjectGraph, VocabularyMapper};
+
+use crate::mapper::LabelCache;
+use crate::scene::Scene;
+
+/// The four modules of one episode.
+pub struct Modules<'a> {
+    /// Perception.
+    pub perception: &'a mut dyn Perception,
+    /// Vocabulary mapper (shared, read-only).
+    pub mapper: &'a dyn VocabularyMapper,
+    /// Slow planner.
+    pub planner: &'a mut dyn Planner,
+    /// Fast navigator.
+    pub navigator: &'a mut dyn Navigator,
+}
+
+/// Reusable state of the episode loop: one per worker thread.
+///
+/// It caches, per scan, the perception input of every viewpoint (its ideal objects) and the
+/// mapped ideal names, and, per mapper, the label mappings. Caches follow the scene (by scan id
+/// and address) and the mapper (by address) automatically; call [`LoopWorkspace::clear`] if a
+/// scene or mapper is rebuilt in place.
+#[derive(Debug)]
+pub struct LoopWorkspace {
+    scene_key: (String, usize),
+    inputs: Vec<Option<PerceptionInput>>,
+    ideal_names: Vec<Option<Vec<String>>>,
+    ideal_generation: u64,
+    pub(crate) labels: LabelCache,
+    pub(crate) nav: NavigatorInput,
+    pub(crate) plan: PlannerInput,
+    bfs_mark: Vec<u32>,
+    bfs_stamp: u32,
+    bfs_queue: VecDeque<(NodeIdx, u32)>,
+}
+
+impl Default for LoopWorkspace {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl LoopWorkspace {
+    /// An empty workspace.
+    pub fn new() -> Self {
+        Self {
+            scene_key: (String::new(), 0),
+            inputs: Vec::new(),
+            ideal_names: Vec::new(),
+            ideal_generation: 0,
+            labels: LabelCache::new(),
+            nav: NavigatorInput {
+                t: 0,
+                viewpoint: String::new(),
+                position_in_world: Point3::origin(),
+                heading_rad: 0.0,
+                detections: Vec::new(),
+                subgoal: None,
+                navigable: Vec::new(),
+            },
+            plan: PlannerInput {
+                t: 0,
+                viewpoint: String::new(),
+                heading_rad: 0.0,
+                graph: TemporalObjectGraph::new(),
+                detections: Vec::new(),
+                candidates: Vec::new(),
+                visited: Vec::new(),
+                reason: PlanReason::Start,
+            },
+            bfs_mark: Vec::new(),
+            bfs_stamp: 0,
+            bfs_queue: VecDeque::new(),
+        }
+    }
+
+    /// Forgets every cache.
+    pub fn clear(&mut self) {
+        self.scene_key = (String::new(), 0);
+        self.inputs.clear();
+        self.ideal_names.clear();
+        self.labels.clear();
+    }
+
+    /// Makes the caches valid for `scene` and `mapper`.
+    pub(crate) fn prepare(&mut self, scene: &Scene, mapper: &dyn VocabularyMapper) {
+        let key_addr = scene as *const Scene as usize;
+        if self.scene_key.0 != scene.scan() || self.scene_key.1 != key_addr {
+            self.scene_key = (scene.scan().to_string(), key_addr);
+            let n = scene.graph().len();
+            self.inputs.clear();
+            self.inputs.resize_with(n, || None);
+            self.ideal_names.clear();
+            self.ideal_names.resize_with(n, || None);
+            self.bfs_mark.clear();
+            self.bfs_mark.resize(n, 0);
+            self.bfs_stamp = 0;
+        }
+        self.labels.bind(mapper);
+        if self.labels.generation() != self.ideal_generation {
+            self.ideal_generation = self.labels.generation();
+            self.ideal_names.iter_mut().for_each(|n| *n = None);
+        }
+    }
+
+    /// The perception input at `node` (built once per scan and viewpoint).
+    pub(crate) fn input_for(&mut self, scene: &Scene, node: NodeIdx) -> &mut PerceptionInput {
+        self.inputs[node as usize].get_or_insert_with(|| PerceptionInput {
+            scan: scene.scan().to_string(),
+            viewpoint: scene.graph().id(node).to_string(),
+            t: 0,
+            position_in_world: scene.graph().position(node),
+            heading_rad: 0.0,
+            ideal: scene.visible(node).cloned().collect(),
+            frames: Vec::new(),
+        })
+    }
+
+    /// The distinct mapped ideal names at `node`, sorted.
+    pub(crate) fn ideal_names_for(&mut self, scene: &Scene, mapper: &dyn VocabularyMapper, node: NodeIdx) -> &[String] {
+        let labels = &mut self.labels;
+        self.ideal_names[node as usize].get_or_insert_with(|| {
+            let mut names: Vec<String> = scene
+                .visible(node)
+                .filter_map(|o| labels.map(mapper, scene.ideal_vocabulary(), &o.raw_name).map(str::to_string))
+                .collect();
+            names.sort_unstable();
+            names.dedup();
+            names
+        })
+    }
+
+    /// Fills `self.nav.navigable` with `V_nav`: `node` first, then every viewpoint within
+    /// `hops` graph hops in breadth-first order (neighbours by index).
+    pub(crate) fn fill_navigable(&mut self, scene: &Scene, node: NodeIdx, hops: u32) {
+        let graph = scene.graph();
+        let nav = &mut self.nav.navigable;
+        let mut len = 0usize;
+        let mut put = |v: NodeIdx, h: u32| {
+            if len < nav.len() {
+                let slot = &mut nav[len];
+                slot.viewpoint.clear();
+                slot.viewpoint.push_str(graph.id(v));
+                slot.position_in_world = graph.position(v);
+                slot.hops = h;
+            } else {
+                nav.push(NavigableViewpoint { viewpoint: graph.id(v).to_string(), position_in_world: graph.position(v), hops: h });
+            }
+            len += 1;
+        };
+        put(node, 0);
+        if hops == 1 {
+            for &(v, _) in graph.neighbors(node) {
+                put(v, 1);
+            }
+        } else {
+            self.bfs_stamp = self.bfs_stamp.wrapping_add(1);
+            if self.bfs_stamp == 0 {
+                self.bfs_mark.iter_mut().for_each(|m| *m = 0);
+                self.bfs_stamp = 1;
+            }
+            let stamp = self.bfs_stamp;
+            self.bfs_mark[node as usize] = stamp;
+            self.bfs_queue.clear();
+            self.bfs_queue.push_back((node, 0));
+            while let Some((u, h)) = self.bfs_queue.pop_front() {
+                if h == hops {
+                    continue;
+                }
+                for &(v, _) in graph.neighbors(u) {
+                    if self.bfs_mark[v as usize] != stamp {
+                        self.bfs_mark[v as usize] = stamp;
+                        put(v, h + 1);
+                        self.bfs_queue.push_back((v, h + 1));
+                    }
+                }
+            }
+        }
+        nav.truncate(len);
+    }
+}

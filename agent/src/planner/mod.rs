@@ -1,0 +1,9 @@
+//! Offline planners: `landmark` (the default), `random-walk` and the reference-path `oracle`.
+
+mod baselines;
+pub mod instruction;
+pub mod landmark;
+pub mod lexicon;
+
+pub use baselines::{OraclePlanner, RandomWalkConfig, RandomWalkPlanner, fnv1a};
+pub use landmark::{LandmarkConfig, LandmarkPlanner};
