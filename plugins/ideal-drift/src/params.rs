@@ -1,0 +1,134 @@
+//! The parameter table of `ideal-drift`, parsed strictly and then checked.
+
+use serde::{Deserialize, Deserializer};
+use vlnbound_plugin_sdk::core::ModuleError;
+use vlnbound_plugin_sdk::{Manifest, ParamSpec, ParamType, bad_param, parse_params};
+
+/// The plugin's name in manifests, experiment files and error messages.
+pub const PLUGIN_NAME: &str = "ideal-drift";
+
+/// Which axes the per-object sign vector `sigma` refers to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DriftAxes {
+    /// `Delta = t * sigma` in the world frame (the paper's "each axis").
+    #[default]
+    World,
+    /// `Delta = t * R sigma`: along the box's own axes.
+    Box,
+}
+
+impl DriftAxes {
+    /// The name used in parameter tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            DriftAxes::World => "world",
+            DriftAxes::Box => "box",
+        }
+    }
+}
+
+/// The parameters, as written in the experiment file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DriftParams {
+    /// Target IoU `phi` between each drifted box and its ideal box, in `[0, 1]` (required).
+    #[serde(deserialize_with = "de_target_iou")]
+    pub target_iou: f64,
+    /// Axes of the sign vector.
+    #[serde(default, deserialize_with = "de_axes")]
+    pub axes: DriftAxes,
+    /// Seed of the per-object directions, combined with the episode's seed.
+    #[serde(default, deserialize_with = "de_seed")]
+    pub seed: u64,
+}
+
+impl DriftParams {
+    /// Parses and checks a parameter table; errors name the plugin and the key.
+    pub fn from_table(table: &serde_json::Value) -> Result<Self, ModuleError> {
+        let params: DriftParams = parse_params(PLUGIN_NAME, table)?;
+        params.validate()?;
+        Ok(params)
+    }
+
+    /// Semantic checks that serde cannot express.
+    pub fn validate(&self) -> Result<(), ModuleError> {
+        if !(0.0..=1.0).contains(&self.target_iou) {
+            return Err(bad_param(PLUGIN_NAME, "target_iou", format!("must be in [0, 1], got {}", self.target_iou)));
+        }
+        Ok(())
+    }
+}
+
+/// The manifest: name, version, description and documented parameters.
+pub fn manifest() -> Manifest {
+    Manifest::new(
+        PLUGIN_NAME,
+        env!("CARGO_PKG_VERSION"),
+        "Ideal boxes translated by a per-object +-1 sign vector, scaled so that IoU(noisy, ideal) equals the target.",
+    )
+    .param(ParamSpec::required("target_iou", ParamType::Float, "Target IoU phi in [0, 1]; 1 = no drift, 0 = boxes just touch."))
+    .param(ParamSpec::new("axes", ParamType::String, "world", "Axes of the sign vector: \"world\" or \"box\" (the box's own axes)."))
+    .param(ParamSpec::new("seed", ParamType::Integer, 0, "Seed of the per-object directions, combined with the episode seed."))
+}
+
+/// Deserializes one field, naming its key in the error (serde alone says only "invalid type").
+fn named<'de, T: Deserialize<'de>, D: Deserializer<'de>>(key: &str, d: D) -> Result<T, D::Error> {
+    T::deserialize(d).map_err(|e| serde::de::Error::custom(format_args!("parameter `{key}`: {e}")))
+}
+
+fn de_target_iou<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    named("target_iou", d)
+}
+
+fn de_axes<'de, D: Deserializer<'de>>(d: D) -> Result<DriftAxes, D::Error> {
+    named("axes", d)
+}
+
+fn de_seed<'de, D: Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+    named("seed", d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+    use vlnbound_plugin_sdk::core::modules::ModuleErrorKind;
+
+    fn err(table: serde_json::Value) -> String {
+        let e = DriftParams::from_table(&table).unwrap_err();
+        assert_eq!(e.kind, ModuleErrorKind::BadParameters);
+        assert!(e.message.contains("ideal-drift"), "{}", e.message);
+        e.message
+    }
+
+    #[test]
+    fn defaults_and_full_tables_parse() {
+        let p = DriftParams::from_table(&json!({"target_iou": 0.5})).unwrap();
+        assert_eq!(p, DriftParams { target_iou: 0.5, axes: DriftAxes::World, seed: 0 });
+        let p = DriftParams::from_table(&json!({"target_iou": 1, "axes": "box", "seed": 7})).unwrap();
+        assert_eq!(p, DriftParams { target_iou: 1.0, axes: DriftAxes::Box, seed: 7 });
+    }
+
+    #[test]
+    fn bad_tables_name_the_key() {
+        assert!(err(json!({"target_iou": 0.5, "sead": 1})).contains("`sead`"));
+        assert!(err(json!({})).contains("`target_iou`"));
+        assert!(err(json!({"target_iou": "high"})).contains("`target_iou`"));
+        assert!(err(json!({"target_iou": 1.5})).contains("`target_iou`"));
+        assert!(err(json!({"target_iou": -0.1})).contains("`target_iou`"));
+        assert!(err(json!({"target_iou": 0.5, "axes": "diagonal"})).contains("`axes`"));
+        assert!(err(json!({"target_iou": 0.5, "seed": -1})).contains("`seed`"));
+        assert!(err(json!([0.5])).contains("table"));
+    }
+
+    #[test]
+    fn manifest_defaults_match_serde_defaults() {
+        let m = manifest();
+        let mut table = serde_json::Value::Object(m.defaults());
+        table["target_iou"] = json!(0.3);
+        let p = DriftParams::from_table(&table).unwrap();
+        assert_eq!((p.axes, p.seed), (DriftAxes::default(), 0));
+        assert_eq!(m.params.iter().map(|p| p.name.as_str()).collect::<Vec<_>>(), ["target_iou", "axes", "seed"]);
+    }
+}
