@@ -1,0 +1,2 @@
+//! Generation benchmark (filled in below).
+fn main() {}
