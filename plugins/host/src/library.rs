@@ -175,10 +175,8 @@ pub fn check_manifest(m: &Manifest) -> Result<(), String> {
         if p.name.is_empty() || !seen.insert(p.name.as_str()) {
             return Err(format!("{prefix}: parameter name `{}` is empty or repeated", p.name));
         }
-        if let Some(d) = &p.default {
-            if !p.ty.admits(d) {
-                return Err(format!("{prefix}: default `{d}` of parameter `{}` is not of type {:?}", p.name, p.ty));
-            }
+        if let Some(d) = p.default.as_ref().filter(|d| !p.ty.admits(d)) {
+            return Err(format!("{prefix}: default `{d}` of parameter `{}` is not of type {:?}", p.name, p.ty));
         }
     }
     Ok(())

@@ -88,10 +88,8 @@ impl SearchPath {
             return PluginLibrary::load(Path::new(name_or_path));
         }
         for path in self.candidates()? {
-            if let Ok(lib) = PluginLibrary::load(&path) {
-                if lib.name() == name_or_path {
-                    return Ok(lib);
-                }
+            if let Some(lib) = PluginLibrary::load(&path).ok().filter(|l| l.name() == name_or_path) {
+                return Ok(lib);
             }
         }
         let searched = self.dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(":");

@@ -11,7 +11,6 @@
 
 mod scene;
 
-use std::fmt::Write as _;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -221,18 +220,27 @@ fn determinism(c: &Ctx) -> Result<String, String> {
     let mut b = c.instance(&c.options.params).map_err(err)?;
     let first = c.run_episode(&mut a).map_err(err)?;
     let other = c.run_episode(&mut b).map_err(err)?;
-    if first != other {
+    if !same(&first, &other) {
         return Err(format!("two instances with seed {} disagree at {}", c.options.seed, first_difference(&first, &other)));
     }
     let again = c.run_episode(&mut a).map_err(err)?;
-    if first != again {
+    if !same(&first, &again) {
         return Err(format!("a second reset with the same seed gives different output at {}", first_difference(&first, &again)));
     }
     Ok(format!("{} observations identical across instances and resets", first.len()))
 }
 
+/// Bit-for-bit equality (so that a NaN equals the same NaN: that is the other check's job).
+fn same(a: &[Observation], b: &[Observation]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| bits(x) == bits(y))
+}
+
+fn bits(o: &Observation) -> Vec<u8> {
+    vlnbound_plugin_sdk::wire::encode(o).unwrap_or_default()
+}
+
 fn first_difference(a: &[Observation], b: &[Observation]) -> String {
-    let k = a.iter().zip(b).position(|(x, y)| x != y).unwrap_or(a.len().min(b.len()));
+    let k = a.iter().zip(b).position(|(x, y)| bits(x) != bits(y)).unwrap_or(a.len().min(b.len()));
     format!("viewpoint #{k}")
 }
 
@@ -244,32 +252,34 @@ fn inside_scene(c: &Ctx) -> Result<String, String> {
     let (lo, hi) = (bounds.min - m, bounds.max + m);
     let inside = |q: &nalgebra::Point3<f64>| (0..3).all(|i| q[i] >= lo[i] && q[i] <= hi[i]);
     let ids: std::collections::BTreeSet<&str> = c.options.scene.table.objects().iter().map(|o| o.id.as_str()).collect();
-    let mut problems = String::new();
+    let mut problems = Vec::new();
     let mut count = 0usize;
     for (k, obs) in observations.iter().enumerate() {
         for (j, d) in obs.detections.iter().enumerate() {
             count += 1;
             let at = format!("viewpoint #{k}, detection #{j} ({})", d.label);
             if let Err(e) = d.bbox.validate() {
-                let _ = write!(problems, "; {at}: {e}");
+                problems.push(format!("{at}: {e}"));
             } else if !d.bbox.corners().iter().all(inside) {
-                let _ = write!(problems, "; {at}: box centred at {:?} leaves the scene bounds + {} m", d.bbox.center, c.options.margin_m);
+                let [x, y, z] = [d.bbox.center.x, d.bbox.center.y, d.bbox.center.z];
+                problems.push(format!("{at}: box centred at ({x:.2}, {y:.2}, {z:.2}) leaves the scene bounds + {} m", c.options.margin_m));
             }
             if !(d.score.is_finite() && (0.0..=1.0).contains(&d.score)) {
-                let _ = write!(problems, "; {at}: score {} outside [0, 1]", d.score);
+                problems.push(format!("{at}: score {} outside [0, 1]", d.score));
             }
             if let Some(id) = d.object_id.as_deref().filter(|id| !ids.contains(id)) {
-                let _ = write!(problems, "; {at}: object id `{id}` is not in the scene");
+                problems.push(format!("{at}: object id `{id}` is not in the scene"));
             }
             if let Some(iou) = d.achieved_iou.filter(|v| !(v.is_finite() && (0.0..=1.0).contains(v))) {
-                let _ = write!(problems, "; {at}: achieved IoU {iou} outside [0, 1]");
+                problems.push(format!("{at}: achieved IoU {iou} outside [0, 1]"));
             }
         }
     }
-    if problems.is_empty() {
-        Ok(format!("{count} detections, all inside the scene"))
-    } else {
-        Err(problems.trim_start_matches("; ").to_string())
+    const SHOWN: usize = 3;
+    match problems.len() {
+        0 => Ok(format!("{count} detections, all inside the scene")),
+        n if n <= SHOWN => Err(problems.join("; ")),
+        n => Err(format!("{}; and {} more of {count} detections", problems[..SHOWN].join("; "), n - SHOWN)),
     }
 }
 

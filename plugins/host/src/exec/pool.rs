@@ -145,26 +145,27 @@ fn supervise(mut live: Vec<(Arc<Slot>, JoinHandle<()>)>, queue: Queue, shared: A
         std::thread::sleep(scan);
         let now = watch::now_ns();
         for entry in live.iter_mut() {
-            {
+            // Taking the reporter under the slot's lock decides the race with the worker
+            // finishing the job: exactly one of them reports it.
+            let expired = {
                 let mut job = entry.0.job.lock().unwrap_or_else(|p| p.into_inner());
-                if let Some(expiry) = entry.0.expire(now) {
-                    if let Some(fail) = job.take() {
-                        let (plugin, method) = (expiry.plugin.to_string(), expiry.method.to_string());
-                        fail(HostError::Timeout { plugin, method, elapsed: expiry.elapsed });
+                entry.0.expire(now).map(|expiry| (expiry, job.take()))
+            };
+            if entry.0.abandoned.load(Ordering::Acquire) {
+                // Replace the abandoned worker before reporting, so a caller that sees the
+                // timeout sees the pool at full size. Its JoinHandle is dropped, never joined;
+                // if no thread can be started now, the entry stays abandoned and is retried.
+                match spawn_worker(&queue, &shared) {
+                    Ok(fresh) => {
+                        *entry = fresh;
+                        shared.replaced.fetch_add(1, Ordering::AcqRel);
                     }
+                    Err(e) => tracing::error!("{e}"),
                 }
             }
-            if !entry.0.abandoned.load(Ordering::Acquire) {
-                continue;
-            }
-            // Replace the abandoned worker; its JoinHandle is dropped, never joined. If no
-            // thread can be started now, the entry stays abandoned and is retried next scan.
-            match spawn_worker(&queue, &shared) {
-                Ok(fresh) => {
-                    *entry = fresh;
-                    shared.replaced.fetch_add(1, Ordering::AcqRel);
-                }
-                Err(e) => tracing::error!("{e}"),
+            if let Some((expiry, Some(fail))) = expired {
+                let (plugin, method) = (expiry.plugin.to_string(), expiry.method.to_string());
+                fail(HostError::Timeout { plugin, method, elapsed: expiry.elapsed });
             }
         }
         if shared.shutdown.load(Ordering::Acquire) && live.iter().all(|(_, h)| h.is_finished()) {
