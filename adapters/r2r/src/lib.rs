@@ -12,6 +12,8 @@
 //! - [`evaluate`]: scoring a submission as the official evaluation does.
 //! - [`check`]: verifying a whole data directory.
 //! - [`json`]: JSON reading with `file:line:column` errors and atomic writes.
+//! - [`labels`]: the label tables (Matterport / ScanNet raw labels to NYU40 and mpcat40, class lists).
+//! - [`objects`]: per-scan object tables (the ideal observations).
 #![deny(missing_docs)]
 
 pub mod check;
@@ -21,6 +23,8 @@ mod error;
 pub mod episodes;
 pub mod evaluate;
 pub mod json;
+pub mod labels;
+pub mod objects;
 pub mod predictions;
 
 pub use dataset::{DATA_ENV, Dataset, resolve_data_dir};
