@@ -1,0 +1,74 @@
+//! The `ideal-masking` perception module.
+
+use vlnbound_plugin_sdk::core::text::singular_tokens;
+use vlnbound_plugin_sdk::core::{Detection, EpisodeContext, ModuleError, Observation, Perception, PerceptionInput};
+use vlnbound_plugin_sdk::{Manifest, PluginInfo};
+
+use crate::order::{distance_order, instruction_first_order, kept_count, random_key, random_order};
+use crate::params::{MaskOrder, MaskingParams};
+
+/// Ideal perception with missed detections.
+///
+/// At each viewpoint the objects of [`PerceptionInput::ideal`] are put in the fixed order of
+/// [`MaskingParams::order`] and the first `K = round(rho * N)` are kept, as ideal detections
+/// (`matterport-raw` labels) in that order. The instruction (for `instruction-first`) and the
+/// episode seed (for `random`) come from [`Perception::reset`]; before any reset the
+/// instruction is empty and the episode seed 0.
+#[derive(Debug, Clone)]
+pub struct IdealMasking {
+    params: MaskingParams,
+    instruction_tokens: Vec<String>,
+    episode_seed: u64,
+}
+
+impl IdealMasking {
+    /// A module with checked parameters.
+    pub fn new(params: MaskingParams) -> Result<Self, ModuleError> {
+        params.validate()?;
+        Ok(Self { params, instruction_tokens: Vec::new(), episode_seed: 0 })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &MaskingParams {
+        &self.params
+    }
+
+    /// The full fixed order of `input.ideal` (indices), before truncation.
+    pub fn fixed_order(&self, input: &PerceptionInput) -> Vec<usize> {
+        match self.params.order {
+            MaskOrder::InstructionFirst => instruction_first_order(&input.ideal, &input.position_in_world, &self.instruction_tokens),
+            MaskOrder::Distance => distance_order(&input.ideal, &input.position_in_world),
+            MaskOrder::Random => random_order(&input.ideal, random_key(&input.scan, &input.viewpoint, self.params.seed, self.episode_seed)),
+        }
+    }
+
+    /// The indices of the kept objects, in the fixed order.
+    pub fn kept(&self, input: &PerceptionInput) -> Vec<usize> {
+        let mut order = self.fixed_order(input);
+        order.truncate(kept_count(self.params.retention, order.len()));
+        order
+    }
+}
+
+impl Perception for IdealMasking {
+    fn reset(&mut self, ctx: &EpisodeContext) -> Result<(), ModuleError> {
+        self.instruction_tokens = singular_tokens(&ctx.instruction);
+        self.episode_seed = ctx.seed;
+        Ok(())
+    }
+
+    fn observe(&mut self, input: &PerceptionInput) -> Result<Observation, ModuleError> {
+        let detections = self.kept(input).into_iter().map(|i| Detection::ideal(&input.ideal[i])).collect();
+        Ok(Observation { vocabulary: "matterport-raw".into(), detections })
+    }
+}
+
+impl PluginInfo for IdealMasking {
+    fn manifest() -> Manifest {
+        crate::params::manifest()
+    }
+
+    fn from_params(params: &serde_json::Value) -> Result<Self, ModuleError> {
+        Self::new(MaskingParams::from_table(params)?)
+    }
+}
