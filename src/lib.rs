@@ -7,6 +7,8 @@
 pub mod analysis;
 pub mod config;
 mod error;
+pub mod plot;
+pub mod report;
 pub mod run;
 
 pub use error::HarnessError;

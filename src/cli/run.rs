@@ -1,19 +1,69 @@
 //! `vlnbound run` and `vlnbound merge`.
 
+use std::path::PathBuf;
+
+use anyhow::Context;
+use vlnbound::run::{RunOptions, Shard};
+
 /// Arguments of `vlnbound run`.
 #[derive(clap::Args)]
-pub struct RunArgs {}
+pub struct RunArgs {
+    /// The experiment file (TOML).
+    pub file: PathBuf,
+    /// Continue the run directory, skipping finished episodes.
+    #[arg(long)]
+    pub resume: bool,
+    /// Run only the deterministic slice `i/n` of the episodes (into `<output_dir>/shard-i-of-n`).
+    #[arg(long)]
+    pub shard: Option<Shard>,
+    /// Data directory for R2R datasets (default: the file's, else $VLNBOUND_DATA).
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Output directory (default: the file's `output_dir`, else runs/<name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads (default: the file's, else all cores).
+    #[arg(long)]
+    pub workers: Option<usize>,
+    /// No progress bars.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
 
 /// Arguments of `vlnbound merge`.
 #[derive(clap::Args)]
-pub struct MergeArgs {}
+pub struct MergeArgs {
+    /// Shard directories written by `vlnbound run --shard i/n`.
+    #[arg(required = true)]
+    pub shards: Vec<PathBuf>,
+    /// Where to write the merged run.
+    #[arg(long)]
+    pub out: PathBuf,
+}
 
 /// Runs `vlnbound run`.
-pub fn run(_args: RunArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`vlnbound run` is not built yet")
+pub fn run(args: RunArgs) -> anyhow::Result<()> {
+    let exp = vlnbound::config::load(&args.file)?;
+    let opts = RunOptions { resume: args.resume, shard: args.shard, data_dir: args.data, output_dir: args.out, workers: args.workers, quiet: args.quiet };
+    let report = vlnbound::run::run(&exp, &opts).with_context(|| format!("running {}", args.file.display()))?;
+    print!("{}", vlnbound::report::table(&report.analysis));
+    eprintln!(
+        "{}: {} episode runs ({} new, {} resumed, {} failed) in {:.2} s ({:.2} s of episodes)",
+        report.dir.display(),
+        report.ran + report.skipped,
+        report.ran,
+        report.skipped,
+        report.failed,
+        report.wall_s,
+        report.episodes_s
+    );
+    Ok(())
 }
 
 /// Runs `vlnbound merge`.
-pub fn merge(_args: MergeArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`vlnbound merge` is not built yet")
+pub fn merge(args: MergeArgs) -> anyhow::Result<()> {
+    let analysis = vlnbound::run::merge(&args.shards, &args.out)?;
+    print!("{}", vlnbound::report::table(&analysis));
+    eprintln!("merged {} shard(s) into {}", args.shards.len(), args.out.display());
+    Ok(())
 }

@@ -1,10 +1,19 @@
-//! Running experiments: the world (episodes and scenes), the parallel runner, the journal,
-//! resume and shards.
+//! Running experiments: the world (episodes and scenes), module construction, the parallel
+//! runner on the plugin host's executor, the crash-safe journal, resume, shards and merge.
 
+mod job;
 pub mod journal;
+mod merge;
+pub mod modules;
+pub mod output;
+mod progress;
 pub mod record;
+mod runner;
 pub mod synthetic;
 pub mod world;
 
+pub use output::{RunDir, RunManifest, Shard};
 pub use record::{ResultRecord, RunKey, TimingRecord};
+pub use merge::merge;
+pub use runner::{RunOptions, RunReport, run};
 pub use world::World;

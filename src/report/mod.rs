@@ -1,0 +1,78 @@
+//! `vlnbound report`: a run's analyses as Markdown, CSV, JSON and the paper's figures
+//! (SVG and PNG). Every file is written atomically (temporary file, then rename), so an
+//! interrupted report never leaves half a file.
+
+mod chart;
+mod figures;
+mod tables;
+
+use std::path::{Path, PathBuf};
+
+use vlnbound_r2r::json::{write_atomic, write_json_atomic};
+
+pub use chart::{Chart, Pt, Series, Style};
+pub use figures::figures;
+pub use tables::{arms_csv, buckets_csv, curves_csv, markdown, scenes_csv, table};
+
+use crate::HarnessError;
+use crate::analysis::Analysis;
+use crate::run::RunDir;
+
+/// The files a report wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportFiles {
+    /// The report directory.
+    pub dir: PathBuf,
+    /// Every file written, in order.
+    pub files: Vec<PathBuf>,
+}
+
+/// Writes the report of run directory `run` into `<run>/report` (or `out`).
+pub fn write_report(run: &Path, out: Option<&Path>) -> Result<ReportFiles, HarnessError> {
+    let rd = RunDir { dir: run.to_path_buf() };
+    let manifest = rd.read_manifest()?;
+    let summary = rd.summary();
+    let bytes = std::fs::read(&summary).map_err(|e| {
+        HarnessError::RunDir { path: run.to_path_buf(), message: format!("no summary.json ({e}); is the run finished? (`vlnbound run --resume` finishes it)") }
+    })?;
+    let analysis: Analysis = serde_json::from_slice(&bytes).map_err(|e| HarnessError::RunDir { path: summary.clone(), message: e.to_string() })?;
+    let dir = out.map_or_else(|| run.join("report"), Path::to_path_buf);
+    std::fs::create_dir_all(&dir).map_err(|e| HarnessError::io(&dir, e))?;
+    let mut files = Vec::new();
+    let figs = figures(&analysis);
+    for (stem, chart) in &figs {
+        files.extend(save_atomic(chart, &dir.join(stem))?);
+    }
+    let fig_names: Vec<&str> = figs.iter().map(|f| f.0).collect();
+    let text: [(&str, String); 5] = [
+        ("README.md", markdown(&analysis, &manifest, &fig_names)),
+        ("arms.csv", arms_csv(&analysis)),
+        ("scenes.csv", scenes_csv(&analysis)),
+        ("curves.csv", curves_csv(&analysis)),
+        ("buckets.csv", buckets_csv(&analysis)),
+    ];
+    for (name, body) in text {
+        let p = dir.join(name);
+        write_atomic(&p, body.as_bytes()).map_err(|e| HarnessError::RunDir { path: p.clone(), message: e.to_string() })?;
+        files.push(p);
+    }
+    let p = dir.join("report.json");
+    write_json_atomic(&p, &analysis).map_err(|e| HarnessError::RunDir { path: p.clone(), message: e.to_string() })?;
+    files.push(p);
+    Ok(ReportFiles { dir, files })
+}
+
+/// Renders a chart to temporary files beside `stem`, then renames them into place.
+fn save_atomic(chart: &Chart, stem: &Path) -> Result<Vec<PathBuf>, HarnessError> {
+    let name = stem.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = stem.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    let written = crate::plot::save(chart, &tmp).map_err(|e| HarnessError::Other(e.to_string()))?;
+    let mut out = Vec::new();
+    for w in written {
+        let ext = w.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_default();
+        let target = stem.with_extension(ext);
+        std::fs::rename(&w, &target).map_err(|e| HarnessError::io(&target, e))?;
+        out.push(target);
+    }
+    Ok(out)
+}

@@ -1,0 +1,254 @@
+//! Building the modules of each arm: plugins found on the search path and built-in planners
+//! and navigators, with parameters checked up front so that a bad value is reported with its
+//! place in the experiment file before any episode runs.
+
+use std::collections::BTreeMap;
+use std::sync::{Arc, Condvar, Mutex};
+
+use serde::de::DeserializeOwned;
+use vlnbound_agent::planner::{LandmarkConfig, LandmarkPlanner, OraclePlanner, RandomWalkConfig, RandomWalkPlanner};
+use vlnbound_agent::{NavigatorConfig, NormalizingMapper, PerceptionChain, SkillNavigator};
+use vlnbound_core::modules::PlanOutput;
+use vlnbound_core::{Episode, EpisodeContext, ModuleError, Navigator, Perception, Planner, PlannerInput, VocabularyMapper};
+use vlnbound_llm::{LlmPlanner, LlmPlannerConfig};
+use vlnbound_plugin_host::{InstanceOptions, PluginLibrary, PluginNavigator, PluginPerception, PluginPlanner, PluginVocabulary, SearchPath};
+
+use crate::HarnessError;
+use crate::config::{Experiment, ModuleSource, ModuleSpec};
+
+/// How to make one arm's planner.
+#[derive(Clone)]
+enum PlannerKind {
+    Landmark(LandmarkConfig),
+    RandomWalk(RandomWalkConfig),
+    Oracle,
+    Llm(Box<LlmPlannerConfig>),
+    Plugin(PluginLibrary, serde_json::Value),
+}
+
+#[derive(Clone)]
+enum NavigatorKind {
+    Skills(NavigatorConfig),
+    Plugin(PluginLibrary, serde_json::Value),
+}
+
+struct ArmPlan {
+    stages: Vec<(PluginLibrary, serde_json::Value)>,
+    planner: PlannerKind,
+}
+
+/// The modules of one arm, created per worker and reused across its episodes.
+pub struct ArmModules {
+    /// The perception chain.
+    pub perception: PerceptionChain,
+    /// The planner (the oracle is rebuilt per episode).
+    pub planner: Box<dyn Planner>,
+    /// The navigator.
+    pub navigator: Box<dyn Navigator>,
+}
+
+/// Everything needed to instantiate modules for any arm on any worker.
+pub struct Runtime {
+    arms: Vec<ArmPlan>,
+    navigator: NavigatorKind,
+    mapper: Arc<dyn VocabularyMapper>,
+    options: InstanceOptions,
+    llm_gate: Arc<Gate>,
+    libraries: BTreeMap<String, PluginLibrary>,
+}
+
+impl Runtime {
+    /// Finds every plugin, parses every built-in module's parameters and instantiates every
+    /// perception stage once, so that bad parameters fail here, naming the place in the file.
+    pub fn new(exp: &Experiment) -> Result<Self, HarnessError> {
+        let search = SearchPath::standard(&exp.plugin_dirs);
+        let options = InstanceOptions { call_timeout: exp.call_timeout.unwrap_or(std::time::Duration::from_secs(u32::MAX as u64)) };
+        let mut libraries: BTreeMap<String, PluginLibrary> = BTreeMap::new();
+        let mut find = |name: &str, where_: &str| -> Result<PluginLibrary, HarnessError> {
+            if let Some(l) = libraries.get(name) {
+                return Ok(l.clone());
+            }
+            let lib = search.find(name).map_err(|e| HarnessError::Plugin(format!("{}: {where_}: {e}", exp.source.display())))?;
+            libraries.insert(name.to_string(), lib.clone());
+            Ok(lib)
+        };
+        let mapper: Arc<dyn VocabularyMapper> = match &exp.vocabulary.source {
+            ModuleSource::Builtin(_) => Arc::new(NormalizingMapper),
+            ModuleSource::Plugin(name) => {
+                let lib = find(name, &exp.vocabulary.key_path)?;
+                let v = PluginVocabulary::new(&lib, &exp.vocabulary.params, &options).map_err(|e| module_error(exp, &exp.vocabulary, &e.to_string()))?;
+                Arc::new(v)
+            }
+        };
+        let navigator = match &exp.navigator.source {
+            ModuleSource::Builtin(_) => {
+                let cfg: NavigatorConfig = parse_params(exp, &exp.navigator)?;
+                SkillNavigator::new(cfg).map_err(|e| module_error(exp, &exp.navigator, &e.to_string()))?;
+                NavigatorKind::Skills(cfg)
+            }
+            ModuleSource::Plugin(name) => {
+                let lib = find(name, &exp.navigator.key_path)?;
+                PluginNavigator::new(&lib, &exp.navigator.params, &options).map_err(|e| module_error(exp, &exp.navigator, &e.to_string()))?;
+                NavigatorKind::Plugin(lib, exp.navigator.params.clone())
+            }
+        };
+        let default_planner = planner_kind(exp, &exp.planner, &mapper, &mut find)?;
+        let mut arms = Vec::with_capacity(exp.arms.len());
+        for arm in &exp.arms {
+            let planner = match &arm.planner {
+                Some(spec) => planner_kind(exp, spec, &mapper, &mut find)?,
+                None => default_planner.clone(),
+            };
+            let mut stages = Vec::new();
+            for st in &arm.stages {
+                let lib = find(&st.plugin, &st.key_path)?;
+                PluginPerception::new(&lib, &st.params, &options).map_err(|e| {
+                    let loc = st.location.map(|l| format!(":{}:{}", l.line, l.column)).unwrap_or_default();
+                    HarnessError::Plugin(format!("{}{loc}: `{}` (arm `{}`): {e}", exp.source.display(), st.key_path, arm.name))
+                })?;
+                stages.push((lib, st.params.clone()));
+            }
+            arms.push(ArmPlan { stages, planner });
+        }
+        Ok(Self { arms, navigator, mapper, options, llm_gate: Arc::new(Gate::new(exp.max_concurrent_llm)), libraries })
+    }
+
+    /// The shared vocabulary mapper.
+    pub fn mapper(&self) -> &Arc<dyn VocabularyMapper> {
+        &self.mapper
+    }
+
+    /// The plugin libraries in use, by the name the file gives them.
+    pub fn libraries(&self) -> &BTreeMap<String, PluginLibrary> {
+        &self.libraries
+    }
+
+    /// Whether arm `arm`'s planner must be rebuilt for every episode (the oracle).
+    pub fn per_episode_planner(&self, arm: usize) -> bool {
+        matches!(self.arms[arm].planner, PlannerKind::Oracle)
+    }
+
+    /// Instantiates arm `arm`'s modules (for `episode`, which only the oracle uses).
+    pub fn instantiate(&self, arm: usize, episode: &Episode) -> Result<ArmModules, ModuleError> {
+        let plan = &self.arms[arm];
+        let mut stages: Vec<Box<dyn Perception>> = Vec::with_capacity(plan.stages.len());
+        for (lib, params) in &plan.stages {
+            stages.push(Box::new(PluginPerception::new(lib, params, &self.options)?));
+        }
+        let perception = PerceptionChain::new(stages)?;
+        let navigator: Box<dyn Navigator> = match &self.navigator {
+            NavigatorKind::Skills(cfg) => Box::new(SkillNavigator::new(*cfg).map_err(|e| ModuleError::bad_parameters(e.to_string()))?),
+            NavigatorKind::Plugin(lib, params) => Box::new(PluginNavigator::new(lib, params, &self.options)?),
+        };
+        Ok(ArmModules { perception, planner: self.planner(arm, episode)?, navigator })
+    }
+
+    /// A fresh planner of arm `arm` for `episode`.
+    pub fn planner(&self, arm: usize, episode: &Episode) -> Result<Box<dyn Planner>, ModuleError> {
+        Ok(match &self.arms[arm].planner {
+            PlannerKind::Landmark(cfg) => Box::new(LandmarkPlanner::new(*cfg, self.mapper.clone()).map_err(|e| ModuleError::bad_parameters(e.to_string()))?),
+            PlannerKind::RandomWalk(cfg) => Box::new(RandomWalkPlanner::new(*cfg)),
+            PlannerKind::Oracle => Box::new(OraclePlanner::new(episode.path.clone())),
+            PlannerKind::Llm(cfg) => {
+                let p = LlmPlanner::new((**cfg).clone()).map_err(|e| ModuleError::bad_parameters(e.to_string()))?;
+                Box::new(Gated { inner: p, gate: self.llm_gate.clone() })
+            }
+            PlannerKind::Plugin(lib, params) => Box::new(PluginPlanner::new(lib, params, &self.options)?),
+        })
+    }
+}
+
+fn planner_kind(
+    exp: &Experiment,
+    spec: &ModuleSpec,
+    mapper: &Arc<dyn VocabularyMapper>,
+    find: &mut impl FnMut(&str, &str) -> Result<PluginLibrary, HarnessError>,
+) -> Result<PlannerKind, HarnessError> {
+    Ok(match &spec.source {
+        ModuleSource::Builtin(kind) => match kind.as_str() {
+            "landmark" => {
+                let cfg: LandmarkConfig = parse_params(exp, spec)?;
+                LandmarkPlanner::new(cfg, mapper.clone()).map_err(|e| module_error(exp, spec, &e.to_string()))?;
+                PlannerKind::Landmark(cfg)
+            }
+            "random-walk" => PlannerKind::RandomWalk(parse_params(exp, spec)?),
+            "oracle" => {
+                let _: Empty = parse_params(exp, spec)?;
+                PlannerKind::Oracle
+            }
+            "llm" => {
+                let cfg: LlmPlannerConfig = parse_params(exp, spec)?;
+                LlmPlanner::new(cfg.clone()).map_err(|e| module_error(exp, spec, &e.to_string()))?;
+                PlannerKind::Llm(Box::new(cfg))
+            }
+            other => return Err(module_error(exp, spec, &format!("unknown built-in planner `{other}`"))),
+        },
+        ModuleSource::Plugin(name) => {
+            let lib = find(name, &spec.key_path)?;
+            PlannerKind::Plugin(lib, spec.params.clone())
+        }
+    })
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Empty {}
+
+/// Parses a built-in module's parameters strictly; errors name the file, position and key.
+fn parse_params<T: DeserializeOwned>(exp: &Experiment, spec: &ModuleSpec) -> Result<T, HarnessError> {
+    serde_path_to_error::deserialize(&spec.params).map_err(|e| {
+        let path = e.path().to_string();
+        let key = if path == "." { spec.key_path.clone() } else { format!("{}.{path}", spec.key_path) };
+        let loc = spec.location.map(|l| format!(":{}:{}", l.line, l.column)).unwrap_or_default();
+        HarnessError::Plugin(format!("{}{loc}: `{key}`: {}", exp.source.display(), e.inner()))
+    })
+}
+
+fn module_error(exp: &Experiment, spec: &ModuleSpec, message: &str) -> HarnessError {
+    let loc = spec.location.map(|l| format!(":{}:{}", l.line, l.column)).unwrap_or_default();
+    HarnessError::Plugin(format!("{}{loc}: `{}`: {message}", exp.source.display(), spec.key_path))
+}
+
+/// A counting semaphore bounding concurrent LLM requests across workers.
+pub struct Gate {
+    free: Mutex<usize>,
+    cv: Condvar,
+}
+
+impl Gate {
+    fn new(n: usize) -> Self {
+        Self { free: Mutex::new(n.max(1)), cv: Condvar::new() }
+    }
+
+    fn acquire(&self) {
+        let mut free = self.free.lock().unwrap_or_else(|p| p.into_inner());
+        while *free == 0 {
+            free = self.cv.wait(free).unwrap_or_else(|p| p.into_inner());
+        }
+        *free -= 1;
+    }
+
+    fn release(&self) {
+        *self.free.lock().unwrap_or_else(|p| p.into_inner()) += 1;
+        self.cv.notify_one();
+    }
+}
+
+/// A planner whose calls hold one slot of the LLM gate.
+struct Gated<P> {
+    inner: P,
+    gate: Arc<Gate>,
+}
+
+impl<P: Planner> Planner for Gated<P> {
+    fn reset(&mut self, ctx: &EpisodeContext) -> Result<(), ModuleError> {
+        self.inner.reset(ctx)
+    }
+
+    fn plan(&mut self, input: &PlannerInput) -> Result<PlanOutput, ModuleError> {
+        self.gate.acquire();
+        let out = self.inner.plan(input);
+        self.gate.release();
+        out
+    }
+}
