@@ -129,42 +129,26 @@ fn data_dir() -> Option<PathBuf> {
     }
 }
 
-/// The annotated boxes of scan 5q7pvUzZiYa (VLA-3D `object_result.csv`): id, raw label,
-/// centre, lengths, heading (an upright box turned by the heading about z).
-fn annotated_objects(dir: &std::path::Path) -> Vec<SceneObject> {
-    let path = dir.join("vla3d/Matterport/5q7pvUzZiYa/5q7pvUzZiYa_object_result.csv");
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("{}: no column {name}", path.display()));
-    let (id, label) = (col("object_id"), col("raw_label"));
-    let geo: Vec<usize> = ["cx", "cy", "cz", "xlength", "ylength", "zlength", "heading"].iter().map(|c| col(&format!("object_bbox_{c}"))).collect();
-    lines
-        .map(|line| {
-            let f: Vec<&str> = line.split(',').collect();
-            let v: Vec<f64> = geo.iter().map(|&i| f[i].parse().unwrap()).collect();
-            object(f[id], f[label], OrientedBox::from_yaw(Point3::new(v[0], v[1], v[2]), Vector3::new(v[3], v[4], v[5]), v[6]))
-        })
-        .collect()
-}
-
+/// Every box of the annotated scan (VLA-3D) and of two scans with estimated boxes, as the
+/// project's R2R adapter builds the object tables.
 #[test]
-fn real_annotated_boxes_reach_every_target() {
+fn real_object_tables_reach_every_target() {
     let Some(dir) = data_dir() else { return };
-    let objects = annotated_objects(&dir);
-    assert_eq!(objects.len(), 411, "VLA-3D lists 411 objects for 5q7pvUzZiYa");
-    for axes in ["world", "box"] {
-        for phi in [0.05, 0.2, 0.4, 0.6, 0.8, 0.95, 1.0] {
-            let mut m = module(json!({"target_iou": phi, "axes": axes}));
-            m.reset(&ctx(1)).unwrap();
-            let obs = m.observe(&input("5q7pvUzZiYa", "v", objects.clone())).unwrap();
-            for (d, o) in obs.detections.iter().zip(&objects) {
-                if o.bbox.volume() <= 0.0 {
-                    assert_eq!(d.achieved_iou, None);
-                    continue;
+    for scan in ["5q7pvUzZiYa", "zsNo4HB9uLZ", "2azQ1b91cZZ"] {
+        let table = vlnbound_r2r::objects::load_table(&dir, scan).unwrap_or_else(|e| panic!("{scan}: {e}"));
+        let objects = table.objects().to_vec();
+        assert!(objects.len() > 50, "{scan}: {} objects", objects.len());
+        for axes in ["world", "box"] {
+            for phi in [0.0, 0.05, 0.2, 0.4, 0.6, 0.8, 0.95, 1.0] {
+                let mut m = module(json!({"target_iou": phi, "axes": axes}));
+                m.reset(&ctx(1)).unwrap();
+                let obs = m.observe(&input(scan, "v", objects.clone())).unwrap();
+                for (d, o) in obs.detections.iter().zip(&objects) {
+                    assert!(o.bbox.volume() > 0.0, "{scan} {}: degenerate box in a real table", o.id);
+                    let general = iou(&d.bbox, &o.bbox);
+                    assert!((general - phi).abs() < 1e-6, "{scan} {axes} phi {phi} object {}: {general}", o.id);
+                    assert!((d.achieved_iou.unwrap() - general).abs() < 1e-9);
                 }
-                let general = iou(&d.bbox, &o.bbox);
-                assert!((general - phi).abs() < 1e-6, "{axes} phi {phi} object {}: {general}", o.id);
             }
         }
     }

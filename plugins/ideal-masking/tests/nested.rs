@@ -139,25 +139,34 @@ fn instruction_mentions_come_first() {
     assert_eq!(kept, ["1", "6", "2"], "K = round(0.5 * 6) = 3 of mentioned 1, 6, 2, 4 by distance");
 }
 
+/// Real object tables: the annotated scan and two val_unseen scans with estimated boxes. Each
+/// episode is replayed along its reference path (as the harness observes it), and one
+/// instruction is checked at every viewpoint of the table.
 #[test]
-fn real_scan_viewpoints_keep_nested_subsets() {
+fn real_scans_keep_nested_subsets() {
     let Some(dir) = data_dir() else { return };
-    let (viewpoints, instructions) = real_scan(&dir);
-    assert_eq!(viewpoints.len(), 89, "REVERIE lists 89 viewpoints of {SCAN}");
-    assert_eq!(instructions.len(), 246, "R2R train has 82 paths x 3 instructions on {SCAN}");
     let mut reordered = 0;
-    for (k, instruction) in instructions.iter().enumerate().step_by(50) {
-        for vp in &viewpoints {
-            let inp = input(SCAN, &vp.id, vp.position, vp.objects.clone());
-            check_viewpoint(&inp, instruction, k as u64).unwrap();
-            let mut first = module(json!({"retention": 1.0}));
-            let mut near = module(json!({"retention": 1.0, "order": "distance"}));
-            first.reset(&ctx(instruction, 0)).unwrap();
-            reordered += usize::from(ids(&inp, &mut first) != ids(&inp, &mut near));
+    for scan in [SCAN, "zsNo4HB9uLZ", "2azQ1b91cZZ"] {
+        let real = real_scan(&dir, scan);
+        assert!(real.table.objects().len() > 50 && real.episodes.len() >= 7, "{scan}: {} objects, {} episodes", real.table.objects().len(), real.episodes.len());
+        for (k, episode) in real.episodes.iter().enumerate().step_by(15) {
+            for (t, vp) in episode.path.iter().enumerate() {
+                let inp = real.input(vp, t as u32);
+                check_viewpoint(&inp, &episode.instruction, k as u64).unwrap();
+                let mut first = module(json!({"retention": 1.0}));
+                let mut near = module(json!({"retention": 1.0, "order": "distance"}));
+                first.reset(&ctx(&episode.instruction, 0)).unwrap();
+                reordered += usize::from(ids(&inp, &mut first) != ids(&inp, &mut near));
+            }
+        }
+        let instruction = &real.episodes[0].instruction;
+        let viewpoints: Vec<String> = real.table.viewpoints().map(str::to_string).collect();
+        for vp in viewpoints.iter().step_by(3) {
+            check_viewpoint(&real.input(vp, 0), instruction, 1).unwrap();
         }
     }
     // Real instructions mention real objects: instruction-first must differ from plain
-    // distance order somewhere.
+    // distance order somewhere along the reference paths.
     assert!(reordered > 0, "no viewpoint put a mentioned object first");
-    eprintln!("{reordered} (instruction, viewpoint) pairs reordered by mentions");
+    eprintln!("{reordered} path viewpoints reordered by mentions");
 }

@@ -1,15 +1,17 @@
-//! Test support: modules, contexts, and the real scan 5q7pvUzZiYa assembled from public data
-//! (VLA-3D boxes, REVERIE per-viewpoint object lists, Matterport poses, R2R instructions).
+//! Test support: modules, contexts, generated objects, and real scans (object tables, graphs
+//! and episodes read with the project's R2R adapter).
 
 #![allow(dead_code)]
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Point3, Vector3};
 use vlnbound_ideal_masking::IdealMasking;
 use vlnbound_plugin_sdk::PluginInfo;
-use vlnbound_plugin_sdk::core::{BoxProvenance, EpisodeContext, OrientedBox, PerceptionInput, SceneObject};
+use vlnbound_plugin_sdk::core::{BoxProvenance, Episode, EpisodeContext, NavGraph, ObjectTable, OrientedBox, PerceptionInput, SceneObject, Split};
+use vlnbound_r2r::connectivity::load_graph;
+use vlnbound_r2r::episodes::{read_split, split_path};
+use vlnbound_r2r::objects::load_table;
 
 /// The scan with annotated 3D boxes.
 pub const SCAN: &str = "5q7pvUzZiYa";
@@ -44,67 +46,32 @@ pub fn data_dir() -> Option<PathBuf> {
     }
 }
 
-fn read_json(path: &Path) -> serde_json::Value {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+/// One real scan: its object table (the project's loader), navigation graph and the R2R
+/// episodes on it (val_unseen, else val_seen, else train).
+pub struct RealScan {
+    pub table: ObjectTable,
+    pub graph: NavGraph,
+    pub episodes: Vec<Episode>,
 }
 
-/// One viewpoint of the real scan: its id, camera position and visible objects.
-pub struct RealViewpoint {
-    pub id: String,
-    pub position: Point3<f64>,
-    pub objects: Vec<SceneObject>,
+/// Loads `scan` from the data directory.
+pub fn real_scan(dir: &Path, scan: &str) -> RealScan {
+    let table = load_table(dir, scan).unwrap_or_else(|e| panic!("{scan}: {e}"));
+    let graph = load_graph(dir, scan).unwrap_or_else(|e| panic!("{scan}: {e}"));
+    let mut episodes = Vec::new();
+    for split in [Split::ValUnseen, Split::ValSeen, Split::Train] {
+        if episodes.is_empty() {
+            let all = read_split(&split_path(dir, split)).unwrap_or_else(|e| panic!("{split:?}: {e}"));
+            episodes = all.into_iter().filter(|e| e.scan == scan).collect();
+        }
+    }
+    RealScan { table, graph, episodes }
 }
 
-/// The real scan's viewpoints (those REVERIE lists objects for) and its R2R instructions.
-pub fn real_scan(dir: &Path) -> (Vec<RealViewpoint>, Vec<String>) {
-    let boxes = annotated_objects(dir);
-    let poses = read_json(&dir.join(format!("mp3d/connectivity/{SCAN}_connectivity.json")));
-    let position: BTreeMap<String, Point3<f64>> = poses
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| {
-            let p: Vec<f64> = v["pose"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
-            (v["image_id"].as_str().unwrap().to_string(), Point3::new(p[3], p[7], p[11]))
-        })
-        .collect();
-    let reverie = read_json(&dir.join(format!("reverie_bbox/{SCAN}.json")));
-    let viewpoints = reverie
-        .as_object()
-        .unwrap()
-        .iter()
-        .map(|(vp, objs)| RealViewpoint {
-            id: vp.clone(),
-            position: position[vp],
-            objects: objs.as_object().unwrap().keys().map(|id| boxes.get(id).unwrap_or_else(|| panic!("object {id} has no VLA-3D box")).clone()).collect(),
-        })
-        .collect();
-    let r2r = read_json(&dir.join("r2r/R2R_train.json"));
-    let instructions = r2r
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|e| e["scan"] == SCAN)
-        .flat_map(|e| e["instructions"].as_array().unwrap().iter().map(|i| i.as_str().unwrap().to_string()).collect::<Vec<_>>())
-        .collect();
-    (viewpoints, instructions)
-}
-
-/// The annotated objects (VLA-3D `object_result.csv`) by id; category = NYU40 label.
-fn annotated_objects(dir: &Path) -> BTreeMap<String, SceneObject> {
-    let path = dir.join(format!("vla3d/Matterport/{SCAN}/{SCAN}_object_result.csv"));
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("{}: no column {name}", path.display()));
-    let (id, raw, category) = (col("object_id"), col("raw_label"), col("nyu40_label"));
-    let (cx, cy, cz) = (col("object_bbox_cx"), col("object_bbox_cy"), col("object_bbox_cz"));
-    lines
-        .map(|line| {
-            let f: Vec<&str> = line.split(',').collect();
-            let c = Point3::new(f[cx].parse().unwrap(), f[cy].parse().unwrap(), f[cz].parse().unwrap());
-            (f[id].to_string(), object(f[id], f[raw], f[category], c))
-        })
-        .collect()
+impl RealScan {
+    /// The perception input at `viewpoint` (time step `t`), as the harness builds it.
+    pub fn input(&self, viewpoint: &str, t: u32) -> PerceptionInput {
+        let position = self.graph.index_of(viewpoint).map(|i| self.graph.position(i)).unwrap_or_else(|| panic!("{viewpoint} not in the graph"));
+        PerceptionInput { t, ..input(self.table.scan(), viewpoint, position, self.table.visible_from(viewpoint).cloned().collect()) }
+    }
 }
