@@ -15,6 +15,7 @@
 
 pub mod episode;
 mod error;
+pub mod fasthash;
 pub mod mapper;
 pub mod navigator;
 pub mod perception;

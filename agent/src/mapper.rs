@@ -1,9 +1,9 @@
 //! The fallback vocabulary mapper and the per-worker label cache of the episode loop.
 
-use std::collections::HashMap;
-
 use vlnbound_core::VocabularyMapper;
 use vlnbound_core::text::{normalize_label, singular};
+
+use crate::fasthash::FnvMap;
 
 /// A vocabulary mapper that only normalises text: every vocabulary maps onto itself after
 /// [`normalize_label`] and a per-word [`singular`] (`"Sliding#Doors"` -> `"sliding door"`).
@@ -30,7 +30,7 @@ impl VocabularyMapper for NormalizingMapper {
 pub struct LabelCache {
     mapper_addr: usize,
     generation: u64,
-    by_vocabulary: Vec<(String, HashMap<String, Option<String>>)>,
+    by_vocabulary: Vec<(String, FnvMap<String, Option<String>>)>,
 }
 
 impl LabelCache {
@@ -76,7 +76,7 @@ impl LabelCache {
         let k = match self.by_vocabulary.iter().position(|(v, _)| v == vocabulary) {
             Some(k) => k,
             None => {
-                self.by_vocabulary.push((vocabulary.to_string(), HashMap::new()));
+                self.by_vocabulary.push((vocabulary.to_string(), FnvMap::default()));
                 self.by_vocabulary.len() - 1
             }
         };

@@ -300,16 +300,21 @@ impl LoopWorkspace {
 fn fill_candidates(out: &mut Vec<Candidate>, scene: &Scene, cur: NodeIdx, detections: &[Detection], sector_rad: f64) {
     let graph = scene.graph();
     let here = graph.position(cur);
-    out.clear();
-    for &(v, dist) in graph.neighbors(cur) {
+    let neighbors = graph.neighbors(cur);
+    // Reuse the previous call's strings and vectors.
+    out.truncate(neighbors.len());
+    for (k, &(v, dist)) in neighbors.iter().enumerate() {
         let d = graph.position(v) - here;
-        out.push(Candidate {
-            viewpoint: graph.id(v).to_string(),
-            heading_rad: heading_of(d.x, d.y),
-            distance_m: dist,
-            rise_m: d.z,
-            objects: Vec::new(),
-        });
+        if k == out.len() {
+            out.push(Candidate { viewpoint: String::new(), heading_rad: 0.0, distance_m: 0.0, rise_m: 0.0, objects: Vec::new() });
+        }
+        let c = &mut out[k];
+        c.viewpoint.clear();
+        c.viewpoint.push_str(graph.id(v));
+        c.heading_rad = heading_of(d.x, d.y);
+        c.distance_m = dist;
+        c.rise_m = d.z;
+        c.objects.clear();
     }
     for det in detections {
         let c = det.bbox.center - here;

@@ -9,6 +9,7 @@ use vlnbound_core::modules::{PlanOutput, PlanUsage};
 use vlnbound_core::{Decision, EpisodeContext, ModuleError, Planner, PlannerInput, Skill, Subgoal};
 
 use crate::AgentError;
+use crate::fasthash::fnv1a;
 
 /// A MoveTo subgoal.
 pub(crate) fn move_to(viewpoint: &str, stop_after: bool) -> Decision {
@@ -17,16 +18,6 @@ pub(crate) fn move_to(viewpoint: &str, stop_after: bool) -> Decision {
 
 pub(crate) fn offline(decision: Decision) -> PlanOutput {
     PlanOutput { decision, usage: PlanUsage::default() }
-}
-
-/// A stable 64-bit FNV-1a hash, so seeds do not depend on the standard library's hasher.
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= u64::from(*b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
 }
 
 /// Parameters of the [`RandomWalkPlanner`].

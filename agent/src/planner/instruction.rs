@@ -21,8 +21,12 @@
 //! - **landmarks**: the runs of content words (everything not in the function-word list), with
 //!   all their sub-phrases of up to three words, singular.
 
+use std::sync::LazyLock;
+
 use serde::{Deserialize, Serialize};
 use vlnbound_core::text::{singular, tokens};
+
+use crate::fasthash::FnvMap;
 
 /// A direction relative to the agent's heading.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -92,10 +96,9 @@ pub struct ParsedInstruction {
 const MOTION_VERBS: &[&str] = &[
     "walk", "go", "head", "continue", "proceed", "move", "turn", "take", "make", "exit", "leave", "enter", "pass", "stop",
     "wait", "stand", "climb", "descend", "ascend", "veer", "bear", "step", "follow", "keep", "cross", "travel", "reach",
-    "approach", "stay", "halt", "face", "finish", "get", "come", "go", "walking", "going", "turning", "exiting", "entering",
+    "approach", "stay", "halt", "face", "finish", "get", "come", "walking", "going", "turning", "exiting", "entering",
     "passing", "stopping", "waiting", "standing", "climbing", "descending", "heading", "continuing", "proceeding",
-    "moving", "veering", "taking", "making", "leaving", "crossing", "ascending", "follow", "circle", "navigate", "use",
-    "hang", "bank",
+    "moving", "veering", "taking", "making", "leaving", "crossing", "ascending", "circle", "navigate", "use", "hang", "bank",
 ];
 
 const FUNCTION_WORDS: &[&str] = &[
@@ -108,63 +111,99 @@ const FUNCTION_WORDS: &[&str] = &[
     "side", "front", "middle", "end", "left", "right", "straight", "forward", "forwards", "ahead", "around", "slight",
     "slightly", "sharp", "hard", "immediate", "immediately", "directly", "near", "nearest", "beside", "between",
     "behind", "inside", "outside", "across", "along", "within", "against", "beyond", "before", "after", "upon", "via",
-    "few", "feet", "foot", "meter", "meters", "metre", "degree", "degrees", "until", "reach", "have", "has", "can",
-    "should", "would", "see", "look", "looking", "towards", "almost", "about", "also", "around", "far", "close", "closest",
-    "opposite", "each", "both", "every", "any", "some", "more", "most", "not", "no", "do", "don", "t", "til", "upstairs",
-    "downstairs", "onward", "further", "farther", "them", "they", "their", "it", "itself", "whole", "entire", "set",
-    "toward", "just", "enough", "what", "how", "like", "than", "too", "until", "short", "quick", "quickly", "little",
-    "bit", "point", "spot", "area", "space", "location", "place", "leading", "leads", "lead", "located", "facing",
-    "marked", "using", "take", "make", "reached",
+    "few", "feet", "foot", "meter", "meters", "metre", "degree", "degrees", "have", "has", "can", "should", "would",
+    "see", "look", "looking", "almost", "about", "also", "far", "close", "closest", "opposite", "each", "both", "every",
+    "any", "some", "more", "most", "not", "no", "do", "don", "t", "til", "upstairs", "downstairs", "onward", "further",
+    "farther", "them", "they", "their", "itself", "whole", "entire", "set", "enough", "what", "how", "like", "than",
+    "too", "short", "quick", "quickly", "little", "bit", "point", "spot", "area", "space", "location", "place",
+    "leading", "leads", "lead", "located", "facing", "marked", "using", "reached",
 ];
 
 const STOP_WORDS: &[&str] = &["stop", "wait", "stand", "halt", "stay", "finish", "stopping", "waiting", "standing"];
-const THROUGH_WORDS: &[&str] = &["through", "enter", "exit", "into", "out", "leave", "inside", "entering", "exiting", "leaving", "thru"];
+const THROUGH_WORDS: &[&str] =
+    &["through", "enter", "exit", "into", "out", "leave", "inside", "entering", "exiting", "leaving", "thru"];
 const PAST_WORDS: &[&str] = &["past", "pass", "passing", "passed"];
 const APPROACH_WORDS: &[&str] = &["to", "towards", "toward", "reach", "at", "near", "by", "beside", "front", "next", "approach"];
-const STAIRS_WORDS: &[&str] = &["stairs", "stair", "staircase", "stairway", "stairwell", "steps", "step", "flight", "staircases"];
-const TURN_VERBS: &[&str] = &["turn", "take", "make", "veer", "bear", "go", "walk", "head", "turning", "taking", "making", "veering", "hang", "bank", "move"];
+const STAIRS_WORDS: &[&str] =
+    &["stairs", "stair", "staircase", "stairway", "stairwell", "steps", "step", "flight", "staircases", "upstairs", "downstairs"];
+const TURN_VERBS: &[&str] =
+    &["turn", "take", "make", "veer", "bear", "go", "walk", "head", "turning", "taking", "making", "veering", "hang", "bank", "move"];
+const CONNECTIVES: &[&str] = &["then", "once", "when", "until", "after", "before", "where", "till", "til"];
 
 /// Door-like words: the landmarks the Through skill traverses.
-pub const DOOR_WORDS: &[&str] = &[
-    "door", "doorway", "doorframe", "archway", "arch", "entrance", "entryway", "opening", "gate", "threshold",
-];
+pub const DOOR_WORDS: &[&str] = &["door", "doorway", "doorframe", "archway", "arch", "entrance", "entryway", "opening", "gate", "threshold"];
+const DOOR_PLURALS: &[&str] = &["doors", "doorways", "doorframes", "archways", "arches", "entrances", "entryways", "openings", "gates"];
 
-fn is_in(list: &[&str], w: &str) -> bool {
-    list.contains(&w)
+const VERB: u16 = 1;
+const FUNCTION: u16 = 1 << 1;
+const STOP: u16 = 1 << 2;
+const THROUGH: u16 = 1 << 3;
+const PAST: u16 = 1 << 4;
+const APPROACH: u16 = 1 << 5;
+const STAIRS: u16 = 1 << 6;
+const TURN_VERB: u16 = 1 << 7;
+const CONNECTIVE: u16 = 1 << 8;
+const DOOR: u16 = 1 << 9;
+
+/// Every listed word with the OR of the classes it belongs to (built once).
+static WORD_CLASSES: LazyLock<FnvMap<&'static str, u16>> = LazyLock::new(|| {
+    let mut m: FnvMap<&'static str, u16> = FnvMap::default();
+    for (list, flag) in [
+        (MOTION_VERBS, VERB),
+        (FUNCTION_WORDS, FUNCTION),
+        (STOP_WORDS, STOP),
+        (THROUGH_WORDS, THROUGH),
+        (PAST_WORDS, PAST),
+        (APPROACH_WORDS, APPROACH),
+        (STAIRS_WORDS, STAIRS),
+        (TURN_VERBS, TURN_VERB),
+        (CONNECTIVES, CONNECTIVE),
+        (DOOR_WORDS, DOOR),
+        (DOOR_PLURALS, DOOR),
+    ] {
+        for w in list {
+            *m.entry(w).or_insert(0) |= flag;
+        }
+    }
+    m
+});
+
+fn class_of(w: &str) -> u16 {
+    WORD_CLASSES.get(w).copied().unwrap_or(0)
 }
 
 /// Parses an instruction into its clause chain. Never fails; an empty text gives no clauses.
 pub fn parse(instruction: &str) -> ParsedInstruction {
-    let mut clauses = Vec::new();
+    let mut groups: Vec<Vec<String>> = Vec::new();
     let lowered = instruction.to_lowercase();
     for sentence in lowered.split(['.', '!', '?', ';', '\n']) {
         for part in sentence.split([',', ':', '(', ')']) {
             let words = tokens(part);
-            for fragment in split_connectives(&words) {
+            for fragment in split_connectives(words) {
                 if fragment.is_empty() {
                     continue;
                 }
-                let has_verb = fragment.iter().any(|w| is_in(MOTION_VERBS, w));
-                match clauses.last_mut() {
-                    Some(prev) if !has_verb => merge_into(prev, &fragment),
-                    _ => clauses.push(classify(&fragment)),
+                let has_verb = fragment.iter().any(|w| class_of(w) & VERB != 0);
+                match groups.last_mut() {
+                    Some(prev) if !has_verb => prev.extend(fragment),
+                    _ => groups.push(fragment),
                 }
             }
         }
     }
-    ParsedInstruction { clauses }
+    ParsedInstruction { clauses: groups.iter().map(|g| classify(g)).collect() }
 }
 
 /// Splits at `then`, `once`, `when`, `until`, `after`, `before`, `where`, and at `and` when a
 /// motion verb follows.
-fn split_connectives(words: &[String]) -> Vec<Vec<String>> {
-    const ALWAYS: &[&str] = &["then", "once", "when", "until", "after", "before", "where", "till", "til"];
+fn split_connectives(words: Vec<String>) -> Vec<Vec<String>> {
+    let classes: Vec<u16> = words.iter().map(|w| class_of(w)).collect();
     let mut out = vec![Vec::new()];
-    for (i, w) in words.iter().enumerate() {
-        let next_is_verb = words.get(i + 1).is_some_and(|n| is_in(MOTION_VERBS, n) || n == "then");
-        let split = is_in(ALWAYS, w) || (w == "and" && next_is_verb);
+    for (i, w) in words.into_iter().enumerate() {
+        let next_is_verb = classes.get(i + 1).is_some_and(|&c| c & VERB != 0 || c & CONNECTIVE != 0);
+        let split = classes[i] & CONNECTIVE != 0 || (w == "and" && next_is_verb);
         if split {
-            if out.last().is_some_and(|f| !f.is_empty()) {
+            if out.last().is_some_and(|f: &Vec<String>| !f.is_empty()) {
                 out.push(Vec::new());
             }
             // "until you reach X": the connective's own meaning lives on in the next clause's words.
@@ -176,52 +215,37 @@ fn split_connectives(words: &[String]) -> Vec<Vec<String>> {
             continue;
         }
         if let Some(f) = out.last_mut() {
-            f.push(w.clone());
+            f.push(w);
         }
     }
     out
 }
 
+/// Derives a clause's fields from its words.
 fn classify(words: &[String]) -> Clause {
-    let mut clause = Clause {
-        text: String::new(),
-        action: Action::Go,
-        turn: None,
-        turn_explicit: false,
-        vertical: None,
-        stop: false,
-        landmarks: Vec::new(),
-    };
-    merge_into(&mut clause, words);
-    clause
-}
-
-/// Adds `words` to `clause` and re-derives its fields from the whole text.
-fn merge_into(clause: &mut Clause, words: &[String]) {
-    if !clause.text.is_empty() {
-        clause.text.push(' ');
-    }
-    clause.text.push_str(&words.join(" "));
-    let all: Vec<&str> = clause.text.split(' ').filter(|w| !w.is_empty()).collect();
-    let singulars: Vec<String> = all.iter().map(|w| singular(w)).collect();
-    let has = |list: &[&str]| all.iter().any(|w| is_in(list, w));
-    clause.stop = has(STOP_WORDS) || all.windows(2).any(|p| p == ["end", "up"]);
-    let door = singulars.iter().any(|w| is_in(DOOR_WORDS, w));
-    let stairs = has(STAIRS_WORDS) || has(&["upstairs", "downstairs"]);
-    clause.vertical = vertical_of(&all, stairs);
-    clause.landmarks = landmarks_of(&all);
-    let (turn, explicit) = turn_of(&all);
-    clause.turn = turn;
-    clause.turn_explicit = explicit;
-    clause.action = if door && has(THROUGH_WORDS) {
+    let all: Vec<&str> = words.iter().map(String::as_str).collect();
+    let classes: Vec<u16> = all.iter().map(|w| class_of(w)).collect();
+    let has = |flag: u16| classes.iter().any(|c| c & flag != 0);
+    let landmarks = landmarks_of(&all, &classes);
+    let (turn, turn_explicit) = turn_of(&all, &classes);
+    let action = if has(DOOR) && has(THROUGH) {
         Action::Through
-    } else if has(PAST_WORDS) && !clause.landmarks.is_empty() {
+    } else if has(PAST) && !landmarks.is_empty() {
         Action::Past
-    } else if has(APPROACH_WORDS) && !clause.landmarks.is_empty() {
+    } else if has(APPROACH) && !landmarks.is_empty() {
         Action::Approach
     } else {
         Action::Go
     };
+    Clause {
+        text: all.join(" "),
+        action,
+        turn,
+        turn_explicit,
+        vertical: vertical_of(&all, has(STAIRS)),
+        stop: has(STOP) || all.windows(2).any(|p| p == ["end", "up"]),
+        landmarks,
+    }
 }
 
 fn vertical_of(words: &[&str], stairs: bool) -> Option<Vertical> {
@@ -237,7 +261,7 @@ fn vertical_of(words: &[&str], stairs: bool) -> Option<Vertical> {
     None
 }
 
-fn turn_of(words: &[&str]) -> (Option<Turn>, bool) {
+fn turn_of(words: &[&str], classes: &[u16]) -> (Option<Turn>, bool) {
     for (i, w) in words.iter().enumerate() {
         let turn = match *w {
             "left" => Turn::Left,
@@ -251,19 +275,22 @@ fn turn_of(words: &[&str]) -> (Option<Turn>, bool) {
         if turn == Turn::Around && words.get(i + 1).is_some_and(|n| *n == "the" || *n == "a") {
             continue;
         }
-        if turn == Turn::Right && words.get(i + 1).is_some_and(|n| matches!(*n, "in" | "at" | "before" | "after" | "next" | "by" | "outside" | "inside" | "there" | "here" | "past" | "through" | "into")) {
+        if turn == Turn::Right
+            && words.get(i + 1).is_some_and(|n| {
+                matches!(*n, "in" | "at" | "before" | "after" | "next" | "by" | "outside" | "inside" | "there" | "here" | "past" | "through" | "into")
+            })
+        {
             continue;
         }
-        let before = &words[..i];
-        let on_your = before.last().is_some_and(|p| matches!(*p, "your" | "the" | "its"));
-        let explicit = !on_your && before.iter().rev().take(4).any(|p| is_in(TURN_VERBS, p) || is_in(MOTION_VERBS, p));
+        let on_your = i > 0 && matches!(words[i - 1], "your" | "the" | "its");
+        let explicit = !on_your && classes[i.saturating_sub(4)..i].iter().any(|c| c & (TURN_VERB | VERB) != 0);
         return (Some(turn), explicit || turn == Turn::Around);
     }
     (None, false)
 }
 
 /// Runs of content words and their sub-phrases of up to three words, singular, longest first.
-fn landmarks_of(words: &[&str]) -> Vec<String> {
+fn landmarks_of(words: &[&str], classes: &[u16]) -> Vec<String> {
     let mut out: Vec<String> = Vec::new();
     let mut run: Vec<String> = Vec::new();
     let flush = |run: &mut Vec<String>, out: &mut Vec<String>| {
@@ -277,8 +304,8 @@ fn landmarks_of(words: &[&str]) -> Vec<String> {
         }
         run.clear();
     };
-    for w in words {
-        let content = !is_in(FUNCTION_WORDS, w) && !is_in(MOTION_VERBS, w) && !is_in(STOP_WORDS, w) && !w.chars().all(|c| c.is_ascii_digit());
+    for (w, c) in words.iter().zip(classes) {
+        let content = c & (FUNCTION | VERB | STOP) == 0 && !w.chars().all(|ch| ch.is_ascii_digit());
         if content {
             run.push(singular(w));
         } else {

@@ -20,7 +20,6 @@
 //! ([`lexicon::canonical_head`]); room words also match the objects that signal the room.
 //! The parse is cached per `instr_id`.
 
-use std::collections::HashMap;
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::sync::Arc;
 
@@ -30,8 +29,10 @@ use vlnbound_core::{Candidate, Decision, EpisodeContext, ModuleError, Planner, P
 
 use super::baselines::{move_to, offline};
 use super::instruction::{Action, Clause, Turn, Vertical, parse};
-use super::lexicon::{canonical_head, head_of, room_cues};
+use super::label_ids::LabelIds;
+use super::lexicon::room_cues;
 use crate::AgentError;
+use crate::fasthash::FnvMap;
 
 /// The vocabulary instruction words are mapped from.
 pub const INSTRUCTION_VOCABULARY: &str = "instruction";
@@ -105,25 +106,26 @@ pub struct PlanClause {
     pub clause: Clause,
     /// Mapped landmark phrases and room cues.
     pub terms: Vec<String>,
-    /// Canonical head words of `terms`.
-    pub heads: Vec<String>,
+    /// Label ids of `terms`.
+    pub term_ids: Vec<u32>,
+    /// Label ids of the canonical head words of `terms`.
+    pub head_ids: Vec<u32>,
     /// Moves this clause may use before the next one begins (0 for a stop clause without a
     /// landmark).
     pub budget: u32,
 }
 
 impl PlanClause {
-    /// Whether an observed (mapped) label is one of this clause's landmarks.
-    pub fn matches(&self, label: &str) -> bool {
-        self.terms.iter().any(|t| t == label) || {
-            let h = canonical_head(head_of(label));
-            self.heads.iter().any(|x| x == h)
-        }
+    /// Whether an observed (mapped) label, by id, is one of this clause's landmarks: one of its
+    /// terms, or sharing a term's canonical head.
+    pub fn matches(&self, label: u32, ids: &LabelIds) -> bool {
+        self.term_ids.contains(&label) || self.head_ids.contains(&ids.canon(label))
     }
 
     /// Whether an observed label is a door-like landmark of this clause.
-    pub fn matches_door(&self, label: &str) -> bool {
-        canonical_head(head_of(label)) == "door" && self.heads.iter().any(|h| h == "door")
+    pub fn matches_door(&self, label: u32, ids: &LabelIds) -> bool {
+        let door = ids.door();
+        ids.canon(label) == door && self.head_ids.contains(&door)
     }
 }
 
@@ -151,8 +153,10 @@ struct Progress {
 pub struct LandmarkPlanner {
     config: LandmarkConfig,
     mapper: Arc<dyn VocabularyMapper>,
-    plans: HashMap<String, Arc<InstructionPlan>>,
-    terms: HashMap<String, Option<String>>,
+    plans: FnvMap<String, Arc<InstructionPlan>>,
+    terms: FnvMap<String, Option<String>>,
+    labels: LabelIds,
+    detection_ids: Vec<u32>,
     progress: Option<Progress>,
 }
 
@@ -166,7 +170,15 @@ impl LandmarkPlanner {
     /// A planner mapping instruction words with `mapper`.
     pub fn new(config: LandmarkConfig, mapper: Arc<dyn VocabularyMapper>) -> Result<Self, AgentError> {
         config.validate()?;
-        Ok(Self { config, mapper, plans: HashMap::new(), terms: HashMap::new(), progress: None })
+        Ok(Self {
+            config,
+            mapper,
+            plans: FnvMap::default(),
+            terms: FnvMap::default(),
+            labels: LabelIds::new(),
+            detection_ids: Vec::new(),
+            progress: None,
+        })
     }
 
     /// The parameters.
@@ -198,11 +210,15 @@ impl LandmarkPlanner {
                         push_unique(&mut terms, m);
                     }
                 }
-                let mut heads: Vec<String> = Vec::new();
-                for t in &terms {
-                    push_unique(&mut heads, canonical_head(head_of(t)).to_string());
+                let term_ids: Vec<u32> = terms.iter().map(|t| self.labels.id(t)).collect();
+                let mut head_ids: Vec<u32> = Vec::new();
+                for &t in &term_ids {
+                    let h = self.labels.canon(t);
+                    if !head_ids.contains(&h) {
+                        head_ids.push(h);
+                    }
                 }
-                PlanClause { clause, terms, heads, budget: 0 }
+                PlanClause { clause, terms, term_ids, head_ids, budget: 0 }
             })
             .collect();
         assign_budgets(&mut clauses, self.config.expected_moves);
@@ -222,6 +238,10 @@ impl LandmarkPlanner {
     fn decide(&mut self, input: &PlannerInput) -> Decision {
         let cfg = self.config;
         let Some(p) = self.progress.as_mut() else { return Decision::Stop };
+        let labels = &mut self.labels;
+        let det_ids = &mut self.detection_ids;
+        det_ids.clear();
+        det_ids.extend(input.detections.iter().map(|d| labels.id(&d.label)));
         let moves = input.visited.len().saturating_sub(1) as u32;
         match input.reason {
             PlanReason::SubgoalDone => {
@@ -255,7 +275,8 @@ impl LandmarkPlanner {
         let Some(c) = plan.clauses.get(p.clause) else { return Decision::Stop };
         let used = moves - p.clause_start;
         let seen = |door: bool| {
-            input.detections.iter().map(|d| d.label.as_str()).find(|l| if door { c.matches_door(l) } else { c.matches(l) })
+            let k = det_ids.iter().position(|&l| if door { c.matches_door(l, labels) } else { c.matches(l, labels) })?;
+            Some(input.detections[k].label.as_str())
         };
         if c.clause.stop {
             let door_first = if c.clause.action == Action::Through { seen(true) } else { None };
@@ -279,7 +300,7 @@ impl LandmarkPlanner {
             }
         }
         let next = plan.clauses.get(p.clause + 1);
-        match best_candidate(input, c, next, used, plan.uses_stairs, &cfg) {
+        match best_candidate(input, c, next, used, plan.uses_stairs, &cfg, labels) {
             Some(cand) => move_to(&cand.viewpoint, false),
             None => Decision::Stop,
         }
@@ -337,19 +358,26 @@ fn best_candidate<'a>(
     used: u32,
     uses_stairs: bool,
     cfg: &LandmarkConfig,
+    labels: &mut LabelIds,
 ) -> Option<&'a Candidate> {
     let desired = match c.clause.turn {
         Some(t) if used == 0 && c.clause.turn_explicit => turn_angle(t),
         Some(t) if used == 0 => 0.5 * turn_angle(t),
         _ => 0.0,
     };
-    let score = |cand: &Candidate| {
+    let mut score = |cand: &Candidate| {
         let rel = cand.heading_rad - input.heading_rad;
         let mut s = cfg.direction_weight * (rel - desired).cos();
-        if cand.objects.iter().any(|o| c.matches(o)) {
+        let (mut here, mut after) = (false, false);
+        for o in &cand.objects {
+            let id = labels.id(o);
+            here |= c.matches(id, labels);
+            after |= next.is_some_and(|n| n.matches(id, labels));
+        }
+        if here {
             s += cfg.landmark_weight;
         }
-        if next.is_some_and(|n| cand.objects.iter().any(|o| n.matches(o))) {
+        if after {
             s += cfg.next_landmark_weight;
         }
         match c.clause.vertical {

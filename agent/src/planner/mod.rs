@@ -2,8 +2,9 @@
 
 mod baselines;
 pub mod instruction;
+pub mod label_ids;
 pub mod landmark;
 pub mod lexicon;
 
-pub use baselines::{OraclePlanner, RandomWalkConfig, RandomWalkPlanner, fnv1a};
+pub use baselines::{OraclePlanner, RandomWalkConfig, RandomWalkPlanner};
 pub use landmark::{LandmarkConfig, LandmarkPlanner};
