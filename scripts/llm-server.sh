@@ -7,7 +7,7 @@
 # and prints `export VLNBOUND_LLM_BASE_URL=http://127.0.0.1:PORT/v1` on stdout (so
 # `eval "$(scripts/llm-server.sh start)"` works). State (pid, port, log) lives in
 # $VLNBOUND_CACHE/llm-server/. `start` on a running server just prints its address.
-# Knobs: VLNBOUND_LLM_THREADS (default 2), VLNBOUND_LLM_CTX (default 4096),
+# Knobs: VLNBOUND_LLM_THREADS (default 1: two threads spin against each other on a busy 2-core machine, 5-10x slower), VLNBOUND_LLM_CTX (default 4096),
 # VLNBOUND_LLM_START_TIMEOUT_S (default 120).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -28,8 +28,12 @@ running_pid() {
 }
 
 healthy() {
-    local port="$1"
-    curl -fsS --max-time 2 "http://127.0.0.1:$port/health" >/dev/null 2>&1
+    local port="$1" url="http://127.0.0.1:$1/health"
+    if command -v curl >/dev/null 2>&1; then
+        curl -fsS --max-time 2 "$url" >/dev/null 2>&1
+    else
+        "$PYTHON" -c 'import sys, urllib.request; urllib.request.urlopen(sys.argv[1], timeout=2)' "$url" >/dev/null 2>&1
+    fi
 }
 
 print_env() { echo "export VLNBOUND_LLM_BASE_URL=http://127.0.0.1:$1/v1"; }
@@ -52,7 +56,7 @@ cmd_start() {
     log "llm-server: starting $bin on 127.0.0.1:$port (log: $log_file)"
     # setsid: the server outlives this script and is not hit by the caller's Ctrl-C.
     setsid "$bin" -m "$gguf" --host 127.0.0.1 --port "$port" \
-        --threads "${VLNBOUND_LLM_THREADS:-2}" --ctx-size "${VLNBOUND_LLM_CTX:-4096}" \
+        --threads "${VLNBOUND_LLM_THREADS:-1}" --ctx-size "${VLNBOUND_LLM_CTX:-4096}" \
         --parallel 1 --no-webui >"$log_file" 2>&1 </dev/null &
     pid=$!
     echo "$pid" >"$pid_file"

@@ -61,7 +61,7 @@ impl Default for LlmConfig {
             base_url: "http://127.0.0.1:8080/v1".into(),
             model: "gemma-3-270m-q4_k_m".into(),
             temperature: 0.0,
-            max_tokens: 24,
+            max_tokens: 48,
             seed: Some(0),
             api_key_env: None,
             timeout_s: 60.0,
