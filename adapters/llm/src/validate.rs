@@ -128,6 +128,17 @@ mod tests {
     }
 
     #[test]
+    fn the_readme_example_is_valid() {
+        let readme = include_str!("../README.md");
+        let start = readme.find("```toml\n").unwrap() + "```toml\n".len();
+        let end = start + readme[start..].find("```").unwrap();
+        let cfg: LlmPlannerConfig = toml::from_str(&readme[start..end]).unwrap();
+        cfg.validate().unwrap();
+        assert_eq!(cfg.client.constraint, crate::ConstraintMode::Grammar);
+        assert_eq!(cfg.client.api_key_env.as_deref(), Some("OPENAI_API_KEY"));
+    }
+
+    #[test]
     fn unknown_keys_are_rejected() {
         let err = toml::from_str::<LlmPlannerConfig>("[client]\nmodle = \"x\"\n").unwrap_err().to_string();
         assert!(err.contains("modle"), "{err}");
