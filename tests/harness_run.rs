@@ -1,0 +1,234 @@
+//! `vlnbound run` end to end on the synthetic world: determinism, kill -9 and resume, shards
+//! and merge, failing plugins, bad plugin parameters. Needs the cdylibs: `cargo build --workspace`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_vlnbound"))
+}
+
+fn require_plugins() {
+    let dir = bin().parent().unwrap().to_path_buf();
+    for lib in ["libvlnbound_ideal_masking.so", "libvlnbound_ideal_drift.so", "libvlnbound_fixture_misbehaving.so"] {
+        assert!(dir.join(lib).exists(), "{} missing in {}: run `cargo build --workspace` before the tests", lib, dir.display());
+    }
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("vlnbound-harness-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A small experiment: masking and drift sweeps on a 6-house synthetic world.
+fn experiment(dir: &Path, extra_arms: &str) -> PathBuf {
+    let text = format!(
+        r#"
+[experiment]
+name = "harness-test"
+seeds = [0, 1]
+[dataset]
+kind = "synthetic"
+seed = 11
+houses = 6
+split = "train"
+sample = 40
+[vocabulary]
+kind = "normalizing"
+[[arms]]
+name = "mask"
+[[arms.perception]]
+plugin = "ideal-masking"
+sweep = {{ retention = [0.0, 0.5, 1.0] }}
+[[arms]]
+name = "drift"
+[[arms.perception]]
+plugin = "ideal-drift"
+sweep = {{ target_iou = [0.2, 0.8] }}
+{extra_arms}
+"#
+    );
+    let p = dir.join("exp.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn run(args: &[&str]) -> std::process::Output {
+    let out = Command::new(bin()).args(args).output().unwrap();
+    assert!(out.status.success(), "vlnbound {args:?} failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    out
+}
+
+fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// Asserts two files are byte-identical, showing the first differing line otherwise.
+fn same_file(a: &Path, b: &Path) {
+    let (x, y) = (read(a), read(b));
+    if x != y {
+        let (xs, ys) = (String::from_utf8_lossy(&x), String::from_utf8_lossy(&y));
+        let (n, (l, r)) = xs.lines().zip(ys.lines()).enumerate().find(|(_, (l, r))| l != r).unwrap_or((0, ("<length>", "<length>")));
+        panic!("{} and {} differ at line {}:\n{l}\n{r}", a.display(), b.display(), n + 1);
+    }
+}
+
+#[test]
+fn same_config_and_seed_give_byte_identical_results() {
+    require_plugins();
+    let d = scratch("determinism");
+    let exp = experiment(&d, "");
+    let (a, b) = (d.join("a"), d.join("b"));
+    run(&["run", exp.to_str().unwrap(), "--out", a.to_str().unwrap(), "-q", "--workers", "2"]);
+    run(&["run", exp.to_str().unwrap(), "--out", b.to_str().unwrap(), "-q", "--workers", "1"]);
+    let lines = String::from_utf8(read(&a.join("results.jsonl"))).unwrap().lines().count();
+    assert_eq!(lines, 40 * 5 * 2, "40 episodes x 5 arms x 2 seeds");
+    let text = String::from_utf8(read(&a.join("results.jsonl"))).unwrap();
+    assert!(!text.contains("\"outcome\":\"failed\""), "no episode may fail: {}", text.lines().find(|l| l.contains("\"failed\"")).unwrap_or(""));
+    let summary: serde_json::Value = serde_json::from_slice(&read(&a.join("summary.json"))).unwrap();
+    let sr = |name: &str| summary["arms"].as_array().unwrap().iter().find(|x| x["name"] == name).unwrap()["sr"]["value"].as_f64().unwrap();
+    // With every object kept the planner must do better than with none.
+    assert!(sr("mask[retention=1.0]") > sr("mask[retention=0.0]"), "SR {} vs {}", sr("mask[retention=1.0]"), sr("mask[retention=0.0]"));
+    same_file(&a.join("results.jsonl"), &b.join("results.jsonl"));
+    same_file(&a.join("summary.json"), &b.join("summary.json"));
+    same_file(&a.join("preds/mask_retention_0.5_.seed1.json"), &b.join("preds/mask_retention_0.5_.seed1.json"));
+    // A second run into the same directory refuses to overwrite it.
+    let out = Command::new(bin()).args(["run", exp.to_str().unwrap(), "--out", a.to_str().unwrap(), "-q"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--resume"));
+}
+
+#[test]
+fn killed_run_resumes_to_identical_results() {
+    require_plugins();
+    let d = scratch("resume");
+    let exp = experiment(&d, "");
+    let full = d.join("full");
+    run(&["run", exp.to_str().unwrap(), "--out", full.to_str().unwrap(), "-q"]);
+    let killed = d.join("killed");
+    let mut resumed_at_least_once = false;
+    // Kill it at a few different moments; resume after each.
+    for wait_lines in [30usize, 150, 300] {
+        let resume = killed.join("run.json").exists();
+        let mut args = vec!["run", exp.to_str().unwrap(), "--out", killed.to_str().unwrap(), "-q", "--workers", "1"];
+        if resume {
+            args.push("--resume");
+        }
+        let mut child = Command::new(bin()).args(&args).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
+        let journal = killed.join("results.partial.jsonl");
+        let t0 = Instant::now();
+        loop {
+            let n = std::fs::read(&journal).map(|b| b.iter().filter(|&&c| c == b'\n').count()).unwrap_or(0);
+            if n >= wait_lines || t0.elapsed() > Duration::from_secs(60) || child.try_wait().unwrap().is_some() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        let _ = child.kill(); // SIGKILL
+        let _ = child.wait();
+        resumed_at_least_once |= resume;
+    }
+    assert!(resumed_at_least_once);
+    run(&["run", exp.to_str().unwrap(), "--out", killed.to_str().unwrap(), "-q", "--resume"]);
+    same_file(&full.join("results.jsonl"), &killed.join("results.jsonl"));
+    same_file(&full.join("summary.json"), &killed.join("summary.json"));
+}
+
+#[test]
+fn shards_merge_to_the_unsharded_run() {
+    require_plugins();
+    let d = scratch("shards");
+    let exp = experiment(&d, "");
+    let full = d.join("full");
+    run(&["run", exp.to_str().unwrap(), "--out", full.to_str().unwrap(), "-q"]);
+    let mut dirs = Vec::new();
+    for i in 0..3 {
+        let s = d.join(format!("s{i}"));
+        run(&["run", exp.to_str().unwrap(), "--shard", &format!("{i}/3"), "--out", s.to_str().unwrap(), "-q"]);
+        dirs.push(s);
+    }
+    let merged = d.join("merged");
+    // A missing shard is refused.
+    let out = Command::new(bin()).args(["merge", dirs[0].to_str().unwrap(), dirs[1].to_str().unwrap(), "--out", merged.to_str().unwrap()]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("missing shard(s) 2/3"), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut args = vec!["merge".to_string()];
+    args.extend(dirs.iter().map(|p| p.to_string_lossy().into_owned()));
+    args.extend(["--out".into(), merged.to_string_lossy().into_owned()]);
+    run(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    same_file(&full.join("results.jsonl"), &merged.join("results.jsonl"));
+    same_file(&full.join("summary.json"), &merged.join("summary.json"));
+}
+
+#[test]
+fn failing_plugins_fail_their_episodes_and_the_run_goes_on() {
+    require_plugins();
+    let d = scratch("failing");
+    let arms = r#"
+[[arms]]
+name = "panics"
+[[arms.perception]]
+plugin = "misbehaving"
+params = { panic_in = "observe" }
+[[arms]]
+name = "hangs"
+[[arms.perception]]
+plugin = "misbehaving"
+params = { observe_sleep_ms = 600000 }
+"#;
+    let exp = experiment(&d, arms);
+    let text = std::fs::read_to_string(&exp).unwrap().replace("sample = 40", "sample = 3").replace("seeds = [0, 1]", "seeds = [0]\ncall_timeout_s = 2.0");
+    std::fs::write(&exp, text).unwrap();
+    let out_dir = d.join("out");
+    let t0 = Instant::now();
+    run(&["run", exp.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "-q", "--workers", "2"]);
+    assert!(t0.elapsed() < Duration::from_secs(60), "the hanging plugin must be cut off by the timeout");
+    let results = String::from_utf8(read(&out_dir.join("results.jsonl"))).unwrap();
+    let recs: Vec<serde_json::Value> = results.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(recs.len(), 3 * 7);
+    for r in &recs {
+        let arm = r["arm"].as_str().unwrap();
+        let failure = r["failure"].as_str().unwrap_or("");
+        match arm {
+            "panics" => {
+                assert_eq!(r["outcome"], "failed");
+                assert!(failure.contains("misbehaving") && failure.contains("panic"), "{failure}");
+            }
+            "hangs" => {
+                assert_eq!(r["outcome"], "failed");
+                assert!(failure.contains("misbehaving") && failure.contains("timed out"), "{failure}");
+            }
+            _ => assert_ne!(r["outcome"], "failed", "{arm}: {failure}"),
+        }
+        // Even failed episodes are valid submissions: they start at the episode's start.
+        assert!(!r["trajectory"].as_array().unwrap().is_empty());
+    }
+    let summary: serde_json::Value = serde_json::from_slice(&read(&out_dir.join("summary.json"))).unwrap();
+    let hangs = summary["arms"].as_array().unwrap().iter().find(|a| a["name"] == "hangs").unwrap();
+    assert_eq!(hangs["failed"], 3);
+}
+
+#[test]
+fn bad_plugin_parameters_name_file_position_plugin_and_key() {
+    require_plugins();
+    let d = scratch("badparams");
+    let arms = r#"
+[[arms]]
+name = "typo"
+[[arms.perception]]
+plugin = "ideal-masking"
+params = { retension = 0.5 }
+"#;
+    let exp = experiment(&d, arms);
+    let out_dir = d.join("out");
+    let out = Command::new(bin()).args(["run", exp.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "-q"]).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    let line = std::fs::read_to_string(&exp).unwrap().lines().position(|l| l.contains("retension")).unwrap() + 1;
+    assert!(err.contains(&format!("exp.toml:{line}:")), "{err}");
+    assert!(err.contains("arms[2].perception[0].params") && err.contains("ideal-masking") && err.contains("retension"), "{err}");
+    assert!(!out_dir.exists(), "nothing may be written before the parameters are checked");
+}
