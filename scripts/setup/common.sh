@@ -26,11 +26,10 @@ die() { printf '[setup] error: %s\n' "$*" >&2; exit 1; }
 # sha256 of a file, hex.
 sha256_of() { sha256sum "$1" | cut -d' ' -f1; }
 
-# A scratch directory removed when the calling script exits.
-scratch_dir() {
-    local d
-    d="$(mktemp -d "${TMPDIR:-/tmp}/vlnbound-setup.XXXXXX")"
+# Sets SCRATCH to a fresh directory removed when the calling script exits. (Call it
+# directly, not in $(...): a trap set in that subshell would fire at once.)
+make_scratch() {
+    SCRATCH="$(mktemp -d "${TMPDIR:-/tmp}/vlnbound-setup.XXXXXX")"
     # shellcheck disable=SC2064
-    trap "rm -rf '$d'" EXIT
-    printf '%s' "$d"
+    trap "rm -rf '$SCRATCH'" EXIT
 }

@@ -10,7 +10,8 @@ if [[ -s "$ORT_LIB" ]]; then
 fi
 
 log "onnxruntime $ORT_VERSION: downloading the wheel from PyPI"
-tmp="$(scratch_dir)"
+make_scratch
+tmp="$SCRATCH"
 "$PYTHON" -m pip download --quiet --disable-pip-version-check --no-deps \
     "onnxruntime==$ORT_VERSION" -d "$tmp" >&2
 wheel="$(ls "$tmp"/onnxruntime-"$ORT_VERSION"-*.whl 2>/dev/null | head -n1)"
