@@ -26,7 +26,12 @@ pub(crate) fn furnish(p: &mut Placer<'_>, kind: RoomKind) -> Result<(), SynthErr
 }
 
 fn bedroom(p: &mut Placer<'_>) -> Result<(), SynthError> {
-    if let Some(bed) = p.wall("bed", 1.0, HEAD_TO_WALL)? {
+    // A double bed, or a single one (half as wide, a little shorter) in a small room.
+    let bed = match p.wall("bed", 1.0, HEAD_TO_WALL)? {
+        Some(b) => Some(b),
+        None => p.wall_scaled("bed", HEAD_TO_WALL, 0.88, 0.5)?,
+    };
+    if let Some(bed) = bed {
         p.mounted("picture", 1.6, Some(bed), 0.6)?;
         let left = p.beside(bed, "nightstand", -1.0, 0.85)?;
         let right = p.beside(bed, "nightstand", 1.0, 0.6)?;
@@ -49,7 +54,7 @@ fn bedroom(p: &mut Placer<'_>) -> Result<(), SynthError> {
 
 fn bathroom(p: &mut Placer<'_>) -> Result<(), SynthError> {
     p.wall("toilet", 1.0, HEAD_TO_WALL)?;
-    if let Some(v) = p.wall("vanity", 0.9, WALL)? {
+    if let Some(v) = p.wall("vanity", 1.0, WALL)? {
         p.on_top(v, "sink", false, 1.0)?;
         p.mounted("mirror", 1.55, Some(v), 0.8)?;
     }
@@ -65,15 +70,20 @@ fn kitchen(p: &mut Placer<'_>) -> Result<(), SynthError> {
         p.mounted("kitchen cabinet", 1.85, Some(c), 0.7)?;
         let dir = if p.rng_chance(0.5) { 1.0 } else { -1.0 };
         if p.beside(c, "refrigerator", dir, 0.9)?.is_none() {
-            p.wall("refrigerator", 0.8, WALL)?;
+            p.wall("refrigerator", 1.0, WALL)?;
         }
         p.beside(c, "stove", -dir, 0.6)?;
     } else {
         p.wall("refrigerator", 1.0, WALL)?;
         p.wall("stove", 0.7, WALL)?;
     }
-    if let Some(island) = p.center("kitchen island", 0.7, 0.35)? {
+    if let Some(island) = p.center("kitchen island", (1.2, 0.6), 0.9, 0.45)? {
         p.facing(island, "stool", 0.1, true, 0.7)?;
+    } else if p.room_area_m2() >= 16.0 {
+        // An eat-in kitchen.
+        if let Some(table) = p.center("dining table", (0.8, 0.75), 0.8, 0.8)? {
+            p.around(table, "dining chair", 0.0)?;
+        }
     }
     p.wall("trashcan", 0.5, CORNER)?;
     Ok(())
@@ -97,7 +107,7 @@ fn living_room(p: &mut Placer<'_>) -> Result<(), SynthError> {
 }
 
 fn dining_room(p: &mut Placer<'_>) -> Result<(), SynthError> {
-    if let Some(table) = p.center("dining table", 0.55, 1.0)? {
+    if let Some(table) = p.center("dining table", (0.8, 0.75), 0.8, 1.0)? {
         p.around(table, "dining chair", 0.4)?;
     }
     p.wall("cabinet", 0.6, WALL)?;

@@ -13,8 +13,11 @@ use crate::sizes;
 
 /// Depth of the keep-clear zone in front of a door, metres.
 pub(crate) const DOOR_CLEARANCE_M: f64 = 1.15;
-/// Floor depth a wall item must leave free in front of it, metres.
-const WALKWAY_M: f64 = 0.9;
+/// Floor depth a wall item must leave free in front of it, metres (a viewpoint needs 0.35 m
+/// from a wall and 0.3 m from furniture).
+const WALKWAY_M: f64 = 0.75;
+/// Scales tried for an item that does not fit at its drawn size (furniture comes in sizes).
+const FIT_SCALES: [f64; 3] = [1.0, 0.92, 0.85];
 /// Overlap tolerance: boxes may touch, not interpenetrate.
 pub(crate) const OVERLAP_TOL_M: f64 = 1e-6;
 
@@ -127,8 +130,10 @@ impl<'a> Placer<'a> {
     fn fits(&self, b: &OrientedBox) -> bool {
         let a = b.aabb();
         let r = &self.room;
-        let inside = a.min.x >= r.min_xy.x - 1e-9 && a.max.x <= r.max_xy.x + 1e-9 && a.min.y >= r.min_xy.y - 1e-9 && a.max.y <= r.max_xy.y + 1e-9;
-        if !inside || a.max.z > self.ceiling_m - 0.02 || a.min.z < -1e-9 {
+        // Tolerances cover the rounding of coordinates to 1e-6.
+        let eps = 1e-5;
+        let inside = a.min.x >= r.min_xy.x - eps && a.max.x <= r.max_xy.x + eps && a.min.y >= r.min_xy.y - eps && a.max.y <= r.max_xy.y + eps;
+        if !inside || a.max.z > self.ceiling_m - 0.02 || a.min.z < -eps {
             return false;
         }
         if a.min.z < 1.2 && self.keepouts.iter().any(|k| boxes_overlap(k, b, OVERLAP_TOL_M)) {
@@ -158,8 +163,15 @@ impl<'a> Placer<'a> {
         if !chance(self.rng, p) {
             return Ok(None);
         }
-        let size = self.size(raw_name)?;
-        Ok(self.wall_sized(raw_name, size, o))
+        let (l, d, h) = self.size(raw_name)?;
+        Ok(FIT_SCALES.iter().find_map(|&k| self.wall_sized(raw_name, (l * k, d * k, h), o)))
+    }
+
+    /// An item against a wall at a scaled size: `kl` of its drawn long side, `kd` of its short
+    /// side (a single bed is a double bed at about half the width).
+    pub fn wall_scaled(&mut self, raw_name: &'static str, o: WallOpts, kl: f64, kd: f64) -> Result<Option<usize>, SynthError> {
+        let (l, d, h) = self.size(raw_name)?;
+        Ok(self.wall_sized(raw_name, (l * kl, d * kd, h), o))
     }
 
     fn wall_sized(&mut self, raw_name: &'static str, (l, d, h): (f64, f64, f64), o: WallOpts) -> Option<usize> {
@@ -259,37 +271,39 @@ impl<'a> Placer<'a> {
         let t = if face_back { -base.axis(0) } else { base.axis(0) };
         let bbox = OrientedBox { center: Point3::new(c.x, c.y, h / 2.0), size: Vector3::new(l, d, h), rotation: frame(t.x, t.y) };
         // A free-standing item keeps a passage to every wall.
-        let (a, r) = (bbox.aabb(), &self.room);
-        let passage = 0.7;
-        let clear = a.min.x - r.min_xy.x >= passage && r.max_xy.x - a.max.x >= passage && a.min.y - r.min_xy.y >= passage && r.max_xy.y - a.max.y >= passage;
-        Ok(if clear { self.try_place(raw_name, &bbox, None) } else { None })
+        Ok(if self.passage(&bbox, 0.7) { self.try_place(raw_name, &bbox, None) } else { None })
     }
 
-    /// A free-standing item near the room's centre, its long side along the room's; its long
-    /// side shrinks down to `min_scale` of the drawn size where the room is short (tables come
-    /// in several sizes).
-    pub fn center(&mut self, raw_name: &'static str, min_scale: f64, p: f64) -> Result<Option<usize>, SynthError> {
+    /// A free-standing item near the room's centre, its long side along the room's, keeping
+    /// `reserve` metres free to every wall (for chairs and a passage). Where the room is short
+    /// its sides shrink, down to `min_l` by `min_d` (tables come in many sizes).
+    pub fn center(&mut self, raw_name: &'static str, (min_l, min_d): (f64, f64), reserve: f64, p: f64) -> Result<Option<usize>, SynthError> {
         if !chance(self.rng, p) {
             return Ok(None);
         }
-        let (l0, d, h) = self.size(raw_name)?;
+        let (l0, d0, h) = self.size(raw_name)?;
         let r = self.room.clone();
         let (w, dd) = (r.max_xy.x - r.min_xy.x, r.max_xy.y - r.min_xy.y);
         let along_x = w >= dd;
         let (long_room, short_room) = if along_x { (w, dd) } else { (dd, w) };
-        // A walkway of WALKWAY_M must stay free on both sides.
-        let l = l0.min(long_room - 2.0 * WALKWAY_M - 0.6);
-        if l < min_scale * l0 || d + 2.0 * WALKWAY_M > short_room {
+        let (l, d) = (l0.min(long_room - 2.0 * reserve), d0.min(short_room - 2.0 * reserve));
+        if l < min_l || d < min_d {
             return Ok(None);
         }
-        for _ in 0..20 {
-            let c = r.center_xy() + Vector2::new(uniform(self.rng, -0.3, 0.3), uniform(self.rng, -0.3, 0.3));
-            let rot = if along_x { frame(1.0, 0.0) } else { frame(0.0, 1.0) };
-            let bbox = OrientedBox { center: Point3::new(c.x, c.y, h / 2.0), size: Vector3::new(l, d, h), rotation: rot };
-            let a = bbox.aabb();
-            let clear = a.min.x - r.min_xy.x >= WALKWAY_M && r.max_xy.x - a.max.x >= WALKWAY_M && a.min.y - r.min_xy.y >= WALKWAY_M && r.max_xy.y - a.max.y >= WALKWAY_M;
-            if clear && let Some(i) = self.try_place(raw_name, &bbox, None) {
-                return Ok(Some(i));
+        // Shrink (long side first) until it clears the door approaches too.
+        for k in [1.0, 0.85, 0.7, 0.55, 0.4] {
+            let (l, d) = ((l * k).max(min_l), (d * k.sqrt()).max(min_d));
+            let (l, d) = (l.max(d), l.min(d));
+            let (ex, ey) = if along_x { (l, d) } else { (d, l) };
+            // Jitter within the slack the reserve leaves (none when the item just fits).
+            let (jx, jy) = (((w - ex) / 2.0 - reserve).clamp(0.0, 0.4), ((dd - ey) / 2.0 - reserve).clamp(0.0, 0.4));
+            for _ in 0..8 {
+                let c = r.center_xy() + Vector2::new(uniform(self.rng, -jx, jx), uniform(self.rng, -jy, jy));
+                let rot = if along_x { frame(1.0, 0.0) } else { frame(0.0, 1.0) };
+                let bbox = OrientedBox { center: Point3::new(c.x, c.y, h / 2.0), size: Vector3::new(l, d, h), rotation: rot };
+                if self.passage(&bbox, reserve - 1e-5) && let Some(i) = self.try_place(raw_name, &bbox, None) {
+                    return Ok(Some(i));
+                }
             }
         }
         Ok(None)
@@ -319,7 +333,8 @@ impl<'a> Placer<'a> {
             // The chair's front (its y axis) faces the table: y = -out.
             let m = -out;
             let bbox = OrientedBox { center: Point3::new(c.x, c.y, h / 2.0), size: Vector3::new(l, d, h), rotation: frame(m.y, -m.x) };
-            if self.try_place(raw_name, &bbox, None).is_some() {
+            // A chair keeps a passage behind it; where there is none the side stays free.
+            if self.passage(&bbox, 0.7) && self.try_place(raw_name, &bbox, None).is_some() {
                 placed += 1;
             }
         }
@@ -328,6 +343,17 @@ impl<'a> Placer<'a> {
 }
 
 impl Placer<'_> {
+    /// Whether `b` stays at least `gap` metres from every wall of the room.
+    fn passage(&self, b: &OrientedBox, gap: f64) -> bool {
+        let (a, r) = (b.aabb(), &self.room);
+        a.min.x - r.min_xy.x >= gap && r.max_xy.x - a.max.x >= gap && a.min.y - r.min_xy.y >= gap && r.max_xy.y - a.max.y >= gap
+    }
+
+    /// Floor area of the room, square metres.
+    pub fn room_area_m2(&self) -> f64 {
+        self.room.area_m2()
+    }
+
     /// True with probability `p`, from the placer's stream (for recipe choices).
     pub fn rng_chance(&mut self, p: f64) -> bool {
         chance(self.rng, p)

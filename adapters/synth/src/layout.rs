@@ -163,7 +163,7 @@ pub(crate) fn plan(rng: &mut SynthRng, door_width_cm: &mut dyn FnMut(&mut SynthR
     };
     for &(y0, y1, door_y) in &bands {
         let target = round10(uniform(rng, 290.0, 380.0));
-        let mut cuts = partition(rng, xs, hall_x1, target, 250);
+        let mut cuts = partition(rng, xs, hall_x1, target, 270);
         if !two_bands && cuts.len() < 3 {
             cuts = vec![xs, round10((xs + hall_x1) as f64 / 2.0), hall_x1];
         }
@@ -202,8 +202,13 @@ pub(crate) fn plan(rng: &mut SynthRng, door_width_cm: &mut dyn FnMut(&mut SynthR
     let (liv_y0, liv_y1, kit_y0, kit_y1) = if living_low { (0, ly, ly, d) } else { (ly, d, 0, ly) };
     let living = rooms.len();
     rooms.push((RoomKind::LivingRoom, RectCm::new(0, liv_y0, xs, liv_y1)));
-    let with_dining = xs >= 560 && chance(rng, 0.7);
-    let kx = if with_dining { round10(xs as f64 * uniform(rng, 0.45, 0.58)) } else { xs };
+    // A dining room needs about 3 m each way for a table with chairs around it.
+    let mut with_dining = xs >= 540 && (kit_y1 - kit_y0).abs() >= 290 && chance(rng, 0.8);
+    let kx = if with_dining { round10(xs as f64 * uniform(rng, 0.45, 0.52)) } else { xs };
+    if xs - kx < 270 {
+        with_dining = false;
+    }
+    let kx = if with_dining { kx } else { xs };
     let kitchen = rooms.len();
     rooms.push((RoomKind::Kitchen, RectCm::new(0, kit_y0, kx, kit_y1)));
     let (a0, a1) = { let dw = door_width_cm(rng); place_door(rng, 0, kx, dw, margin)? };

@@ -21,6 +21,13 @@ impl World {
         Ok(World { config: config.clone(), houses })
     }
 
+    /// Generates house `k` of the world `config` alone (the same house as in the whole world;
+    /// `config.houses` need not cover `k`).
+    pub fn generate_house(config: &SynthConfig, k: u32) -> Result<House, SynthError> {
+        SynthConfig { houses: config.houses.max(k.saturating_add(1)), ..config.clone() }.validate()?;
+        house::generate(config, k)
+    }
+
     /// The config the world was generated from.
     pub fn config(&self) -> &SynthConfig {
         &self.config
