@@ -90,6 +90,10 @@ impl Drop for LlamaServer {
         if let Some(child) = &mut self.child {
             let _ = child.kill();
             let _ = child.wait();
+            // Keep the server's log only when a test failed.
+            if !std::thread::panicking() {
+                let _ = std::fs::remove_file(&self.log);
+            }
         }
     }
 }
