@@ -334,7 +334,7 @@ impl<'a> Placer<'a> {
             let m = -out;
             let bbox = OrientedBox { center: Point3::new(c.x, c.y, h / 2.0), size: Vector3::new(l, d, h), rotation: frame(m.y, -m.x) };
             // A chair keeps a passage behind it; where there is none the side stays free.
-            if self.passage(&bbox, 0.7) && self.try_place(raw_name, &bbox, None).is_some() {
+            if self.passage(&bbox, 0.45) && self.try_place(raw_name, &bbox, None).is_some() {
                 placed += 1;
             }
         }
