@@ -2,6 +2,7 @@
 //! runner on the plugin host's executor, the crash-safe journal, resume, shards and merge.
 
 mod job;
+mod envexpand;
 pub mod journal;
 mod merge;
 pub mod modules;

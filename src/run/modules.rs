@@ -76,7 +76,7 @@ impl Runtime {
             ModuleSource::Builtin(_) => Arc::new(NormalizingMapper),
             ModuleSource::Plugin(name) => {
                 let lib = find(name, &exp.vocabulary.key_path)?;
-                let v = PluginVocabulary::new(&lib, &exp.vocabulary.params, &options).map_err(|e| module_error(exp, &exp.vocabulary, &e.to_string()))?;
+                let v = PluginVocabulary::new(&lib, &expanded(exp, &exp.vocabulary)?, &options).map_err(|e| module_error(exp, &exp.vocabulary, &e.to_string()))?;
                 Arc::new(v)
             }
         };
@@ -88,8 +88,9 @@ impl Runtime {
             }
             ModuleSource::Plugin(name) => {
                 let lib = find(name, &exp.navigator.key_path)?;
-                PluginNavigator::new(&lib, &exp.navigator.params, &options).map_err(|e| module_error(exp, &exp.navigator, &e.to_string()))?;
-                NavigatorKind::Plugin(lib, exp.navigator.params.clone())
+                let params = expanded(exp, &exp.navigator)?;
+                PluginNavigator::new(&lib, &params, &options).map_err(|e| module_error(exp, &exp.navigator, &e.to_string()))?;
+                NavigatorKind::Plugin(lib, params)
             }
         };
         let default_planner = planner_kind(exp, &exp.planner, &mapper, &mut find)?;
@@ -102,11 +103,14 @@ impl Runtime {
             let mut stages = Vec::new();
             for st in &arm.stages {
                 let lib = find(&st.plugin, &st.key_path)?;
-                PluginPerception::new(&lib, &st.params, &options).map_err(|e| {
+                let loc = st.location.map(|l| format!(":{}:{}", l.line, l.column)).unwrap_or_default();
+                let params = super::envexpand::expand(&st.params, &st.key_path)
+                    .map_err(|e| HarnessError::Plugin(format!("{}{loc}: {e}", exp.source.display())))?;
+                PluginPerception::new(&lib, &params, &options).map_err(|e| {
                     let loc = st.location.map(|l| format!(":{}:{}", l.line, l.column)).unwrap_or_default();
                     HarnessError::Plugin(format!("{}{loc}: `{}` (arm `{}`): {e}", exp.source.display(), st.key_path, arm.name))
                 })?;
-                stages.push((lib, st.params.clone()));
+                stages.push((lib, params));
             }
             arms.push(ArmPlan { stages, planner });
         }
@@ -185,7 +189,7 @@ fn planner_kind(
         },
         ModuleSource::Plugin(name) => {
             let lib = find(name, &spec.key_path)?;
-            PlannerKind::Plugin(lib, spec.params.clone())
+            PlannerKind::Plugin(lib, expanded(exp, spec)?)
         }
     })
 }
@@ -196,12 +200,18 @@ struct Empty {}
 
 /// Parses a built-in module's parameters strictly; errors name the file, position and key.
 fn parse_params<T: DeserializeOwned>(exp: &Experiment, spec: &ModuleSpec) -> Result<T, HarnessError> {
-    serde_path_to_error::deserialize(&spec.params).map_err(|e| {
+    let params = expanded(exp, spec)?;
+    serde_path_to_error::deserialize(&params).map_err(|e| {
         let path = e.path().to_string();
         let key = if path == "." { spec.key_path.clone() } else { format!("{}.{path}", spec.key_path) };
         let loc = spec.location.map(|l| format!(":{}:{}", l.line, l.column)).unwrap_or_default();
         HarnessError::Plugin(format!("{}{loc}: `{key}`: {}", exp.source.display(), e.inner()))
     })
+}
+
+/// The module's parameters with `${VAR}` references expanded.
+fn expanded(exp: &Experiment, spec: &ModuleSpec) -> Result<serde_json::Value, HarnessError> {
+    super::envexpand::expand(&spec.params, &spec.key_path).map_err(|e| module_error(exp, spec, &e))
 }
 
 fn module_error(exp: &Experiment, spec: &ModuleSpec, message: &str) -> HarnessError {
