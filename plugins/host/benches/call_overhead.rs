@@ -1,1 +1,172 @@
-fn main() {}
+//! Host-to-plugin call overhead for an observation of 30 objects (serialize, FFI,
+//! deserialize), against the same Rust type called in-process, measured in the same run.
+//!
+//! Needs the release cdylib: `cargo build --release -p vlnbound-nearest-k` (or
+//! `cargo build --release --workspace`), then `cargo bench -p vlnbound-plugin-host`.
+//! Prints the median over runs of the mean time per call, the overhead and the ratio, for
+//! revisits of a viewpoint (its objects cached in the plugin), revisits on an executor worker
+//! (deadline armed per call), and first visits (the whole input sent).
+
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use serde_json::json;
+use vlnbound_core::{EpisodeContext, Observation, Perception, PerceptionInput};
+use vlnbound_nearest_k::NearestK;
+use vlnbound_plugin_host::conformance::Scene;
+use vlnbound_plugin_host::{ExecOptions, Executor, InstanceOptions, PluginLibrary, PluginPerception};
+use vlnbound_plugin_sdk::PluginInfo;
+use vlnbound_plugin_sdk::wire::{decode, encode};
+
+const RUNS: usize = 15;
+const CALLS: usize = 10_000;
+
+/// CPU time of the calling thread: unlike wall time, it does not count the time the thread
+/// waits for a core, which matters on a shared machine.
+#[cfg(target_os = "linux")]
+fn thread_cpu_time() -> Duration {
+    #[repr(C)]
+    struct Timespec {
+        sec: i64,
+        nsec: i64,
+    }
+    unsafe extern "C" {
+        fn clock_gettime(clock: i32, tp: *mut Timespec) -> i32;
+    }
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut t = Timespec { sec: 0, nsec: 0 };
+    // SAFETY: `t` is a valid out-pointer; the clock id is Linux's.
+    unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    Duration::new(t.sec as u64, t.nsec as u32)
+}
+
+#[cfg(not(target_os = "linux"))]
+fn thread_cpu_time() -> Duration {
+    std::time::UNIX_EPOCH.elapsed().unwrap_or_default()
+}
+
+/// Per-call times of one variant: mean wall and thread-CPU time of each run.
+#[derive(Default)]
+struct Samples {
+    wall: Vec<Duration>,
+    cpu: Vec<Duration>,
+}
+
+impl Samples {
+    /// Runs `f` `CALLS` times and records the mean per call.
+    fn run(&mut self, f: &mut dyn FnMut()) {
+        let (w, c) = (Instant::now(), thread_cpu_time());
+        for _ in 0..CALLS {
+            f();
+        }
+        self.cpu.push((thread_cpu_time() - c) / CALLS as u32);
+        self.wall.push(w.elapsed() / CALLS as u32);
+    }
+
+    fn median(v: &[Duration]) -> Duration {
+        let mut v = v.to_vec();
+        v.sort();
+        v[v.len() / 2]
+    }
+}
+
+/// Runs the variants interleaved (run r of every variant, then run r + 1), so that all of them
+/// see the same machine load; returns the samples in order.
+fn measure(variants: &mut [&mut dyn FnMut()]) -> Vec<Samples> {
+    for f in variants.iter_mut() {
+        for _ in 0..CALLS / 10 {
+            f();
+        }
+    }
+    let mut samples: Vec<Samples> = variants.iter().map(|_| Samples::default()).collect();
+    for _ in 0..RUNS {
+        for (f, s) in variants.iter_mut().zip(samples.iter_mut()) {
+            s.run(*f);
+        }
+    }
+    samples
+}
+
+fn us(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e6
+}
+
+fn cdylib() -> PathBuf {
+    let exe = std::env::current_exe().expect("bench executable");
+    let dir = exe.parent().and_then(Path::parent).expect("target/<profile>/deps").to_path_buf();
+    let path = dir.join(format!("{}vlnbound_nearest_k{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX));
+    assert!(path.is_file(), "{} is missing: run `cargo build --release -p vlnbound-nearest-k` first", path.display());
+    path
+}
+
+fn main() {
+    let scene = Scene::room(30);
+    let input: PerceptionInput = scene.input(0, 0, 0.0);
+    assert_eq!(input.ideal.len(), 30);
+    // Every object kept: the response carries 30 detections.
+    let params = json!({"k": 30, "max_distance_m": 100.0});
+    let ctx = EpisodeContext { instr_id: "1_0".into(), scan: scene.table.scan().into(), instruction: "go".into(), start_viewpoint: "all".into(), heading_rad: 0.0, seed: 1 };
+
+    let mut native = NearestK::from_params(&params).expect("params");
+    native.reset(&ctx).expect("reset");
+    let lib = PluginLibrary::load(&cdylib()).expect("load nearest-k");
+    let mut loaded = PluginPerception::new(&lib, &params, &InstanceOptions::default()).expect("create");
+    loaded.reset(&ctx).expect("reset");
+    let expected = native.observe(&input).expect("observe");
+    assert_eq!(expected.detections.len(), 30);
+    assert_eq!(loaded.observe(&input).expect("observe"), expected, "loaded and in-process answers differ");
+
+    let mut first = PluginPerception::new(&lib, &params, &InstanceOptions::default()).expect("create");
+    first.reset(&ctx).expect("reset");
+    let mut other = input.clone();
+    other.scan = "other-scan".into();
+    let mut flip = false;
+    let mut variants: [&mut dyn FnMut(); 3] = [
+        &mut || drop(black_box(native.observe(black_box(&input)))),
+        // Revisits: the viewpoint's objects are already in the plugin's cache slot.
+        &mut || drop(black_box(loaded.try_observe(black_box(&input)))),
+        // First visits: alternating scans empties the cache, so every call sends the whole input.
+        &mut || {
+            flip = !flip;
+            drop(black_box(first.try_observe(black_box(if flip { &other } else { &input }))));
+        },
+    ];
+    let calls = measure(&mut variants);
+    // Where the time goes: the four postcard steps of one whole call.
+    let req = encode(&input).expect("encode");
+    let resp = encode(&expected).expect("encode");
+    let steps = measure(&mut [
+        &mut || drop(black_box(encode(black_box(&input)))),
+        &mut || drop(black_box(decode::<PerceptionInput>(black_box(&req)))),
+        &mut || drop(black_box(encode(black_box(&expected)))),
+        &mut || drop(black_box(decode::<Observation>(black_box(&resp)))),
+    ]);
+
+    // Revisits on an executor worker, where every call arms a deadline; baseline alongside.
+    let exec = Executor::new(ExecOptions::default()).expect("executor");
+    let (input2, ctx2, params2) = (input.clone(), ctx.clone(), params.clone());
+    let armed = exec
+        .run(move || {
+            let mut p = PluginPerception::new(&lib, &params2, &InstanceOptions::default()).expect("create");
+            let mut n = NearestK::from_params(&params2).expect("params");
+            p.reset(&ctx2).expect("reset");
+            n.reset(&ctx2).expect("reset");
+            measure(&mut [&mut || drop(black_box(n.observe(black_box(&input2)))), &mut || drop(black_box(p.try_observe(black_box(&input2))))])
+        })
+        .expect("job");
+
+    println!("call_overhead: observe with 30 objects in, 30 detections out; median of {RUNS} interleaved runs x {CALLS} calls");
+    println!("  {:<34} {:>10} {:>10} {:>8} {:>14}", "variant", "wall us", "cpu us", "ratio", "overhead us");
+    let report = |name: &str, s: &Samples, base: &Samples| {
+        let (w, c, bc) = (Samples::median(&s.wall), Samples::median(&s.cpu), Samples::median(&base.cpu));
+        println!("  {name:<34} {:>10.2} {:>10.2} {:>7.2}x {:>14.2}", us(w), us(c), c.as_secs_f64() / bc.as_secs_f64(), us(c) - us(bc));
+    };
+    report("in-process (baseline)", &calls[0], &calls[0]);
+    report("plugin, revisit (target <= 10 us)", &calls[1], &calls[0]);
+    report("plugin, first visit (whole input)", &calls[2], &calls[0]);
+    report("in-process, on a worker", &armed[0], &armed[0]);
+    report("plugin, revisit, deadline armed", &armed[1], &armed[0]);
+    let [a, b, c, d] = [0, 1, 2, 3].map(|i| us(Samples::median(&steps[i].cpu)));
+    println!("  whole-input postcard steps (cpu us): encode request {a:.2} ({} B), decode request {b:.2}, encode response {c:.2} ({} B), decode response {d:.2}", req.len(), resp.len());
+}

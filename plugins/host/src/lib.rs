@@ -21,13 +21,15 @@ mod library;
 mod log;
 mod modules;
 mod params;
+mod perception;
 mod search;
 
 pub use error::HostError;
 pub use exec::{ExecOptions, Executor, JobHandle};
 pub use instance::{HOST_FEATURES, InstanceOptions};
 pub use library::{PluginLibrary, check_manifest, library_name};
-pub use modules::{PluginNavigator, PluginPerception, PluginPlanner, PluginVocabulary};
+pub use modules::{PluginNavigator, PluginPlanner, PluginVocabulary};
 pub use params::{params_from_toml, params_from_toml_str};
+pub use perception::PluginPerception;
 pub use search::{Found, PLUGIN_PATH_ENV, SearchPath};
 pub use vlnbound_plugin_sdk::{Manifest, ParamSpec, PluginKind};

@@ -61,7 +61,7 @@ impl PluginLibrary {
             return Err(HostError::AbiMismatch { library: library_name, found, expected: ABI_VERSION, path: err_path() });
         }
         let vtable_symbol = abi::vtable_symbol(name);
-        // SAFETY: ABI version 1 fixes the vtable symbol's type; the table is 'static in the
+        // SAFETY: this ABI version fixes the vtable symbol's type; the table is 'static in the
         // library and is copied out while the library is mapped.
         let vtable = unsafe {
             let f = library

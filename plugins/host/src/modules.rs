@@ -3,15 +3,13 @@
 //!
 //! Each wrapper offers `try_*` methods returning [`HostError`] (which tells a timeout from a
 //! panic from a module error), and implements the core trait by converting that error into a
-//! [`ModuleError`] whose message names the plugin and the method.
+//! [`ModuleError`] whose message names the plugin and the method. The perception wrapper is in
+//! `perception.rs` (it caches inputs).
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use vlnbound_core::modules::{NavigatorInput, NavigatorOutput, PlanOutput};
-use vlnbound_core::{
-    EpisodeContext, ModuleError, Navigator, Observation, Perception, PerceptionInput, Planner, PlannerInput,
-    VocabularyMapper,
-};
+use vlnbound_core::{EpisodeContext, ModuleError, Navigator, Planner, PlannerInput, VocabularyMapper};
 use vlnbound_plugin_sdk::PluginKind;
 use vlnbound_plugin_sdk::abi::Method;
 use vlnbound_plugin_sdk::wire::MapRequest;
@@ -19,7 +17,7 @@ use vlnbound_plugin_sdk::wire::MapRequest;
 use crate::instance::{InstanceOptions, RawInstance};
 use crate::{HostError, PluginLibrary};
 
-/// Defines a wrapper for a stateful kind: `reset` plus one `&mut self` method.
+/// Defines a wrapper for a stateful kind whose requests are sent whole: `reset` plus one `&mut self` method.
 macro_rules! stateful_wrapper {
     (
         $(#[$doc:meta])* $name:ident, $kind:ident, $trait:ident,
@@ -71,10 +69,6 @@ macro_rules! stateful_wrapper {
     };
 }
 
-stateful_wrapper!(
-    /// A perception plugin behind [`Perception`].
-    PluginPerception, Perception, Perception, Observe, try_observe, observe, PerceptionInput, Observation
-);
 stateful_wrapper!(
     /// A planner plugin behind [`Planner`].
     PluginPlanner, Planner, Planner, Plan, try_plan, plan, PlannerInput, PlanOutput

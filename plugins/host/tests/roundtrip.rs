@@ -57,3 +57,40 @@ fn a_library_stays_mapped_while_an_instance_lives() {
     assert!(!obs.detections.is_empty());
     assert_eq!(obs, native.observe(&input).unwrap());
 }
+
+#[test]
+fn revisits_and_changed_objects_answer_as_in_process() {
+    // The wrapper sends a viewpoint's objects once and then only what changes; every answer
+    // must still be the in-process answer, also when the objects of a viewpoint change.
+    let lib = PluginLibrary::load(&support::cdylib("vlnbound_nearest_k")).unwrap();
+    let params = json!({"k": 30, "max_distance_m": 100.0});
+    let mut loaded = PluginPerception::new(&lib, &params, &InstanceOptions::default()).unwrap();
+    let mut native = NearestK::from_params(&params).unwrap();
+    let ctx = EpisodeContext { instr_id: "3_1".into(), scan: "conformance-room".into(), instruction: "go".into(), start_viewpoint: "vp0".into(), heading_rad: 0.0, seed: 2 };
+    loaded.reset(&ctx).unwrap();
+    native.reset(&ctx).unwrap();
+    let scene = Scene::room(30);
+    let mut inputs = Vec::new();
+    for round in 0..3u32 {
+        for k in [1, 2, 1, 0, 1] {
+            let mut input = scene.input(k, round * 5 + k as u32, 0.3 * round as f64);
+            // The camera moves between visits: distances (and so order and scores) change.
+            input.position_in_world.x += f64::from(round);
+            inputs.push(input);
+        }
+    }
+    // The same viewpoint with one object moved and one removed, then another scan.
+    let mut changed = scene.input(1, 99, 0.0);
+    changed.ideal[0].bbox.center.y += 0.25;
+    changed.ideal.pop();
+    inputs.push(changed);
+    inputs.push(scene.input(1, 100, 0.0));
+    let mut other_scan = scene.input(1, 101, 0.0);
+    other_scan.scan = "another-scan".into();
+    other_scan.ideal.truncate(3);
+    inputs.push(other_scan);
+    inputs.push(scene.input(1, 102, 0.0));
+    for (i, input) in inputs.iter().enumerate() {
+        assert_eq!(loaded.observe(input).unwrap(), native.observe(input).unwrap(), "call #{i}");
+    }
+}

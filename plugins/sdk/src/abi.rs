@@ -26,7 +26,9 @@ use std::ffi::c_void;
 
 /// The ABI version this SDK speaks. Bumped on any change to this module's layouts, the
 /// symbol names, the method codes or the encoding of a payload.
-pub const ABI_VERSION: u32 = 1;
+///
+/// History: 1, first version; 2, `observe` takes an `ObserveRequest` (input cache slots).
+pub const ABI_VERSION: u32 = 2;
 
 /// Prefix of the ABI-version symbol; the crate name follows.
 pub const ABI_SYMBOL_PREFIX: &str = "vlnbound_abi_version_";
@@ -134,7 +136,7 @@ pub type LogFn = extern "C" fn(level: u32, plugin: *const u8, plugin_len: usize,
 pub enum Method {
     /// `EpisodeContext -> ()` (perception, planner, navigator).
     Reset = 1,
-    /// `PerceptionInput -> Observation` (perception).
+    /// `ObserveRequest -> Observation` (perception; the request wraps a `PerceptionInput`).
     Observe = 2,
     /// `PlannerInput -> PlanOutput` (planner).
     Plan = 3,

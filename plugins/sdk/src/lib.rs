@@ -67,6 +67,8 @@ pub mod shim;
 pub mod wire;
 
 pub use vlnbound_core as core;
+/// The linear-algebra crate of the core types (points, rotations), at the same version.
+pub use nalgebra;
 
 pub use manifest::{CreateRequest, Hello, Manifest, ParamSpec, ParamType, PluginDescriptor, PluginKind};
 pub use params::{bad_param, parse_params};

@@ -11,18 +11,22 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use crate::PluginInfo;
 use crate::abi::{ABI_VERSION, FfiBuffer, LogFn, Method, PluginVTable, status};
-use crate::core::{Navigator, Perception, Planner, VocabularyMapper};
+use crate::core::{Navigator, Perception, PerceptionInput, Planner, VocabularyMapper};
 use crate::manifest::{CreateRequest, PluginDescriptor, PluginKind};
-use crate::wire::{Failure, MapRequest, decode, decode_borrowed, encode, panic_message};
+use crate::wire::{Failure, MapRequest, ObserveRequest, decode, decode_borrowed, encode, panic_message};
 
 /// One plugin type seen through one core trait. Implemented by the `*Export` markers below;
 /// the macros pick the marker, plugin authors never implement this.
 ///
 /// # Safety
-/// `call` must only reinterpret `instance` as the `Box<Self::Plugin>` made by [`create`].
+/// `call` must only reinterpret `instance` as the `Box<Self::Instance>` made by [`create`].
 pub unsafe trait Export: 'static {
     /// The plugin's type.
     type Plugin: PluginInfo + Send + 'static;
+    /// What an instance pointer points to: the plugin, plus any per-instance shim state.
+    type Instance: Send + 'static;
+    /// Wraps a new plugin value.
+    fn instance(plugin: Self::Plugin) -> Self::Instance;
     /// The kind written into the descriptor.
     const KIND: PluginKind;
     /// Runs `method` on the instance and encodes the response.
@@ -92,7 +96,7 @@ pub unsafe extern "C" fn create<E: Export>(
             if out_instance.is_null() {
                 return Err(Failure::BadRequest("null instance out-pointer".into()));
             }
-            out_instance.write(Box::into_raw(Box::new(plugin)).cast::<c_void>());
+            out_instance.write(Box::into_raw(Box::new(E::instance(plugin))).cast::<c_void>());
             Ok(Vec::new())
         })
     }
@@ -131,7 +135,7 @@ pub unsafe extern "C" fn destroy<E: Export>(instance: *mut c_void) -> i32 {
         return status::OK;
     }
     // SAFETY: the instance is the Box made by `create`.
-    let dropped = catch_unwind(AssertUnwindSafe(|| drop(unsafe { Box::from_raw(instance.cast::<E::Plugin>()) })));
+    let dropped = catch_unwind(AssertUnwindSafe(|| drop(unsafe { Box::from_raw(instance.cast::<E::Instance>()) })));
     if dropped.is_ok() { status::OK } else { status::PANIC }
 }
 
@@ -202,13 +206,17 @@ marker!(
 );
 
 /// Implements [`Export`] for a kind whose trait has `reset(&EpisodeContext)` plus one `&mut self`
-/// method (perception, planner, navigator).
+/// method (planner, navigator).
 macro_rules! stateful_export {
     ($marker:ident, $trait:ident, $kind:ident, $method:ident, $fn:ident) => {
         // SAFETY: `call` reinterprets the instance as the `Box<T>` made by `create::<Self>`.
         unsafe impl<T: $trait + PluginInfo + 'static> Export for $marker<T> {
             type Plugin = T;
+            type Instance = T;
             const KIND: PluginKind = PluginKind::$kind;
+            fn instance(plugin: T) -> T {
+                plugin
+            }
             unsafe fn call(instance: *mut c_void, method: u32, request: &[u8]) -> Result<Vec<u8>, Failure> {
                 // SAFETY: see above; the host never calls one instance from two threads at once.
                 let this = unsafe { &mut *instance.cast::<T>() };
@@ -222,14 +230,78 @@ macro_rules! stateful_export {
     };
 }
 
-stateful_export!(PerceptionExport, Perception, Perception, Observe, observe);
 stateful_export!(PlannerExport, Planner, Planner, Plan, plan);
 stateful_export!(NavigatorExport, Navigator, Navigator, Step, step);
+
+/// A perception plugin and its cache of inputs (see [`ObserveRequest`]).
+pub struct PerceptionInstance<T> {
+    plugin: T,
+    slots: Vec<Option<PerceptionInput>>,
+}
+
+/// Most cache slots a host may ask for; a higher slot is a bad request.
+pub const MAX_CACHE_SLOTS: u32 = 1 << 16;
+
+impl<T: Perception> PerceptionInstance<T> {
+    fn observe(&mut self, request: ObserveRequest) -> Result<Vec<u8>, Failure> {
+        let input = match request {
+            ObserveRequest::Full(input) => return resp(&module(self.plugin.observe(&input))?),
+            ObserveRequest::Store { slot, input } => {
+                &*slot_mut(&mut self.slots, slot)?.insert(input)
+            }
+            ObserveRequest::Cached { slot, t, position_in_world, heading_rad, frames } => {
+                let empty = || Failure::BadRequest(format!("cache slot {slot} is empty"));
+                let stored = slot_mut(&mut self.slots, slot)?.as_mut().ok_or_else(empty)?;
+                stored.t = t;
+                stored.position_in_world = position_in_world;
+                stored.heading_rad = heading_rad;
+                stored.frames = frames;
+                &*stored
+            }
+        };
+        // `input` borrows `self.slots`; the plugin is a disjoint field.
+        resp(&module(self.plugin.observe(input))?)
+    }
+}
+
+fn slot_mut(slots: &mut Vec<Option<PerceptionInput>>, slot: u32) -> Result<&mut Option<PerceptionInput>, Failure> {
+    if slot >= MAX_CACHE_SLOTS {
+        return Err(Failure::BadRequest(format!("cache slot {slot} is beyond {MAX_CACHE_SLOTS}")));
+    }
+    let i = slot as usize;
+    if slots.len() <= i {
+        slots.resize_with(i + 1, || None);
+    }
+    Ok(&mut slots[i])
+}
+
+// SAFETY: `call` reinterprets the instance as the `Box<PerceptionInstance<T>>` made by `create`.
+unsafe impl<T: Perception + PluginInfo + 'static> Export for PerceptionExport<T> {
+    type Plugin = T;
+    type Instance = PerceptionInstance<T>;
+    const KIND: PluginKind = PluginKind::Perception;
+    fn instance(plugin: T) -> PerceptionInstance<T> {
+        PerceptionInstance { plugin, slots: Vec::new() }
+    }
+    unsafe fn call(instance: *mut c_void, method: u32, request: &[u8]) -> Result<Vec<u8>, Failure> {
+        // SAFETY: see above; the host never calls one instance from two threads at once.
+        let this = unsafe { &mut *instance.cast::<PerceptionInstance<T>>() };
+        match Method::from_code(method) {
+            Some(Method::Reset) => resp(&module(this.plugin.reset(&req(request)?))?),
+            Some(Method::Observe) => this.observe(req(request)?),
+            _ => Err(Failure::BadMethod(method)),
+        }
+    }
+}
 
 // SAFETY: as for the stateful kinds; `map` takes `&self` and `T: Sync`, so concurrent calls are sound.
 unsafe impl<T: VocabularyMapper + PluginInfo + 'static> Export for VocabularyExport<T> {
     type Plugin = T;
+    type Instance = T;
     const KIND: PluginKind = PluginKind::Vocabulary;
+    fn instance(plugin: T) -> T {
+        plugin
+    }
     unsafe fn call(instance: *mut c_void, method: u32, request: &[u8]) -> Result<Vec<u8>, Failure> {
         // SAFETY: see the impl.
         let this = unsafe { &*instance.cast::<T>() };

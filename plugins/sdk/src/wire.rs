@@ -3,7 +3,8 @@
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use crate::core::ModuleError;
+use crate::core::{ModuleError, PerceptionInput, SensorFrame};
+use nalgebra::Point3;
 
 /// The request of [`crate::abi::Method::Map`]; borrows its strings so the hot path does not
 /// allocate on the plugin side.
@@ -13,6 +14,67 @@ pub struct MapRequest<'a> {
     pub vocabulary: &'a str,
     /// The label.
     pub label: &'a str,
+}
+
+/// The request of [`crate::abi::Method::Observe`].
+///
+/// The ideal objects of a viewpoint are the bulk of an input and repeat on every visit, so the
+/// host sends them once per viewpoint ([`ObserveRequest::Store`]) and afterwards only what
+/// changes ([`ObserveRequest::Cached`]); the plugin rebuilds the identical
+/// [`PerceptionInput`]. The host checks that the ideal objects are equal before it sends
+/// `Cached`, so the plugin always sees exactly the input the harness passed.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub enum ObserveRequest {
+    /// The whole input; nothing is kept.
+    Full(PerceptionInput),
+    /// The whole input, kept in cache slot `slot` (replacing what was there).
+    Store {
+        /// Cache slot.
+        slot: u32,
+        /// The input.
+        input: PerceptionInput,
+    },
+    /// The input kept in `slot`, with the fields that change between visits replaced.
+    Cached {
+        /// Cache slot (filled by an earlier `Store`).
+        slot: u32,
+        /// Time step.
+        t: u32,
+        /// Camera position.
+        position_in_world: Point3<f64>,
+        /// Heading, radians.
+        heading_rad: f64,
+        /// Sensor frames.
+        frames: Vec<SensorFrame>,
+    },
+}
+
+/// The host's borrowed mirror of [`ObserveRequest`]: same variants and fields in the same
+/// order, so it encodes to the same bytes without cloning the input.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub enum ObserveRequestRef<'a> {
+    /// See [`ObserveRequest::Full`].
+    Full(&'a PerceptionInput),
+    /// See [`ObserveRequest::Store`].
+    Store {
+        /// Cache slot.
+        slot: u32,
+        /// The input.
+        input: &'a PerceptionInput,
+    },
+    /// See [`ObserveRequest::Cached`].
+    Cached {
+        /// Cache slot.
+        slot: u32,
+        /// Time step.
+        t: u32,
+        /// Camera position.
+        position_in_world: &'a Point3<f64>,
+        /// Heading, radians.
+        heading_rad: f64,
+        /// Sensor frames.
+        frames: &'a [SensorFrame],
+    },
 }
 
 /// Encodes a request or response with postcard.
@@ -72,7 +134,7 @@ pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 mod tests {
     use super::*;
     use crate::core::{Detection, Observation, OrientedBox};
-    use nalgebra::{Point3, Vector3};
+    use nalgebra::Vector3;
 
     #[test]
     fn observation_round_trips_through_postcard() {
@@ -88,6 +150,27 @@ mod tests {
         };
         let back: Observation = decode(&encode(&obs).unwrap()).unwrap();
         assert_eq!(back, obs);
+    }
+
+    #[test]
+    fn the_borrowed_observe_request_encodes_like_the_owned_one() {
+        let input = PerceptionInput {
+            scan: "s".into(),
+            viewpoint: "v".into(),
+            t: 3,
+            position_in_world: Point3::new(1.0, 2.0, 3.0),
+            heading_rad: 0.5,
+            ideal: vec![],
+            frames: vec![],
+        };
+        let full: ObserveRequest = decode(&encode(&ObserveRequestRef::Full(&input)).unwrap()).unwrap();
+        assert_eq!(full, ObserveRequest::Full(input.clone()));
+        let store: ObserveRequest = decode(&encode(&ObserveRequestRef::Store { slot: 4, input: &input }).unwrap()).unwrap();
+        assert_eq!(store, ObserveRequest::Store { slot: 4, input: input.clone() });
+        let p = Point3::new(0.0, -1.0, 2.0);
+        let cached = ObserveRequestRef::Cached { slot: 4, t: 9, position_in_world: &p, heading_rad: 1.5, frames: &[] };
+        let back: ObserveRequest = decode(&encode(&cached).unwrap()).unwrap();
+        assert_eq!(back, ObserveRequest::Cached { slot: 4, t: 9, position_in_world: p, heading_rad: 1.5, frames: vec![] });
     }
 
     #[test]
