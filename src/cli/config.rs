@@ -9,6 +9,9 @@ pub enum ConfigCommand {
     Check {
         /// The experiment file.
         file: PathBuf,
+        /// Only parse and validate the file; do not load the plugins to check their parameters.
+        #[arg(long)]
+        no_plugins: bool,
     },
     /// Print the JSON Schema of experiment files (for editors).
     Schema,
@@ -17,8 +20,12 @@ pub enum ConfigCommand {
 /// Runs `vlnbound config`.
 pub fn run(cmd: ConfigCommand) -> anyhow::Result<()> {
     match cmd {
-        ConfigCommand::Check { file } => {
+        ConfigCommand::Check { file, no_plugins } => {
             let exp = vlnbound::config::load(&file)?;
+            if !no_plugins {
+                // Loads every plugin and instantiates every module once, as a run would.
+                vlnbound::run::modules::Runtime::new(&exp)?;
+            }
             println!("{}: ok — experiment `{}`, {} arm(s) x {} seed(s)", file.display(), exp.name, exp.arms.len(), exp.seeds.len());
             for a in &exp.arms {
                 let stages: Vec<&str> = a.stages.iter().map(|s| s.plugin.as_str()).collect();
