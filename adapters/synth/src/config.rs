@@ -57,6 +57,7 @@ impl SynthConfig {
     }
 
     /// Whether house `k` is a `val_unseen` house.
+    #[allow(clippy::manual_is_multiple_of)] // `is_multiple_of` needs Rust 1.87; the MSRV is 1.85
     pub fn is_unseen(&self, k: u32) -> bool {
         k % self.unseen_every == 0
     }

@@ -4,7 +4,7 @@
 use nalgebra::{Point2, Vector2};
 
 use crate::layout::RoomKind;
-use crate::rng::{SynthRng, chance, pick};
+use crate::rng::{SynthRng, chance, index, pick};
 
 /// What an instruction can say about one viewpoint of a path.
 #[derive(Debug, Clone)]
@@ -65,13 +65,14 @@ enum Clause<'a> {
 }
 
 fn room_name(rng: &mut SynthRng, k: RoomKind) -> &'static str {
-    match k {
-        RoomKind::Hallway => *pick(rng, &["hallway", "hall", "corridor"]),
-        RoomKind::LivingRoom => *pick(rng, &["living room", "lounge"]),
-        RoomKind::StairsLanding => *pick(rng, &["landing", "stairs landing"]),
-        RoomKind::Office => *pick(rng, &["office", "study"]),
-        other => other.name(),
-    }
+    let names: &[&'static str] = match k {
+        RoomKind::Hallway => &["hallway", "hall", "corridor"],
+        RoomKind::LivingRoom => &["living room", "lounge"],
+        RoomKind::StairsLanding => &["landing", "stairs landing"],
+        RoomKind::Office => &["office", "study"],
+        other => return other.name(),
+    };
+    names[index(rng, names.len())]
 }
 
 fn say(rng: &mut SynthRng, c: &Clause<'_>, stop_in_front: bool) -> String {

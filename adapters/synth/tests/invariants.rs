@@ -121,6 +121,9 @@ fn check_house(h: &House) {
         a.bbox.validate().unwrap();
         for b in &objs[i + 1..] {
             assert!(!overlap(&a.bbox, &b.bbox), "{scan}: objects {} ({}) and {} ({}) overlap", a.id, a.raw_name, b.id, b.raw_name);
+            // Core's exact intersection volume agrees: at most rounding-level contact.
+            let v = vlnbound_core::geometry::intersection_volume(&a.bbox, &b.bbox);
+            assert!(v < 1e-6, "{scan}: objects {} and {} share {v} m3", a.id, b.id);
         }
         for w in &geo.walls {
             assert!(!overlap(&a.bbox, w), "{scan}: object {} ({}) is inside a wall", a.id, a.raw_name);
