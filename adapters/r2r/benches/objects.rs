@@ -1,7 +1,9 @@
 //! Loading the object tables of all 90 scans (`load_all_tables`), single-threaded.
 //!
 //! Baseline measured in the same run: reading the input files' bytes (REVERIE, NavGPT,
-//! connectivity, labels, VLA-3D) without parsing them, i.e. the I/O floor.
+//! connectivity, labels, VLA-3D) without parsing them, i.e. the I/O floor. Besides wall time it
+//! prints the thread's CPU time (Linux `/proc/thread-self/schedstat`), which a busy machine
+//! inflates less.
 //! Run: `VLNBOUND_DATA=/path/to/data cargo bench -p vlnbound-r2r --bench objects`.
 
 use std::path::{Path, PathBuf};
@@ -14,16 +16,33 @@ use vlnbound_r2r::objects::{ANNOTATED_SCAN, load_all_tables, scan_ids};
 
 const RUNS: usize = 7;
 
-fn median_ms(mut f: impl FnMut() -> usize) -> (f64, usize) {
-    let mut times = Vec::with_capacity(RUNS);
+/// Nanoseconds this thread has spent on a CPU, if the platform says.
+fn thread_cpu_ns() -> Option<u64> {
+    std::fs::read_to_string("/proc/thread-self/schedstat").ok()?.split_whitespace().next()?.parse().ok()
+}
+
+/// Median wall time and median thread CPU time (ms) of `RUNS` runs, and the last result.
+fn median_ms(mut f: impl FnMut() -> usize) -> (f64, Option<f64>, usize) {
+    let (mut wall, mut cpu) = (Vec::with_capacity(RUNS), Vec::with_capacity(RUNS));
     let mut out = 0;
     for _ in 0..RUNS {
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), thread_cpu_ns());
         out = std::hint::black_box(f());
-        times.push(t.elapsed().as_secs_f64() * 1e3);
+        wall.push(t.elapsed().as_secs_f64() * 1e3);
+        if let (Some(a), Some(b)) = (c, thread_cpu_ns()) {
+            cpu.push((b - a) as f64 / 1e6);
+        }
     }
-    times.sort_by(f64::total_cmp);
-    (times[RUNS / 2], out)
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let cpu = (cpu.len() == RUNS).then(|| median(cpu));
+    (median(wall), cpu, out)
+}
+
+fn cpu_text(cpu: Option<f64>) -> String {
+    cpu.map_or_else(String::new, |c| format!(", CPU {c:.1} ms"))
 }
 
 fn input_files(data: &Path) -> Vec<PathBuf> {
@@ -40,8 +59,17 @@ fn main() {
         return;
     };
     let files = input_files(&data);
-    let (io_ms, bytes) = median_ms(|| files.iter().map(|f| std::fs::read(f).unwrap().len()).sum());
-    let (load_ms, objects) = median_ms(|| load_all_tables(&data).unwrap().iter().map(|t| t.objects().len()).sum());
-    println!("baseline: read {} input files ({:.1} MB): median {io_ms:.1} ms over {RUNS} runs", files.len(), bytes as f64 / 1e6);
-    println!("load_all_tables: 90 scans, {objects} objects: median {load_ms:.1} ms over {RUNS} runs ({:.1}x the baseline)", load_ms / io_ms);
+    let (io_ms, io_cpu, bytes) = median_ms(|| files.iter().map(|f| std::fs::read(f).unwrap().len()).sum());
+    let (load_ms, load_cpu, objects) = median_ms(|| load_all_tables(&data).unwrap().iter().map(|t| t.objects().len()).sum());
+    println!(
+        "baseline: read {} input files ({:.1} MB): median {io_ms:.1} ms{} over {RUNS} runs",
+        files.len(),
+        bytes as f64 / 1e6,
+        cpu_text(io_cpu)
+    );
+    println!(
+        "load_all_tables: 90 scans, {objects} objects: median {load_ms:.1} ms{} over {RUNS} runs ({:.1}x the baseline)",
+        cpu_text(load_cpu),
+        load_ms / io_ms
+    );
 }

@@ -87,7 +87,7 @@ fn annotated_table_takes_vla3d_boxes_for_reverie_objects() {
 fn estimated_centroids_match_the_annotated_boxes() {
     let Some(data) = data_dir() else { return };
     let sources = ObjectSources::load(&data).unwrap();
-    let (estimated, stats) = sources.build(&data, ANNOTATED_SCAN, &TableOptions { annotated_boxes: false }).unwrap();
+    let (estimated, stats) = sources.build(&data, ANNOTATED_SCAN, &TableOptions { annotated_boxes: false, ..TableOptions::default() }).unwrap();
     let (annotated, _) = sources.build(&data, ANNOTATED_SCAN, &TableOptions::default()).unwrap();
     assert_eq!(stats.estimated, stats.objects);
     assert_eq!(estimated.objects().len(), annotated.objects().len());
@@ -130,4 +130,37 @@ fn estimated_centroids_match_the_annotated_boxes() {
     assert!(p90 < 0.5, "90th percentile centroid error {p90} m");
     assert!(median < 0.2 * base_median, "the estimate must beat the camera position by far");
     assert!(yaw_median < 35.0, "median yaw error {yaw_median} deg (random: 45)");
+}
+
+/// REVERIE lists no doors; on the annotated scan the option adds them from VLA-3D.
+#[test]
+fn unlisted_annotated_objects_add_the_doors_reverie_leaves_out() {
+    let Some(data) = data_dir() else { return };
+    let sources = ObjectSources::load(&data).unwrap();
+    let (plain, plain_stats) = sources.build(&data, ANNOTATED_SCAN, &TableOptions::default()).unwrap();
+    let options = TableOptions { unlisted_annotated: true, ..TableOptions::default() };
+    let (with, stats) = sources.build(&data, ANNOTATED_SCAN, &options).unwrap();
+    assert_eq!(plain_stats.unlisted_annotated, 0);
+    assert!(plain.objects().iter().all(|o| o.category != "door" || o.raw_name.contains("sliding")), "REVERIE has no plain doors");
+    assert_eq!(with.objects().len(), plain.objects().len() + stats.unlisted_annotated);
+    let doors: Vec<_> = with.objects().iter().filter(|o| o.category == "door" && !plain.objects().iter().any(|p| p.id == o.id)).collect();
+    println!("5q7pvUzZiYa: {} unlisted annotated objects added, {} of them doors or door frames", stats.unlisted_annotated, doors.len());
+    assert!(doors.len() >= 10, "{} doors", doors.len());
+    let graph = vlnbound_r2r::connectivity::load_graph(&data, ANNOTATED_SCAN).unwrap();
+    for o in with.objects() {
+        assert_eq!(o.provenance, BoxProvenance::Annotated);
+        assert!(!o.visible_from.is_empty() && o.visible_from.windows(2).all(|w| w[0] < w[1]));
+        if plain.objects().iter().any(|p| p.id == o.id) {
+            continue;
+        }
+        // Added objects are landmarks, near every viewpoint said to see them.
+        assert!(!["wall", "floor", "ceiling", "objects", "misc", "unlabeled"].contains(&o.category.as_str()), "{} {}", o.id, o.raw_name);
+        for v in &o.visible_from {
+            let camera = graph.position(graph.index_of(v).unwrap());
+            let d = vlnbound_r2r::objects::annotated::distance_to_box(&camera, &o.bbox);
+            assert!(d <= 2.0, "{} {}: viewpoint {v} is {d} m away", o.id, o.raw_name);
+        }
+    }
+    let ids: Vec<u64> = with.objects().iter().map(|o| o.id.parse().unwrap()).collect();
+    assert!(ids.windows(2).all(|w| w[0] < w[1]));
 }

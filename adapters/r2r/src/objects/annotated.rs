@@ -6,13 +6,14 @@
 //! reproduces the 8 corners of `<scan>_objects.json` to 1e-14 m for all 336 objects listed
 //! there, while the clockwise reading misses by 0.1 m (median) to 5 m.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Point3, Vector3};
-use vlnbound_core::OrientedBox;
 use vlnbound_core::text::normalize_label;
+use vlnbound_core::{BoxProvenance, OrientedBox, SceneObject};
 
+use super::sources::Camera;
 use crate::R2rError;
 use crate::labels::MatterportLabels;
 
@@ -91,6 +92,58 @@ pub fn read_vla3d_objects(path: &Path) -> Result<Vec<AnnotatedObject>, R2rError>
     Ok(out)
 }
 
+/// How far from a camera an unlisted annotated object may be to count as seen: REVERIE's
+/// effective range (99.98% of NavGPT's camera-to-object distances are below 2.0 m).
+pub const UNLISTED_RANGE_M: f64 = 2.0;
+
+/// mpcat40 categories too generic to be landmarks when REVERIE has not vouched for the object.
+const GENERIC_CATEGORIES: [&str; 4] = ["objects", "misc", "unlabeled", "void"];
+
+/// The annotated objects REVERIE does not list (ids not in `listed`), as table objects: only
+/// landmarks (not structure, not a generic mpcat40 category such as `objects`), seen from the
+/// included viewpoints whose camera lies within [`UNLISTED_RANGE_M`] of the box (nearest point;
+/// there is no occlusion test). On 5q7pvUzZiYa these are mostly doors and door frames, which
+/// REVERIE never lists. Objects no camera is near are left out.
+pub fn unlisted_objects(
+    annotated: &[AnnotatedObject],
+    listed: &BTreeSet<&str>,
+    cameras: &BTreeMap<String, Camera>,
+    labels: &MatterportLabels,
+) -> Vec<SceneObject> {
+    let mut out = Vec::new();
+    for o in annotated {
+        let category = labels.mpcat40_of(&o.raw_label);
+        if listed.contains(o.id.as_str()) || labels.is_structural(&o.raw_label) || GENERIC_CATEGORIES.contains(&category) {
+            continue;
+        }
+        let visible_from: Vec<String> = cameras
+            .iter()
+            .filter(|(_, c)| c.included && distance_to_box(&c.position, &o.bbox) <= UNLISTED_RANGE_M)
+            .map(|(id, _)| id.clone())
+            .collect();
+        if visible_from.is_empty() {
+            continue;
+        }
+        out.push(SceneObject {
+            id: o.id.clone(),
+            raw_name: o.raw_label.clone(),
+            category: category.to_string(),
+            nyu40: labels.get(&o.raw_label).and_then(|l| l.nyu40.clone()),
+            bbox: o.bbox,
+            provenance: BoxProvenance::Annotated,
+            visible_from,
+        });
+    }
+    out
+}
+
+/// Distance from a point to the nearest point of a box (0 inside).
+pub fn distance_to_box(p: &Point3<f64>, b: &OrientedBox) -> f64 {
+    let local = b.rotation.inverse() * (p - b.center);
+    let h = b.half_size();
+    Vector3::from_fn(|i, _| (local[i].abs() - h[i]).max(0.0)).norm()
+}
+
 /// Box size (long horizontal side, short horizontal side, height; metres) of an estimated box.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SizePriors {
@@ -150,4 +203,26 @@ pub(crate) fn median(mut v: Vec<f64>) -> f64 {
         return f64::NAN;
     }
     if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distance_to_a_rotated_box() {
+        // 2 m x 0.2 m box rotated by 90 degrees: its long side runs along world y.
+        let b = OrientedBox::from_yaw(Point3::new(1.0, 1.0, 0.0), Vector3::new(2.0, 0.2, 1.0), std::f64::consts::FRAC_PI_2);
+        assert_eq!(distance_to_box(&Point3::new(1.0, 1.9, 0.0), &b), 0.0);
+        assert!((distance_to_box(&Point3::new(1.5, 1.0, 0.0), &b) - 0.4).abs() < 1e-12);
+        assert!((distance_to_box(&Point3::new(1.0, 3.0, 0.0), &b) - 1.0).abs() < 1e-12);
+        assert!((distance_to_box(&Point3::new(1.4, 2.3, 0.5), &b) - (0.3f64 * 0.3 + 0.3 * 0.3).sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn median_of_even_and_odd_lists() {
+        assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(vec![4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert!(median(Vec::new()).is_nan());
+    }
 }

@@ -1,17 +1,16 @@
 //! Assembling one scan's object table from its REVERIE listings, NavGPT distances, viewpoint
 //! positions and (where the scan has them) annotated boxes.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-use nalgebra::Point3;
 use vlnbound_core::text::normalize_label;
 use vlnbound_core::{BoxProvenance, ObjectTable, OrientedBox, SceneObject};
 
 use super::TableStats;
-use super::annotated::{SizePriors, median};
+use super::annotated::{AnnotatedObject, SizePriors, median, unlisted_objects};
 use super::estimate::{DEFAULT_DISTANCE_M, Sighting, assign_distances, bearing_heading_rad, estimate_box, group_navgpt};
-use super::sources::{NavgptFile, ReverieFile};
+use super::sources::{Camera, NavgptFile, ReverieFile};
 use super::views::bearing_of_boxes;
 use crate::R2rError;
 use crate::labels::MatterportLabels;
@@ -23,8 +22,10 @@ pub(crate) struct ScanInputs<'a> {
     pub reverie: &'a ReverieFile,
     pub navgpt: Option<&'a NavgptFile>,
     pub connectivity_path: &'a Path,
-    pub positions: &'a BTreeMap<String, Point3<f64>>,
-    pub annotated: Option<&'a BTreeMap<String, OrientedBox>>,
+    pub cameras: &'a BTreeMap<String, Camera>,
+    pub annotated: Option<&'a [AnnotatedObject]>,
+    /// Add the annotated objects REVERIE does not list ([`unlisted_objects`]).
+    pub unlisted: bool,
     pub labels: &'a MatterportLabels,
     pub sizes: &'a SizePriors,
 }
@@ -46,8 +47,9 @@ pub(crate) fn build_table(inp: &ScanInputs<'_>) -> Result<(ObjectTable, TableSta
         if all.is_empty() { DEFAULT_DISTANCE_M } else { median(all) }
     });
     let mut stats = TableStats { scan: inp.scan.to_string(), ..TableStats::default() };
+    let annotated: Option<BTreeMap<&str, OrientedBox>> = inp.annotated.map(|a| a.iter().map(|o| (o.id.as_str(), o.bbox)).collect());
     for (vp, listings) in inp.reverie {
-        let camera = *inp.positions.get(vp).ok_or_else(|| {
+        let camera = inp.cameras.get(vp).map(|c| c.position).ok_or_else(|| {
             R2rError::invalid(
                 inp.reverie_path,
                 format!("viewpoint `{vp}` is not in the scan's connectivity file {}", inp.connectivity_path.display()),
@@ -91,6 +93,7 @@ pub(crate) fn build_table(inp: &ScanInputs<'_>) -> Result<(ObjectTable, TableSta
             }
         }
     }
+    let listed: BTreeSet<&str> = acc.keys().copied().collect();
     let mut objects = Vec::with_capacity(acc.len());
     for (id, a) in acc {
         if a.sightings.is_empty() {
@@ -100,7 +103,7 @@ pub(crate) fn build_table(inp: &ScanInputs<'_>) -> Result<(ObjectTable, TableSta
         let raw_name = a.name.replace('#', " ").trim().to_string();
         let label = inp.labels.get(&raw_name);
         let category = inp.labels.mpcat40_of(&raw_name).to_string();
-        let (bbox, provenance) = match inp.annotated.and_then(|m| m.get(id)) {
+        let (bbox, provenance) = match annotated.as_ref().and_then(|m| m.get(id)) {
             Some(b) => (*b, BoxProvenance::Annotated),
             None => {
                 let size = inp.sizes.size_of(&raw_name, &category);
@@ -120,6 +123,11 @@ pub(crate) fn build_table(inp: &ScanInputs<'_>) -> Result<(ObjectTable, TableSta
             provenance,
             visible_from,
         });
+    }
+    if let (true, Some(a)) = (inp.unlisted, inp.annotated) {
+        let extra = unlisted_objects(a, &listed, inp.cameras, inp.labels);
+        stats.unlisted_annotated = extra.len();
+        objects.extend(extra);
     }
     // Matterport ids are integers: order numerically so tables read naturally and stay stable.
     objects.sort_by(|a, b| id_key(&a.id).cmp(&id_key(&b.id)));

@@ -10,6 +10,8 @@
 //!   floors, ceilings, and also doors and door frames (only `doorway`, `arch` and `sliding door`
 //!   appear), so the tables have no structural objects to filter; structural categories are
 //!   still recognisable with [`MatterportLabels::is_structural`] for tables from other sources.
+//!   On the annotated scan, [`TableOptions::unlisted_annotated`] adds the annotated landmarks
+//!   REVERIE leaves out (39 doors and door frames among 85 objects), seen by a range rule.
 //! - **`visible_from`.** The viewpoints whose REVERIE listing of the object has a non-empty
 //!   `visible_pos`, sorted. A listing with an empty `visible_pos` (in range, but occluded in every
 //!   view; 27% of all listings) does not make the viewpoint see the object, and an object with
@@ -33,7 +35,6 @@ pub mod estimate;
 pub mod sources;
 pub mod views;
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -45,7 +46,7 @@ use crate::json::read_json;
 use crate::labels::MatterportLabels;
 use annotated::{SizePriors, read_vla3d_objects, vla3d_csv_path};
 use build::{ScanInputs, build_table};
-use sources::{navgpt_path, read_navgpt, read_positions, read_reverie, reverie_path};
+use sources::{navgpt_path, read_cameras, read_navgpt, read_reverie, reverie_path};
 
 /// The Matterport scan with annotated 3D boxes; its boxes also give the size priors.
 pub const ANNOTATED_SCAN: &str = "5q7pvUzZiYa";
@@ -57,16 +58,21 @@ pub fn table_path(data_dir: &Path, scan: &str) -> PathBuf {
 
 /// How to build tables from the real data.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct TableOptions {
     /// Use annotated boxes where a scan has them (default). `false` estimates every box, which
     /// is how the estimator is checked against the annotations.
     pub annotated_boxes: bool,
+    /// Also take the annotated objects REVERIE does not list (default `false`): on
+    /// 5q7pvUzZiYa its doors and door frames, among others; see
+    /// [`annotated::unlisted_objects`]. Their `visible_from` is a range rule without occlusion,
+    /// so they are off by default to keep every scan on REVERIE's rule.
+    pub unlisted_annotated: bool,
 }
 
 impl Default for TableOptions {
     fn default() -> Self {
-        Self { annotated_boxes: true }
+        Self { annotated_boxes: true, unlisted_annotated: false }
     }
 }
 
@@ -83,6 +89,8 @@ pub struct TableStats {
     pub estimated: usize,
     /// Objects whose raw name the label table does not map.
     pub unknown_category: usize,
+    /// Annotated objects added that REVERIE does not list ([`TableOptions::unlisted_annotated`]).
+    pub unlisted_annotated: usize,
     /// REVERIE objects left out because no viewpoint sees them.
     pub never_visible: usize,
     /// (object, viewpoint) sightings.
@@ -126,21 +134,18 @@ impl ObjectSources {
         let npath = navgpt_path(data_dir, scan);
         let navgpt = if npath.exists() { Some(read_navgpt(&npath)?) } else { None };
         let cpath = connectivity_path(data_dir, scan);
-        let positions = read_positions(&cpath)?;
+        let cameras = read_cameras(&cpath)?;
         let apath = vla3d_csv_path(data_dir, scan);
-        let annotated: Option<BTreeMap<String, _>> = if options.annotated_boxes && apath.exists() {
-            Some(read_vla3d_objects(&apath)?.into_iter().map(|o| (o.id, o.bbox)).collect())
-        } else {
-            None
-        };
+        let annotated = if options.annotated_boxes && apath.exists() { Some(read_vla3d_objects(&apath)?) } else { None };
         build_table(&ScanInputs {
             scan,
             reverie_path: &rpath,
             reverie: &reverie,
             navgpt: navgpt.as_ref(),
             connectivity_path: &cpath,
-            positions: &positions,
-            annotated: annotated.as_ref(),
+            cameras: &cameras,
+            annotated: annotated.as_deref(),
+            unlisted: options.unlisted_annotated,
             labels: &self.labels,
             sizes: &self.sizes,
         })

@@ -98,18 +98,33 @@ pub fn read_navgpt(path: &Path) -> Result<NavgptFile, R2rError> {
 struct PoseRecord {
     image_id: String,
     pose: Vec<f64>,
+    included: bool,
 }
 
-/// Camera positions (the pose translations) of every viewpoint of a connectivity file, included
-/// or not. Reads only `image_id` and `pose`, which is several times faster than the full records.
-pub fn read_positions(path: &Path) -> Result<BTreeMap<String, Point3<f64>>, R2rError> {
+/// A viewpoint's camera position (the pose translation) and whether it is in the navigation graph.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    /// Camera position, world frame.
+    pub position: Point3<f64>,
+    /// The connectivity file's `included` flag.
+    pub included: bool,
+}
+
+/// The cameras of every viewpoint of a connectivity file, included or not. Reads only
+/// `image_id`, `pose` and `included`, which is several times faster than the full records.
+pub fn read_cameras(path: &Path) -> Result<BTreeMap<String, Camera>, R2rError> {
     let records: Vec<PoseRecord> = read_json(path)?;
     let mut out = BTreeMap::new();
     for r in records {
         if r.pose.len() != 16 || r.pose.iter().any(|v| !v.is_finite()) {
             return Err(R2rError::invalid(path, format!("viewpoint `{}`: pose must be 16 finite numbers", r.image_id)));
         }
-        out.insert(r.image_id, Point3::new(r.pose[3], r.pose[7], r.pose[11]));
+        out.insert(r.image_id, Camera { position: Point3::new(r.pose[3], r.pose[7], r.pose[11]), included: r.included });
     }
     Ok(out)
+}
+
+/// The camera positions of [`read_cameras`].
+pub fn read_positions(path: &Path) -> Result<BTreeMap<String, Point3<f64>>, R2rError> {
+    Ok(read_cameras(path)?.into_iter().map(|(id, c)| (id, c.position)).collect())
 }
