@@ -5,7 +5,7 @@
 //! its graph. Shortest paths are computed by Dijkstra on demand and cached per source, so a
 //! graph can be shared between threads and queried from any of them.
 
-use std::cmp::Ordering;
+use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 use std::sync::OnceLock;
 
@@ -251,10 +251,14 @@ impl NavGraph {
         let n = self.len();
         let mut dist_m = vec![f64::INFINITY; n];
         let mut prev = vec![NodeIdx::MAX; n];
-        let mut heap = BinaryHeap::new();
+        // Keys are the bit patterns of the distances: for non-negative finite floats they order
+        // exactly as the values, and integer comparisons keep the heap cheap. Ties pop the
+        // lower node index first.
+        let mut heap: BinaryHeap<Reverse<(u64, NodeIdx)>> = BinaryHeap::with_capacity(n);
         dist_m[source as usize] = 0.0;
-        heap.push(HeapItem { dist: 0.0, node: source });
-        while let Some(HeapItem { dist, node }) = heap.pop() {
+        heap.push(Reverse((0.0f64.to_bits(), source)));
+        while let Some(Reverse((bits, node))) = heap.pop() {
+            let dist = f64::from_bits(bits);
             if dist > dist_m[node as usize] {
                 continue;
             }
@@ -263,32 +267,11 @@ impl NavGraph {
                 if nd < dist_m[v as usize] {
                     dist_m[v as usize] = nd;
                     prev[v as usize] = node;
-                    heap.push(HeapItem { dist: nd, node: v });
+                    heap.push(Reverse((nd.to_bits(), v)));
                 }
             }
         }
         ShortestPaths { dist_m, prev }
-    }
-}
-
-#[derive(PartialEq)]
-struct HeapItem {
-    dist: f64,
-    node: NodeIdx,
-}
-
-impl Eq for HeapItem {}
-
-impl Ord for HeapItem {
-    fn cmp(&self, other: &Self) -> Ordering {
-        // Min-heap on distance; distances are finite by construction.
-        other.dist.total_cmp(&self.dist).then_with(|| other.node.cmp(&self.node))
-    }
-}
-
-impl PartialOrd for HeapItem {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
     }
 }
 

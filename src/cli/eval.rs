@@ -46,8 +46,14 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         return Err(R2rError::NoGoals { split: split.to_string() }.into());
     }
     let data_dir = resolve_data_dir(args.data.as_deref())?;
-    let dataset = Dataset::load(&data_dir, split)?;
-    let submission = read_submission(&args.preds)?;
+    // The submission is read while the split and its graphs load.
+    let (dataset, submission) = std::thread::scope(|s| {
+        let reading = s.spawn(|| read_submission(&args.preds));
+        let dataset = Dataset::load(&data_dir, split);
+        let submission = reading.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+        (dataset, submission)
+    });
+    let (dataset, submission) = (dataset?, submission?);
     let evaluation = evaluate(&dataset, &args.preds, &submission)?;
     warn_ignored(&evaluation, &args.preds);
     print!("{}", table(&evaluation, &args.preds));
@@ -64,6 +70,10 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         };
         json::write_json_atomic(out, &output).with_context(|| "writing the --json output")?;
     }
+    // The process ends here: freeing thousands of small allocations would only cost time.
+    std::mem::forget(evaluation);
+    std::mem::forget(submission);
+    std::mem::forget(dataset);
     Ok(())
 }
 

@@ -48,30 +48,76 @@ pub fn connectivity_path(data_dir: &Path, scan: &str) -> PathBuf {
     data_dir.join("mp3d").join("connectivity").join(format!("{scan}_connectivity.json"))
 }
 
+/// The fields of a record that the graph needs; `visible` and `height` are skipped without
+/// being stored (they are most of the file).
+#[derive(Deserialize)]
+struct GraphRecord {
+    image_id: String,
+    pose: Vec<f64>,
+    included: bool,
+    unobstructed: Vec<bool>,
+}
+
+/// A borrowed view of the fields of a record that the checks and the graph use.
+#[derive(Clone, Copy)]
+struct Row<'a> {
+    id: &'a str,
+    pose: &'a [f64],
+    included: bool,
+    unobstructed: &'a [bool],
+}
+
+/// Records that have a [`Row`] view.
+trait AsRow {
+    fn row(&self) -> Row<'_>;
+}
+
+impl AsRow for ViewpointRecord {
+    fn row(&self) -> Row<'_> {
+        Row { id: &self.image_id, pose: &self.pose, included: self.included, unobstructed: &self.unobstructed }
+    }
+}
+
+impl AsRow for GraphRecord {
+    fn row(&self) -> Row<'_> {
+        Row { id: &self.image_id, pose: &self.pose, included: self.included, unobstructed: &self.unobstructed }
+    }
+}
+
 /// Reads and checks the raw records of a connectivity file: 16 finite pose values and one
 /// `unobstructed` flag per viewpoint for every record.
 pub fn read_records(path: &Path) -> Result<Vec<ViewpointRecord>, R2rError> {
+    parse_records(path)
+}
+
+fn parse_records<T: serde::de::DeserializeOwned + AsRow>(path: &Path) -> Result<Vec<T>, R2rError> {
     let bytes = json::read_bytes(path)?;
-    let records: Vec<ViewpointRecord> = match serde_json::from_slice(&bytes) {
+    let records: Vec<T> = match serde_json::from_slice(&bytes) {
         Ok(r) => r,
         Err(e) => return Err(diagnose_parse_failure(path, &bytes, e)),
     };
+    check_records(path, &records)?;
+    Ok(records)
+}
+
+fn check_records<T: AsRow>(path: &Path, records: &[T]) -> Result<(), R2rError> {
     let n = records.len();
-    for r in &records {
-        if r.pose.len() != 16 {
-            return Err(R2rError::invalid(path, format!("viewpoint `{}`: pose has {} values, expected 16", r.image_id, r.pose.len())));
+    for r in records {
+        let Row { id, pose, unobstructed, .. } = r.row();
+        if pose.len() != 16 {
+            return Err(R2rError::invalid(path, format!("viewpoint `{id}`: pose has {} values, expected 16", pose.len())));
         }
-        if let Some(k) = r.pose.iter().position(|v| !v.is_finite()) {
-            return Err(R2rError::invalid(path, format!("viewpoint `{}`: pose value {k} is not finite", r.image_id)));
+        if let Some(k) = pose.iter().position(|v| !v.is_finite()) {
+            return Err(R2rError::invalid(path, format!("viewpoint `{id}`: pose value {k} is not finite")));
         }
-        if r.unobstructed.len() != n {
+        if unobstructed.len() != n {
             return Err(R2rError::invalid(
                 path,
-                format!("viewpoint `{}`: `unobstructed` has {} flags for {} viewpoints", r.image_id, r.unobstructed.len(), n),
+                format!("viewpoint `{id}`: `unobstructed` has {} flags for {n} viewpoints", unobstructed.len()),
             ));
         }
     }
-    Ok(records)
+    Ok(())
 }
 
 /// Turns a parse failure into the most useful error: a pose value that is `NaN`, `Infinity`
@@ -106,32 +152,35 @@ fn diagnose_parse_failure(path: &Path, bytes: &[u8], original: serde_json::Error
 /// Builds the navigation graph of a scan from its connectivity records: included viewpoints,
 /// joined where `unobstructed` holds in both directions (an asymmetric pair is an error).
 pub fn graph_from_records(scan: &str, path: &Path, records: &[ViewpointRecord]) -> Result<NavGraph, R2rError> {
-    let mut index = vec![u32::MAX; records.len()];
+    build_graph(scan, path, records)
+}
+
+/// The graph from records already checked by [`check_records`].
+fn build_graph<T: AsRow>(scan: &str, path: &Path, records: &[T]) -> Result<NavGraph, R2rError> {
+    let rows: Vec<Row<'_>> = records.iter().map(AsRow::row).collect();
+    let mut index = vec![u32::MAX; rows.len()];
     let mut viewpoints = Vec::new();
-    for (i, r) in records.iter().enumerate() {
+    for (i, r) in rows.iter().enumerate() {
         if r.included {
             index[i] = viewpoints.len() as u32;
-            viewpoints.push((r.image_id.clone(), r.position()));
+            viewpoints.push((r.id.to_string(), Point3::new(r.pose[3], r.pose[7], r.pose[11])));
         }
     }
     let mut edges = Vec::new();
-    for (i, r) in records.iter().enumerate() {
+    for (i, r) in rows.iter().enumerate() {
         if !r.included {
             continue;
         }
-        for (j, other) in records.iter().enumerate().skip(i + 1) {
+        for (j, other) in rows.iter().enumerate().skip(i + 1) {
             if !other.included {
                 continue;
             }
             let (forward, backward) = (r.unobstructed[j], other.unobstructed[i]);
             if forward != backward {
-                let (from, to) = if forward { (r, other) } else { (other, r) };
+                let (from, to) = if forward { (r.id, other.id) } else { (other.id, r.id) };
                 return Err(R2rError::invalid(
                     path,
-                    format!(
-                        "`unobstructed` is not symmetric: `{}` -> `{}` is open but `{}` -> `{}` is not",
-                        from.image_id, to.image_id, to.image_id, from.image_id
-                    ),
+                    format!("`unobstructed` is not symmetric: `{from}` -> `{to}` is open but `{to}` -> `{from}` is not"),
                 ));
             }
             if forward {
@@ -145,8 +194,8 @@ pub fn graph_from_records(scan: &str, path: &Path, records: &[ViewpointRecord]) 
 /// Loads the navigation graph of `scan` from `data_dir`.
 pub fn load_graph(data_dir: &Path, scan: &str) -> Result<NavGraph, R2rError> {
     let path = connectivity_path(data_dir, scan);
-    let records = read_records(&path)?;
-    graph_from_records(scan, &path, &records)
+    let records: Vec<GraphRecord> = parse_records(&path)?;
+    build_graph(scan, &path, &records)
 }
 
 #[cfg(test)]

@@ -8,7 +8,7 @@ use vlnbound_core::{Episode, NavGraph, Split};
 
 use crate::connectivity::{connectivity_path, load_graph};
 use crate::episodes::{read_split, scans_of, split_path};
-use crate::R2rError;
+use crate::{R2rError, par};
 
 /// The environment variable naming the data directory.
 pub const DATA_ENV: &str = "VLNBOUND_DATA";
@@ -47,16 +47,19 @@ impl Dataset {
     pub fn load(data_dir: &Path, split: Split) -> Result<Self, R2rError> {
         let split_file = split_path(data_dir, split);
         let episodes = read_split(&split_file)?;
-        let scans = scans_of(&episodes);
-        let mut graphs = BTreeMap::new();
-        for scan in scans {
-            let connectivity = connectivity_path(data_dir, &scan);
+        let scans: Vec<String> = scans_of(&episodes).into_iter().collect();
+        for scan in &scans {
+            let connectivity = connectivity_path(data_dir, scan);
             if !connectivity.is_file() {
-                let first = episodes.iter().find(|e| e.scan == scan).map(|e| e.path_id).unwrap_or_default();
-                return Err(R2rError::UnknownScan { path: split_file, scan, item: format!("path_id {first}"), connectivity });
+                let first = episodes.iter().find(|e| &e.scan == scan).map(|e| e.path_id).unwrap_or_default();
+                return Err(R2rError::UnknownScan { path: split_file, scan: scan.clone(), item: format!("path_id {first}"), connectivity });
             }
-            let graph = load_graph(data_dir, &scan)?;
-            graphs.insert(scan, graph);
+        }
+        // Scans load in parallel; the first error in scan order is reported.
+        let loaded = par::map(&scans, |scan| load_graph(data_dir, scan));
+        let mut graphs = BTreeMap::new();
+        for (scan, graph) in scans.into_iter().zip(loaded) {
+            graphs.insert(scan, graph?);
         }
         let by_instr_id = episodes.iter().enumerate().map(|(i, e)| (e.instr_id.clone(), i)).collect();
         let mut dataset =
@@ -119,6 +122,30 @@ impl Dataset {
             item: format!("instr_id {}", episode.instr_id),
             connectivity: connectivity_path(&self.data_dir, &episode.scan),
         })
+    }
+
+    /// Computes (and caches in the graphs) the shortest paths from every viewpoint of the
+    /// reference paths of `episodes` (indices into [`Dataset::episodes`]), scans in parallel:
+    /// these are all the sources that scoring those episodes needs.
+    pub fn warm_shortest_paths(&self, episodes: impl IntoIterator<Item = usize>) {
+        let mut sources: BTreeMap<&str, Vec<NodeIdx>> = BTreeMap::new();
+        for i in episodes {
+            sources.entry(self.episodes[i].scan.as_str()).or_default().extend_from_slice(&self.references[i]);
+        }
+        // Chunks of a few sources balance the threads across scans of very different sizes.
+        let mut work: Vec<(&NavGraph, Vec<NodeIdx>)> = Vec::new();
+        for (scan, mut nodes) in sources {
+            nodes.sort_unstable();
+            nodes.dedup();
+            if let Some(graph) = self.graphs.get(scan) {
+                work.extend(nodes.chunks(32).map(|c| (graph, c.to_vec())));
+            }
+        }
+        par::map(&work, |(graph, nodes)| {
+            for &n in nodes {
+                graph.shortest_paths(n);
+            }
+        });
     }
 
     /// Maps an episode's reference path to node indices of its scan's graph.

@@ -92,8 +92,10 @@ pub fn evaluate(dataset: &Dataset, preds_path: &Path, submission: &Submission) -
         return Err(R2rError::NoGoals { split: split.to_string() });
     }
     let episodes = dataset.episodes();
+    let scored: Vec<bool> = episodes.iter().map(is_scored).collect();
     let mut slots: Vec<Option<EpisodeResult>> = vec![None; episodes.len()];
-    let scored_index = |id: &str| dataset.episode_index(id).filter(|&i| is_scored(&episodes[i]));
+    let scored_index = |id: &str| dataset.episode_index(id).filter(|&i| scored[i]);
+    dataset.warm_shortest_paths((0..episodes.len()).filter(|&i| scored[i]));
     let mut ignored_unknown = Ignored::default();
     let mut ignored_duplicates = Ignored::default();
     for entry in &submission.entries {
@@ -111,13 +113,9 @@ pub fn evaluate(dataset: &Dataset, preds_path: &Path, submission: &Submission) -
         }
         slots[i] = Some(score_entry(dataset, preds_path, i, &entry.trajectory)?);
     }
-    let total = episodes.iter().filter(|e| is_scored(e)).count();
-    let missing: Vec<&str> = episodes
-        .iter()
-        .zip(&slots)
-        .filter(|(e, s)| s.is_none() && is_scored(e))
-        .map(|(e, _)| e.instr_id.as_str())
-        .collect();
+    let total = scored.iter().filter(|&&s| s).count();
+    let missing: Vec<&str> =
+        (0..episodes.len()).filter(|&i| scored[i] && slots[i].is_none()).map(|i| episodes[i].instr_id.as_str()).collect();
     if !missing.is_empty() {
         return Err(R2rError::MissingInstrIds {
             path: preds_path.to_path_buf(),

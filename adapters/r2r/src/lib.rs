@@ -25,6 +25,7 @@ pub mod evaluate;
 pub mod json;
 pub mod labels;
 pub mod objects;
+mod par;
 pub mod predictions;
 
 pub use dataset::{DATA_ENV, Dataset, resolve_data_dir};

@@ -105,12 +105,10 @@ pub fn score_episode(graph: &NavGraph, reference: &[NodeIdx], trajectory: &[Node
     }
     let mut trajectory_length_m = 0.0;
     for w in trajectory.windows(2) {
-        if w[0] != w[1] {
-            trajectory_length_m += graph.distance(w[0], w[1]);
-        }
+        trajectory_length_m += fidelity::step_length(graph, w[0], w[1]);
     }
     let shortest_path_m = to_goal[start as usize];
-    let reference_length_m: f64 = reference.windows(2).map(|w| graph.distance(w[0], w[1])).sum();
+    let reference_length_m: f64 = reference.windows(2).map(|w| fidelity::step_length(graph, w[0], w[1])).sum();
     let success = nav_error_m < SUCCESS_DISTANCE_M;
     let oracle_success = oracle_error_m < SUCCESS_DISTANCE_M;
     let s = if success { 1.0 } else { 0.0 };
