@@ -11,7 +11,9 @@ use crate::layout::RoomKind;
 /// `world_from_box` whose x axis is the horizontal unit vector `(tx, ty)`, y axis its left
 /// normal `(-ty, tx)` and z axis up. Built from the components, so quarter turns are exact.
 pub(crate) fn frame(tx: f64, ty: f64) -> Rotation3<f64> {
-    Rotation3::from_matrix_unchecked(Matrix3::new(tx, -ty, 0.0, ty, tx, 0.0, 0.0, 0.0, 1.0))
+    // `+ 0.0` clears negative zeros, which would print as `-0.0`.
+    let (tx, ty) = (tx + 0.0, ty + 0.0);
+    Rotation3::from_matrix_unchecked(Matrix3::new(tx, -ty + 0.0, 0.0, ty, tx, 0.0, 0.0, 0.0, 1.0))
 }
 
 /// One room: its kind and its floor, between the wall faces.
