@@ -70,7 +70,11 @@ def singular(word):
         return word
     if word.endswith("ves"):
         stem = word[:-3]
-        return stem + "f" if stem in ("shel", "hal", "wol", "lea") else stem + "fe"
+        if any(stem.endswith(f) for f in ("shel", "hal", "wol", "lea", "loa", "thie", "cal", "scar", "hoo", "whar")):
+            return stem + "f"
+        if stem.endswith("kni") or stem.endswith("wi") or stem == "li":
+            return stem + "fe"
+        return stem + "ve"
     if word.endswith("ies"):
         return word[:-3] + "y"
     for suffix in ("ches", "shes", "sses", "xes"):

@@ -45,10 +45,16 @@ pub fn singular(word: &str) -> String {
         return word.to_string();
     }
     if let Some(stem) = word.strip_suffix("ves") {
-        return match stem {
-            "shel" | "hal" | "wol" | "lea" => format!("{stem}f"),
-            _ => format!("{stem}fe"),
-        };
+        // -f and -fe plurals, compounds included (bookshelves); every other -ves word only
+        // loses its s (stoves, gloves, alcoves, olives).
+        const F: [&str; 10] = ["shel", "hal", "wol", "lea", "loa", "thie", "cal", "scar", "hoo", "whar"];
+        if F.iter().any(|f| stem.ends_with(f)) {
+            return format!("{stem}f");
+        }
+        if stem.ends_with("kni") || stem.ends_with("wi") || stem == "li" {
+            return format!("{stem}fe");
+        }
+        return format!("{stem}ve");
     }
     if let Some(stem) = word.strip_suffix("ies") {
         return format!("{stem}y");
@@ -91,6 +97,9 @@ mod tests {
     #[test]
     fn plurals_become_singular() {
         for (p, s) in [("chairs", "chair"), ("shelves", "shelf"), ("benches", "bench"), ("stairs", "stairs"), ("bodies", "body"), ("glass", "glass"), ("boxes", "box"), ("knives", "knife")] {
+            assert_eq!(singular(p), s, "{p}");
+        }
+        for (p, s) in [("bookshelves", "bookshelf"), ("stoves", "stove"), ("gloves", "glove"), ("alcoves", "alcove"), ("olives", "olive"), ("leaves", "leaf"), ("halves", "half"), ("lives", "life"), ("valves", "valve")] {
             assert_eq!(singular(p), s, "{p}");
         }
     }
