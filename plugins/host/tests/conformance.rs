@@ -47,6 +47,13 @@ fn ideal_drift_passes_at_several_target_ious() {
 }
 
 #[test]
+fn ideal_masking_passes_for_each_order() {
+    for (retention, order) in [(1.0, "instruction-first"), (0.5, "distance"), (0.2, "random")] {
+        assert_passes(&check("vlnbound_ideal_masking", json!({"retention": retention, "order": order, "seed": 2})));
+    }
+}
+
+#[test]
 fn the_echoing_fixture_passes() {
     assert_passes(&check("vlnbound_fixture_misbehaving", json!({})));
 }
