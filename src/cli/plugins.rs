@@ -1,13 +1,111 @@
-//! `vlnbound plugins`.
+//! `vlnbound plugins`: list the plugins on the search path, and run the conformance suite.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::Context as _;
+use vlnbound_plugin_host::conformance::{CheckOptions, Scene, check_perception};
+use vlnbound_plugin_host::{PluginLibrary, SearchPath, params_from_toml_str};
 
 /// `vlnbound plugins` subcommands.
 #[derive(clap::Subcommand)]
 pub enum PluginsCommand {
-    /// List the plugins found on the search path.
-    List,
+    /// List the plugins found on the search path: the executable's directory, then
+    /// $VLNBOUND_PLUGIN_PATH (colon-separated), then every --plugin-dir.
+    List {
+        /// Also show each plugin's description, SDK version, features and parameters.
+        #[arg(long, short)]
+        verbose: bool,
+        /// Extra plugin directory (repeatable), searched last.
+        #[arg(long = "plugin-dir")]
+        plugin_dirs: Vec<PathBuf>,
+    },
+    /// Run the conformance suite on a perception plugin (by manifest name or library path);
+    /// exits non-zero if a check fails.
+    Check {
+        /// Plugin name (as listed) or path to its library.
+        plugin: String,
+        /// The plugin's parameters as TOML, e.g. 'k = 5, categories = ["door"]'.
+        #[arg(long, default_value = "")]
+        params: String,
+        /// Number of timed observe calls.
+        #[arg(long, default_value_t = 200)]
+        calls: usize,
+        /// Per-call deadline, seconds.
+        #[arg(long, default_value_t = 10.0)]
+        timeout_s: f64,
+        /// Extra plugin directory (repeatable), searched last.
+        #[arg(long = "plugin-dir")]
+        plugin_dirs: Vec<PathBuf>,
+    },
 }
 
 /// Runs `vlnbound plugins`.
-pub fn run(_cmd: PluginsCommand) -> anyhow::Result<()> {
-    anyhow::bail!("`vlnbound plugins` is not built yet")
+pub fn run(cmd: PluginsCommand) -> anyhow::Result<()> {
+    match cmd {
+        PluginsCommand::List { verbose, plugin_dirs } => list(&SearchPath::standard(&plugin_dirs), verbose),
+        PluginsCommand::Check { plugin, params, calls, timeout_s, plugin_dirs } => {
+            check(&SearchPath::standard(&plugin_dirs), &plugin, &params, calls, timeout_s)
+        }
+    }
+}
+
+fn list(search: &SearchPath, verbose: bool) -> anyhow::Result<()> {
+    let found = search.discover()?;
+    let dirs: Vec<String> = search.dirs().iter().map(|d| d.display().to_string()).collect();
+    println!("search path: {}", dirs.join(":"));
+    let (good, bad): (Vec<_>, Vec<_>) = found.into_iter().partition(|f| f.library.is_ok());
+    let libs: Vec<PluginLibrary> = good.into_iter().filter_map(|f| f.library.ok()).collect();
+    if libs.is_empty() {
+        println!("no plugins found (build them with `cargo build --workspace`, or set VLNBOUND_PLUGIN_PATH)");
+    } else {
+        println!("{:<22} {:<11} {:<9} {:<4} PATH", "NAME", "KIND", "VERSION", "ABI");
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    for lib in &libs {
+        // The first plugin of a name wins, as on PATH; later ones are shadowed.
+        let shadowed = if seen.insert(lib.name().to_string()) { "" } else { "  (shadowed)" };
+        let h = lib.hello();
+        println!("{:<22} {:<11} {:<9} {:<4} {}{shadowed}", lib.name(), lib.kind().name(), lib.manifest().version, h.abi_version, lib.path().display());
+        if verbose {
+            print_details(lib);
+        }
+    }
+    for f in bad {
+        if let Err(e) = f.library {
+            println!("not loadable: {e}");
+        }
+    }
+    Ok(())
+}
+
+fn print_details(lib: &PluginLibrary) {
+    let m = lib.manifest();
+    let h = lib.hello();
+    println!("    {}", m.description);
+    println!("    SDK {} (features: {})", h.version, h.features.join(", "));
+    if m.params.is_empty() {
+        println!("    no parameters");
+    }
+    for p in &m.params {
+        let default = p.default.as_ref().map_or_else(|| "required".to_string(), |d| format!("default {d}"));
+        println!("    {:<18} {:<8} {:<18} {}", p.name, format!("{:?}", p.ty).to_lowercase(), default, p.doc);
+    }
+}
+
+fn check(search: &SearchPath, plugin: &str, params: &str, calls: usize, timeout_s: f64) -> anyhow::Result<()> {
+    anyhow::ensure!(timeout_s.is_finite() && timeout_s > 0.0, "--timeout-s must be a positive number of seconds, got {timeout_s}");
+    let params = params_from_toml_str(plugin, params)?;
+    let lib = search.find(plugin)?;
+    let options = CheckOptions {
+        params,
+        scene: Scene::room(30),
+        timing_calls: calls.max(1),
+        call_timeout: Duration::from_secs_f64(timeout_s),
+        ..CheckOptions::default()
+    };
+    let report = check_perception(&lib, &options).with_context(|| format!("running the conformance suite on `{plugin}`"))?;
+    println!("{report}");
+    anyhow::ensure!(report.passed(), "plugin `{}` failed the conformance suite ({})", lib.name(), lib.path().display());
+    Ok(())
 }

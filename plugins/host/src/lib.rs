@@ -32,4 +32,5 @@ pub use modules::{PluginNavigator, PluginPlanner, PluginVocabulary};
 pub use params::{params_from_toml, params_from_toml_str};
 pub use perception::PluginPerception;
 pub use search::{Found, PLUGIN_PATH_ENV, SearchPath};
+pub use vlnbound_plugin_sdk::abi::ABI_VERSION;
 pub use vlnbound_plugin_sdk::{Manifest, ParamSpec, PluginKind};
