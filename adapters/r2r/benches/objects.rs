@@ -1,4 +1,5 @@
-//! Loading the object tables of all 90 scans (`load_all_tables`), single-threaded.
+//! Loading the object tables of all 90 scans: single-threaded (`ObjectSources::build` in a
+//! loop) and `load_all_tables` (parallel over scans).
 //!
 //! Baseline measured in the same run: reading the input files' bytes (REVERIE, NavGPT,
 //! connectivity, labels, VLA-3D) without parsing them, i.e. the I/O floor. Besides wall time it
@@ -12,7 +13,7 @@ use std::time::Instant;
 use vlnbound_r2r::connectivity::connectivity_path;
 use vlnbound_r2r::objects::annotated::vla3d_csv_path;
 use vlnbound_r2r::objects::sources::{navgpt_path, reverie_path};
-use vlnbound_r2r::objects::{ANNOTATED_SCAN, load_all_tables, scan_ids};
+use vlnbound_r2r::objects::{ANNOTATED_SCAN, ObjectSources, TableOptions, load_all_tables, scan_ids};
 
 const RUNS: usize = 7;
 
@@ -60,7 +61,13 @@ fn main() {
     };
     let files = input_files(&data);
     let (io_ms, io_cpu, bytes) = median_ms(|| files.iter().map(|f| std::fs::read(f).unwrap().len()).sum());
-    let (load_ms, load_cpu, objects) = median_ms(|| load_all_tables(&data).unwrap().iter().map(|t| t.objects().len()).sum());
+    let scans = scan_ids(&data).unwrap();
+    let (single_ms, single_cpu, objects) = median_ms(|| {
+        let sources = ObjectSources::load(&data).unwrap();
+        scans.iter().map(|s| sources.build(&data, s, &TableOptions::default()).unwrap().0.objects().len()).sum()
+    });
+    let (load_ms, _, parallel_objects) = median_ms(|| load_all_tables(&data).unwrap().iter().map(|t| t.objects().len()).sum());
+    assert_eq!(objects, parallel_objects);
     println!(
         "baseline: read {} input files ({:.1} MB): median {io_ms:.1} ms{} over {RUNS} runs",
         files.len(),
@@ -68,8 +75,11 @@ fn main() {
         cpu_text(io_cpu)
     );
     println!(
-        "load_all_tables: 90 scans, {objects} objects: median {load_ms:.1} ms{} over {RUNS} runs ({:.1}x the baseline)",
-        cpu_text(load_cpu),
-        load_ms / io_ms
+        "single-threaded: {} scans, {objects} objects: median {single_ms:.1} ms{} over {RUNS} runs ({:.1}x the baseline)",
+        scans.len(),
+        cpu_text(single_cpu),
+        single_ms / io_ms
     );
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(8);
+    println!("load_all_tables ({threads} threads): median {load_ms:.1} ms over {RUNS} runs ({:.1}x the baseline)", load_ms / io_ms);
 }

@@ -193,23 +193,19 @@ pub fn load_table(data_dir: &Path, scan: &str) -> Result<ObjectTable, R2rError> 
     Ok(ObjectSources::load(data_dir)?.build(data_dir, scan, &TableOptions::default())?.0)
 }
 
-/// The object tables of every scan, sorted by scan id, with their stats.
+/// The object tables of every scan, sorted by scan id, with their stats. Scans are loaded in
+/// parallel (up to 8 threads); [`ObjectSources::build`] in a loop is the single-threaded path.
 pub fn load_all_tables_with_stats(data_dir: &Path, options: &TableOptions) -> Result<Vec<(ObjectTable, TableStats)>, R2rError> {
     let scans = scan_ids(data_dir)?;
-    let mut sources: Option<ObjectSources> = None;
-    let mut out = Vec::with_capacity(scans.len());
-    for scan in &scans {
-        if let Some(t) = read_table_file(data_dir, scan)? {
-            out.push(stats_of_file(t));
-            continue;
-        }
-        let s = match &sources {
-            Some(s) => s,
-            None => sources.insert(ObjectSources::load(data_dir)?),
-        };
-        out.push(s.build(data_dir, scan, options)?);
-    }
-    Ok(out)
+    let needs_sources = scans.iter().any(|s| !table_path(data_dir, s).exists());
+    let sources = if needs_sources { Some(ObjectSources::load(data_dir)?) } else { None };
+    crate::par::map(&scans, |scan| match (read_table_file(data_dir, scan)?, &sources) {
+        (Some(t), _) => Ok(stats_of_file(t)),
+        (None, Some(s)) => s.build(data_dir, scan, options),
+        (None, None) => Err(R2rError::invalid(table_path(data_dir, scan), "the table file disappeared while loading")),
+    })
+    .into_iter()
+    .collect()
 }
 
 /// The object tables of every scan, sorted by scan id.
