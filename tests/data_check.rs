@@ -22,6 +22,12 @@ fn passes_on_the_real_data_and_prints_counts() {
     assert_eq!(value("episodes train"), 14039);
     assert!(value("viewpoints (included)") > 10_000);
     assert!(value("edges") > value("viewpoints (included)"));
+    // One object table per R2R scan; boxes are annotated (VLA-3D scan) or estimated.
+    assert_eq!(value("object tables (R2R)"), 72);
+    let objects = value("objects");
+    assert!(objects > 10_000, "{objects}");
+    assert!(value("boxes annotated") > 0);
+    assert_eq!(value("boxes annotated") + value("boxes estimated"), objects);
     assert!(stdout.contains("ok: no problems found"));
 }
 

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use vlnbound_r2r::check::{CheckReport, check_data_dir};
+use vlnbound_r2r::check::{CheckReport, Layout, check_data_dir};
 use vlnbound_r2r::resolve_data_dir;
 
 /// `vlnbound data` subcommands.
@@ -39,7 +39,11 @@ fn check(data: Option<PathBuf>) -> anyhow::Result<()> {
 
 fn counts(report: &CheckReport) -> String {
     let c = &report.counts;
-    let mut out = format!("data directory {}\n", report.data_dir.display());
+    let layout = match report.layout {
+        Layout::Real => "real-data layout",
+        Layout::OwnTables => "own object tables, as the synthetic world writes",
+    };
+    let mut out = format!("data directory {} ({layout})\n", report.data_dir.display());
     out.push_str(&format!("  scans                  {:>8}\n", c.scans));
     out.push_str(&format!("  viewpoints (included)  {:>8}\n", c.viewpoints));
     out.push_str(&format!("  edges                  {:>8}\n", c.edges));
@@ -50,5 +54,11 @@ fn counts(report: &CheckReport) -> String {
             "  episodes {split:<14}{n:>8}  ({paths} paths, {detours} longer than the shortest path)\n"
         ));
     }
+    out.push_str(&format!("  object tables (R2R)    {:>8}\n", c.object_tables));
+    out.push_str(&format!("  objects                {:>8}\n", c.objects));
+    out.push_str(&format!(
+        "  boxes annotated        {:>8}\n  boxes estimated        {:>8}\n  boxes synthetic        {:>8}\n",
+        c.annotated_boxes, c.estimated_boxes, c.synthetic_boxes
+    ));
     out
 }

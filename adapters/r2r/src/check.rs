@@ -5,10 +5,12 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
-use vlnbound_core::{NavGraph, Split};
+use vlnbound_core::{BoxProvenance, NavGraph, Split};
 
 use crate::connectivity::{connectivity_path, load_graph};
 use crate::episodes::{read_split, split_path};
+use crate::objects::{ObjectSources, TableOptions, read_table_file, table_path};
+use crate::par;
 
 /// The label files every data directory must have (under `labels/`).
 pub const LABEL_FILES: [&str; 7] = [
@@ -43,6 +45,35 @@ pub struct DataCounts {
     pub episodes: BTreeMap<String, usize>,
     /// Reference paths longer than the shortest path, per split.
     pub detour_paths: BTreeMap<String, usize>,
+    /// Object tables that loaded (one per scan of the R2R splits).
+    pub object_tables: usize,
+    /// Objects over those tables.
+    pub objects: usize,
+    /// Objects with an annotated box (VLA-3D).
+    pub annotated_boxes: usize,
+    /// Objects with an estimated box (REVERIE + NavGPT).
+    pub estimated_boxes: usize,
+    /// Objects of a synthetic world (exact boxes).
+    pub synthetic_boxes: usize,
+}
+
+/// Which kind of directory is checked.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Layout {
+    /// The real data: object tables are built from REVERIE, NavGPT, VLA-3D and the label tables.
+    #[default]
+    Real,
+    /// A world in vlnbound's own format (the synthetic world): `objects/<scan>.json` tables
+    /// instead of the REVERIE / NavGPT / VLA-3D / label files.
+    OwnTables,
+}
+
+impl Layout {
+    /// `OwnTables` when the directory has `objects/` and no `reverie_bbox/`.
+    pub fn of(data_dir: &Path) -> Self {
+        if data_dir.join("objects").is_dir() && !data_dir.join("reverie_bbox").exists() { Layout::OwnTables } else { Layout::Real }
+    }
 }
 
 /// The outcome of a check: counts and every problem found.
@@ -50,6 +81,8 @@ pub struct DataCounts {
 pub struct CheckReport {
     /// The directory checked.
     pub data_dir: PathBuf,
+    /// Its layout.
+    pub layout: Layout,
     /// Counts.
     pub counts: DataCounts,
     /// Problems, each naming the file and the item.
@@ -64,10 +97,11 @@ impl CheckReport {
 }
 
 /// Checks `data_dir`: split files, connectivity of every scan (listed in `scans.txt`, present,
-/// or named by a split), reference paths, and the presence of the label, REVERIE, NavGPT and
-/// VLA-3D files. Object tables are counted by the caller.
+/// or named by a split), reference paths, the presence of the label, REVERIE, NavGPT and
+/// VLA-3D files (or, for [`Layout::OwnTables`], of `objects/<scan>.json`), and the object table
+/// of every R2R scan.
 pub fn check_data_dir(data_dir: &Path) -> CheckReport {
-    let mut report = CheckReport { data_dir: data_dir.to_path_buf(), ..Default::default() };
+    let mut report = CheckReport { data_dir: data_dir.to_path_buf(), layout: Layout::of(data_dir), ..Default::default() };
     let problems = &mut report.problems;
     if !data_dir.is_dir() {
         problems.push(format!("{}: not a directory", data_dir.display()));
@@ -89,13 +123,15 @@ pub fn check_data_dir(data_dir: &Path) -> CheckReport {
         }
     }
     let mut graphs: BTreeMap<String, NavGraph> = BTreeMap::new();
-    for scan in &scans {
-        let path = connectivity_path(data_dir, scan);
-        if !path.is_file() {
+    let scans: Vec<String> = scans.into_iter().collect();
+    let loaded = par::map(&scans, |scan| connectivity_path(data_dir, scan).is_file().then(|| load_graph(data_dir, scan)));
+    for (scan, result) in scans.iter().zip(loaded) {
+        let Some(result) = result else {
+            let path = connectivity_path(data_dir, scan);
             problems.push(format!("{}: missing (connectivity of scan `{scan}`)", path.display()));
             continue;
-        }
-        match load_graph(data_dir, scan) {
+        };
+        match result {
             Ok(g) => {
                 report.counts.viewpoints += g.len();
                 report.counts.edges += g.edge_count();
@@ -145,8 +181,56 @@ pub fn check_data_dir(data_dir: &Path) -> CheckReport {
         report.counts.paths.insert(name.clone(), paths);
         report.counts.detour_paths.insert(name, detours);
     }
-    check_side_files(data_dir, &r2r_scans, problems);
+    match report.layout {
+        Layout::Real => check_side_files(data_dir, &r2r_scans, problems),
+        Layout::OwnTables => {
+            for scan in &r2r_scans {
+                let p = table_path(data_dir, scan);
+                if !p.is_file() {
+                    problems.push(format!("{}: missing (object table of an R2R scan)", p.display()));
+                }
+            }
+        }
+    }
+    count_objects(data_dir, &r2r_scans, &mut report.counts, problems);
     report
+}
+
+/// Loads the object table of every R2R scan (from `objects/<scan>.json` or built from the real
+/// data), counting objects by box provenance; every failing scan is a problem.
+fn count_objects(data_dir: &Path, scans: &BTreeSet<String>, counts: &mut DataCounts, problems: &mut Vec<String>) {
+    let needs_sources = scans.iter().any(|s| !table_path(data_dir, s).is_file());
+    let sources = if needs_sources {
+        match ObjectSources::load(data_dir) {
+            Ok(s) => Some(s),
+            Err(e) => {
+                problems.push(format!("object tables cannot be built: {e}"));
+                None
+            }
+        }
+    } else {
+        None
+    };
+    let scans: Vec<&String> = scans.iter().collect();
+    let options = TableOptions::default();
+    let tables = par::map(&scans, |scan| match (read_table_file(data_dir, scan), &sources) {
+        (Ok(Some(t)), _) => Some(Ok(t)),
+        (Ok(None), Some(s)) => Some(s.build(data_dir, scan, &options).map(|(t, _)| t)),
+        (Ok(None), None) => None, // reported above: missing files or unloadable sources
+        (Err(e), _) => Some(Err(e)),
+    });
+    for table in tables.into_iter().flatten() {
+        match table {
+            Ok(t) => {
+                counts.object_tables += 1;
+                counts.objects += t.objects().len();
+                counts.annotated_boxes += t.count(BoxProvenance::Annotated);
+                counts.estimated_boxes += t.count(BoxProvenance::Estimated);
+                counts.synthetic_boxes += t.count(BoxProvenance::Synthetic);
+            }
+            Err(e) => problems.push(e.to_string()),
+        }
+    }
 }
 
 /// Scans named in `mp3d/connectivity/scans.txt` plus those with a connectivity file.
