@@ -1,4 +1,5 @@
-//! One plugin instance seen from the host: create, call with a deadline, destroy.
+//! One plugin instance seen from the host: create, call with a deadline, destroy; and the
+//! log callback every instance receives.
 
 use std::ffi::c_void;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -6,7 +7,7 @@ use std::time::Duration;
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
-use vlnbound_plugin_sdk::abi::{FfiBuffer, Method, status};
+use vlnbound_plugin_sdk::abi::{FfiBuffer, Method, level, status};
 use vlnbound_plugin_sdk::core::ModuleError;
 use vlnbound_plugin_sdk::wire::{decode, encode};
 use vlnbound_plugin_sdk::{CreateRequest, Hello};
@@ -64,7 +65,7 @@ impl RawInstance {
         let mut ptr: *mut c_void = std::ptr::null_mut();
         let armed = watch::arm(plugin_id | u64::from(watch::CREATE_ID), options.call_timeout);
         // SAFETY: the vtable belongs to the mapped library; the out-pointers are valid.
-        let code = unsafe { (vt.create)(bytes.as_ptr(), bytes.len(), Some(crate::log::host_log), &mut ptr, &mut out) };
+        let code = unsafe { (vt.create)(bytes.as_ptr(), bytes.len(), Some(host_log), &mut ptr, &mut out) };
         if armed.finish() {
             // The job was already reported as timed out; leak whatever came back.
             return Err(HostError::Abandoned { plugin, method: CREATE });
@@ -151,4 +152,28 @@ unsafe fn interpret<Resp: DeserializeOwned>(code: i32, bytes: &[u8], plugin: &st
         status::BAD_REQUEST | status::BAD_METHOD => Err(HostError::Rejected { plugin, method, detail: text() }),
         other => Err(HostError::Malformed { plugin, method, detail: format!("unknown status code {other}") }),
     }
+}
+
+/// The log callback handed to every plugin: forwards a plugin's log line to `tracing` in the
+/// host, with the plugin's name as a field. Never unwinds (that would abort the process).
+pub(crate) extern "C" fn host_log(lvl: u32, plugin: *const u8, plugin_len: usize, msg: *const u8, msg_len: usize) {
+    let _ = std::panic::catch_unwind(|| {
+        // SAFETY: the SDK passes UTF-8 strings borrowed for the duration of this call.
+        let (plugin, msg) = unsafe { (text(plugin, plugin_len), text(msg, msg_len)) };
+        match lvl {
+            level::ERROR => tracing::error!(target: "vlnbound::plugin", plugin = %plugin, "{msg}"),
+            level::WARN => tracing::warn!(target: "vlnbound::plugin", plugin = %plugin, "{msg}"),
+            level::INFO => tracing::info!(target: "vlnbound::plugin", plugin = %plugin, "{msg}"),
+            level::DEBUG => tracing::debug!(target: "vlnbound::plugin", plugin = %plugin, "{msg}"),
+            _ => tracing::trace!(target: "vlnbound::plugin", plugin = %plugin, "{msg}"),
+        }
+    });
+}
+
+unsafe fn text<'a>(ptr: *const u8, len: usize) -> std::borrow::Cow<'a, str> {
+    if ptr.is_null() {
+        return "".into();
+    }
+    // SAFETY: guaranteed by the caller.
+    String::from_utf8_lossy(unsafe { std::slice::from_raw_parts(ptr, len) })
 }

@@ -62,7 +62,6 @@ pub mod abi;
 mod export;
 pub mod log;
 pub mod manifest;
-mod params;
 pub mod shim;
 pub mod wire;
 
@@ -71,7 +70,7 @@ pub use vlnbound_core as core;
 pub use nalgebra;
 
 pub use manifest::{CreateRequest, Hello, Manifest, ParamSpec, ParamType, PluginDescriptor, PluginKind};
-pub use params::{bad_param, parse_params};
+pub use manifest::{bad_param, parse_params};
 
 /// What every plugin type provides besides its core trait.
 pub trait PluginInfo: Sized {
