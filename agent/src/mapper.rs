@@ -13,11 +13,19 @@ use crate::fasthash::FnvMap;
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct NormalizingMapper;
 
-impl VocabularyMapper for NormalizingMapper {
-    fn map(&self, _vocabulary: &str, label: &str) -> Option<String> {
+impl NormalizingMapper {
+    /// The normalised singular form of `label` (empty when nothing is left).
+    pub fn map_label(&self, label: &str) -> String {
         let norm = normalize_label(label);
         let words: Vec<String> = norm.split(' ').filter(|w| !w.is_empty()).map(singular).collect();
-        if words.is_empty() { None } else { Some(words.join(" ")) }
+        words.join(" ")
+    }
+}
+
+impl VocabularyMapper for NormalizingMapper {
+    fn map(&self, _vocabulary: &str, label: &str) -> Option<String> {
+        let m = self.map_label(label);
+        if m.is_empty() { None } else { Some(m) }
     }
 }
 

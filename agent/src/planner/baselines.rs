@@ -143,3 +143,94 @@ impl Planner for OraclePlanner {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use vlnbound_core::modules::PlanReason;
+    use vlnbound_core::{Candidate, TemporalObjectGraph};
+
+    use super::*;
+
+    fn ctx(instr_id: &str, seed: u64, start: &str) -> EpisodeContext {
+        EpisodeContext {
+            instr_id: instr_id.into(),
+            scan: "s".into(),
+            instruction: String::new(),
+            start_viewpoint: start.into(),
+            heading_rad: 0.0,
+            seed,
+        }
+    }
+
+    fn input(at: &str, visited: &[&str], candidates: &[&str]) -> PlannerInput {
+        PlannerInput {
+            t: 0,
+            viewpoint: at.into(),
+            heading_rad: 0.0,
+            graph: TemporalObjectGraph::new(),
+            detections: vec![],
+            candidates: candidates
+                .iter()
+                .map(|c| Candidate { viewpoint: c.to_string(), heading_rad: 0.0, distance_m: 1.0, rise_m: 0.0, objects: vec![] })
+                .collect(),
+            visited: visited.iter().map(|s| s.to_string()).collect(),
+            reason: PlanReason::Start,
+        }
+    }
+
+    fn target(d: &Decision) -> Option<String> {
+        match d {
+            Decision::Go(Subgoal { target_viewpoint, .. }) => target_viewpoint.clone(),
+            Decision::Stop => None,
+        }
+    }
+
+    #[test]
+    fn random_walk_is_seeded_by_seed_and_instr_id() {
+        let cands = ["a", "b", "c", "d", "e", "f", "g", "h"];
+        let walk = |instr: &str, seed: u64| {
+            let mut p = RandomWalkPlanner::default();
+            p.reset(&ctx(instr, seed, "s")).unwrap();
+            (0..6).map(|_| target(&p.plan(&input("s", &["s"], &cands)).unwrap().decision)).collect::<Vec<_>>()
+        };
+        assert_eq!(walk("1_0", 7), walk("1_0", 7));
+        assert_ne!(walk("1_0", 7), walk("1_1", 7));
+        assert_ne!(walk("1_0", 7), walk("1_0", 8));
+    }
+
+    #[test]
+    fn random_walk_prefers_unvisited_and_stops_after_its_moves() {
+        let mut p = RandomWalkPlanner::new(RandomWalkConfig { moves: 3, prefer_unvisited: true });
+        p.reset(&ctx("1_0", 0, "s")).unwrap();
+        for _ in 0..20 {
+            let d = p.plan(&input("b", &["s", "a", "b"], &["a", "s", "c"])).unwrap().decision;
+            assert_eq!(target(&d).as_deref(), Some("c"));
+            // Move 3 of 3 stops on arrival.
+            assert!(matches!(d, Decision::Go(Subgoal { stop_after: true, .. })));
+        }
+        let d = p.plan(&input("c", &["s", "a", "b", "c"], &["b"])).unwrap().decision;
+        assert_eq!(d, Decision::Stop);
+        let d = p.plan(&input("s", &["s"], &[])).unwrap().decision;
+        assert_eq!(d, Decision::Stop);
+    }
+
+    #[test]
+    fn oracle_walks_the_reference_and_checks_it() {
+        let path: Vec<String> = ["s", "a", "b"].iter().map(|s| s.to_string()).collect();
+        let mut p = OraclePlanner::new(path.clone());
+        p.reset(&ctx("1_0", 0, "s")).unwrap();
+        let d = p.plan(&input("s", &["s"], &["a"])).unwrap().decision;
+        assert_eq!(d, move_to("a", false));
+        let d = p.plan(&input("a", &["s", "a"], &["s", "b"])).unwrap().decision;
+        assert_eq!(d, move_to("b", true));
+        assert_eq!(p.plan(&input("b", &["s", "a", "b"], &["a"])).unwrap().decision, Decision::Stop);
+        assert!(p.plan(&input("zz", &["s", "zz"], &[])).unwrap_err().message.contains("left its reference path"));
+        // Wrong start, unknown instr_id, empty path: errors naming the episode.
+        assert!(p.reset(&ctx("1_0", 0, "a")).unwrap_err().message.contains("does not start at `a`"));
+        let mut many = OraclePlanner::with_paths([("1_0".to_string(), path)].into_iter().collect());
+        assert!(many.validate().is_ok());
+        assert!(many.reset(&ctx("2_0", 0, "s")).unwrap_err().message.contains("`2_0`"));
+        let empty = OraclePlanner::with_paths([("3_0".to_string(), vec![])].into_iter().collect());
+        assert!(empty.validate().unwrap_err().to_string().contains("`3_0`"));
+    }
+}

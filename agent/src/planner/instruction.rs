@@ -19,7 +19,8 @@
 //! - **vertical**: `up`/`upstairs`/`climb`/`ascend` or `down`/`downstairs`/`descend` with a stairs
 //!   word (`down the hall` is not vertical);
 //! - **landmarks**: the runs of content words (everything not in the function-word list), with
-//!   all their sub-phrases of up to three words, singular.
+//!   all their sub-phrases of up to three words, singular; a run that directly follows `exit`,
+//!   `leave` or `out of` names what the agent leaves (`away`), not where it goes.
 
 use std::sync::LazyLock;
 
@@ -84,6 +85,8 @@ pub struct Clause {
     pub stop: bool,
     /// Landmark phrases (singular, 1-3 words), longest first within each run of content words.
     pub landmarks: Vec<String>,
+    /// Landmarks the clause leaves behind ("exit the bedroom": `bedroom`).
+    pub away: Vec<String>,
 }
 
 /// An instruction parsed into clauses, in order.
@@ -226,7 +229,7 @@ fn classify(words: &[String]) -> Clause {
     let all: Vec<&str> = words.iter().map(String::as_str).collect();
     let classes: Vec<u16> = all.iter().map(|w| class_of(w)).collect();
     let has = |flag: u16| classes.iter().any(|c| c & flag != 0);
-    let landmarks = landmarks_of(&all, &classes);
+    let (landmarks, away) = landmarks_of(&all, &classes);
     let (turn, turn_explicit) = turn_of(&all, &classes);
     let action = if has(DOOR) && has(THROUGH) {
         Action::Through
@@ -245,6 +248,7 @@ fn classify(words: &[String]) -> Clause {
         vertical: vertical_of(&all, has(STAIRS)),
         stop: has(STOP) || all.windows(2).any(|p| p == ["end", "up"]),
         landmarks,
+        away,
     }
 }
 
@@ -289,10 +293,15 @@ fn turn_of(words: &[&str], classes: &[u16]) -> (Option<Turn>, bool) {
     (None, false)
 }
 
-/// Runs of content words and their sub-phrases of up to three words, singular, longest first.
-fn landmarks_of(words: &[&str], classes: &[u16]) -> Vec<String> {
+/// Runs of content words and their sub-phrases of up to three words, singular, longest first:
+/// `(towards, away)`, where `away` holds the runs that directly follow a leaving word.
+fn landmarks_of(words: &[&str], classes: &[u16]) -> (Vec<String>, Vec<String>) {
     let mut out: Vec<String> = Vec::new();
+    let mut away: Vec<String> = Vec::new();
     let mut run: Vec<String> = Vec::new();
+    // Whether the run being collected follows `exit`/`leave`/`out (of)` with only function
+    // words in between ("exit the bedroom", "out of the kitchen").
+    let mut leaving = false;
     let flush = |run: &mut Vec<String>, out: &mut Vec<String>| {
         for len in (1..=run.len().min(3)).rev() {
             for w in run.windows(len) {
@@ -308,12 +317,20 @@ fn landmarks_of(words: &[&str], classes: &[u16]) -> Vec<String> {
         let content = c & (FUNCTION | VERB | STOP) == 0 && !w.chars().all(|ch| ch.is_ascii_digit());
         if content {
             run.push(singular(w));
-        } else {
-            flush(&mut run, &mut out);
+            continue;
+        }
+        if !run.is_empty() {
+            flush(&mut run, if leaving { &mut away } else { &mut out });
+            leaving = false;
+        }
+        if matches!(*w, "exit" | "exiting" | "leave" | "leaving" | "out") {
+            leaving = true;
+        } else if c & FUNCTION == 0 {
+            leaving = false;
         }
     }
-    flush(&mut run, &mut out);
-    out
+    flush(&mut run, if leaving { &mut away } else { &mut out });
+    (out, away)
 }
 
 #[cfg(test)]

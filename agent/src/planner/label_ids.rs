@@ -1,14 +1,16 @@
 //! Interned labels: the landmark planner compares label ids, not strings, on its hot path.
 
-use super::lexicon::{canonical_head, head_of};
+use super::lexicon::{UBIQUITOUS_HEADS, canonical_head, head_of};
 use crate::fasthash::FnvMap;
 
 /// Label interner: every distinct label (and canonical head word) gets a small id, and each id
-/// knows the id of its canonical head ([`canonical_head`] of its last word).
+/// knows the id of its canonical head ([`canonical_head`] of its last word) and whether that
+/// head is ubiquitous ([`UBIQUITOUS_HEADS`]).
 #[derive(Debug, Clone)]
 pub struct LabelIds {
     ids: FnvMap<String, u32>,
     canon: Vec<u32>,
+    ubiquitous: Vec<bool>,
     door: u32,
 }
 
@@ -21,7 +23,7 @@ impl Default for LabelIds {
 impl LabelIds {
     /// An interner knowing only `"door"`.
     pub fn new() -> Self {
-        let mut s = Self { ids: FnvMap::default(), canon: Vec::new(), door: 0 };
+        let mut s = Self { ids: FnvMap::default(), canon: Vec::new(), ubiquitous: Vec::new(), door: 0 };
         s.door = s.id("door");
         s
     }
@@ -34,12 +36,20 @@ impl LabelIds {
         let id = self.canon.len() as u32;
         self.ids.insert(label.to_string(), id);
         self.canon.push(id);
+        self.ubiquitous.push(UBIQUITOUS_HEADS.contains(&label));
         let head = canonical_head(head_of(label));
         if head != label {
             let h = self.id(head);
             self.canon[id as usize] = h;
+            self.ubiquitous[id as usize] = self.ubiquitous[h as usize];
         }
         id
+    }
+
+    /// Whether the canonical head of `id` is ubiquitous: seeing it says little about where the
+    /// agent is.
+    pub fn is_ubiquitous(&self, id: u32) -> bool {
+        self.ubiquitous.get(id as usize).copied().unwrap_or(false)
     }
 
     /// The id of `label` if it was interned.
@@ -86,5 +96,8 @@ mod tests {
         assert_eq!(ids.get("ghost"), None);
         let table = ids.id("table");
         assert_eq!(ids.canon(table), table);
+        let painting = ids.id("oil painting");
+        assert!(ids.is_ubiquitous(painting));
+        assert!(!ids.is_ubiquitous(table));
     }
 }

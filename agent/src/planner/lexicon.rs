@@ -26,6 +26,13 @@ pub fn canonical_head(word: &str) -> &str {
     }
 }
 
+/// Canonical heads so common in Matterport houses that seeing one says little about where the
+/// agent is (REVERIE's most frequent object names).
+pub const UBIQUITOUS_HEADS: &[&str] = &[
+    "picture", "chair", "window", "pillow", "lamp", "cabinet", "curtain", "plant", "decoration", "towel", "shelf", "frame",
+    "vent", "box", "book", "cushion", "decor", "vase", "switch", "clock", "blind", "basket", "bottle", "container",
+];
+
 /// The last word of a phrase.
 pub fn head_of(phrase: &str) -> &str {
     phrase.rsplit(' ').next().unwrap_or(phrase)

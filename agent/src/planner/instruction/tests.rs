@@ -83,6 +83,17 @@ fn until_becomes_a_to_clause_and_around_the_corner_is_no_u_turn() {
 }
 
 #[test]
+fn what_is_left_is_away() {
+    let p = parse("Exit the bedroom into the hallway. Walk out of the kitchen and stop by the fridge.");
+    assert_eq!(p.clauses[0].away, ["bedroom"]);
+    assert_eq!(p.clauses[0].landmarks, ["hallway"]);
+    assert_eq!(p.clauses[1].away, ["kitchen"]);
+    assert!(p.clauses[1].landmarks.is_empty());
+    assert_eq!(p.clauses[2].landmarks, ["fridge"]);
+    assert!(p.clauses[2].away.is_empty());
+}
+
+#[test]
 fn empty_text_has_no_clauses() {
     assert!(parse("").clauses.is_empty());
     assert!(parse(" . , ;").clauses.is_empty());

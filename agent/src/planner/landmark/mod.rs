@@ -1,0 +1,282 @@
+//! The offline `landmark` planner: follows the instruction's clause chain, matching landmarks to
+//! observed labels, and falls back on direction words and exploration.
+//!
+//! Each call works on the current clause:
+//! 1. **Progress.** A clause is done when its box subgoal completes (the navigator reports
+//!    `SubgoalDone`), or when it has used its share of moves: `expected_moves` (an R2R path has
+//!    4 to 6 edges) spread over the clauses that move, at least one each. A stop clause is never
+//!    done by moves. When a distinctive landmark of one of the next `lookahead` clauses is
+//!    observed, the planner skips ahead to that clause.
+//! 2. **Goal.** After `goal_min_moves` moves, an observed landmark of the goal clause (the last
+//!    stop clause that names one) makes that clause current.
+//! 3. **Stop.** After `max_moves` moves, when the chain is exhausted, or at a stop clause whose
+//!    landmark is not seen (or that has none) once it has searched `stop_search_moves` moves.
+//! 4. **Box skills.** A stop clause whose landmark is observed: Approach it (Through for a door)
+//!    with `stop_after`. A Through clause with an observed door: Through. An Approach clause
+//!    with its landmark observed: Approach.
+//! 5. **Otherwise MoveTo** the best neighbour ([`score::best_candidate`]).
+//!
+//! Landmark phrases are mapped through the vocabulary mapper (vocabulary `"instruction"`);
+//! a label matches a clause when it equals a mapped phrase or shares its canonical head word
+//! ([`super::lexicon::canonical_head`]); room words also match the objects that signal the room.
+//! The parse is cached per `instr_id`.
+
+pub mod plan;
+pub mod score;
+
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+use vlnbound_core::modules::{PlanOutput, PlanReason};
+use vlnbound_core::{Decision, EpisodeContext, ModuleError, Planner, PlannerInput, Skill, Subgoal, VocabularyMapper};
+
+use super::baselines::{move_to, offline};
+use super::instruction::Action;
+use crate::AgentError;
+use crate::fasthash::FnvMap;
+pub use plan::{INSTRUCTION_VOCABULARY, InstructionPlan, PlanClause, TermSet, Vocabulary};
+use score::{Position, best_candidate};
+
+/// Parameters of the [`LandmarkPlanner`].
+///
+/// The defaults were chosen on R2R train (14,039 episodes, ideal perception; never on
+/// val_unseen): skipping ahead on observed later landmarks (`lookahead`) shortened the walks and
+/// lowered SR, so it is off; stairs (`vertical_weight`) mattered most.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LandmarkConfig {
+    /// Moves an episode is expected to take (R2R paths have 4 to 6 edges, 5 on average).
+    pub expected_moves: u32,
+    /// Hard limit on moves.
+    pub max_moves: u32,
+    /// Moves a stop clause may search for its landmark before stopping.
+    pub stop_search_moves: u32,
+    /// How many clauses ahead an observed distinctive landmark may move the planner (0: never).
+    pub lookahead: u32,
+    /// Moves before an observed goal landmark may end the episode.
+    pub goal_min_moves: u32,
+    /// Weight of heading agreement (cosine of the heading error).
+    pub direction_weight: f64,
+    /// Bonus for a candidate whose direction shows a landmark of the current clause.
+    pub landmark_weight: f64,
+    /// Bonus for a landmark of the next clause (half of it for the clause after).
+    pub next_landmark_weight: f64,
+    /// Bonus for a landmark of the goal clause.
+    pub goal_weight: f64,
+    /// Penalty for a candidate towards what the clause leaves ("exit the bedroom": a bed).
+    pub away_weight: f64,
+    /// Weight of the up/down agreement.
+    pub vertical_weight: f64,
+    /// Penalty for changing floors when no clause mentions stairs.
+    pub floor_change_penalty: f64,
+    /// Penalty for a visited candidate.
+    pub visited_penalty: f64,
+}
+
+impl Default for LandmarkConfig {
+    fn default() -> Self {
+        Self {
+            expected_moves: 5,
+            max_moves: 7,
+            stop_search_moves: 1,
+            lookahead: 0,
+            goal_min_moves: 4,
+            direction_weight: 1.0,
+            landmark_weight: 0.6,
+            next_landmark_weight: 0.3,
+            goal_weight: 0.3,
+            away_weight: 0.6,
+            vertical_weight: 3.0,
+            floor_change_penalty: 0.8,
+            visited_penalty: 1.5,
+        }
+    }
+}
+
+impl LandmarkConfig {
+    /// Checks the values.
+    pub fn validate(&self) -> Result<(), AgentError> {
+        if self.max_moves == 0 {
+            return Err(AgentError::bad("landmark planner", "max_moves", "must be at least 1"));
+        }
+        for (key, v) in [
+            ("direction_weight", self.direction_weight),
+            ("landmark_weight", self.landmark_weight),
+            ("next_landmark_weight", self.next_landmark_weight),
+            ("goal_weight", self.goal_weight),
+            ("away_weight", self.away_weight),
+            ("vertical_weight", self.vertical_weight),
+            ("floor_change_penalty", self.floor_change_penalty),
+            ("visited_penalty", self.visited_penalty),
+        ] {
+            if !v.is_finite() {
+                return Err(AgentError::bad("landmark planner", key, format!("{v} is not finite")));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[derive(Debug, Clone)]
+struct Progress {
+    plan: Arc<InstructionPlan>,
+    clause: usize,
+    clause_start: u32,
+    box_clause: Option<usize>,
+    box_failed: bool,
+}
+
+impl Progress {
+    fn enter(&mut self, clause: usize, moves: u32) {
+        self.clause = clause;
+        self.clause_start = moves;
+        self.box_failed = false;
+        self.box_clause = None;
+    }
+}
+
+/// The offline landmark planner (see the module docs).
+pub struct LandmarkPlanner {
+    config: LandmarkConfig,
+    vocabulary: Vocabulary,
+    plans: FnvMap<String, Arc<InstructionPlan>>,
+    detection_ids: Vec<u32>,
+    progress: Option<Progress>,
+}
+
+impl std::fmt::Debug for LandmarkPlanner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LandmarkPlanner").field("config", &self.config).field("cached_plans", &self.plans.len()).finish()
+    }
+}
+
+impl LandmarkPlanner {
+    /// A planner mapping instruction words with `mapper`.
+    pub fn new(config: LandmarkConfig, mapper: Arc<dyn VocabularyMapper>) -> Result<Self, AgentError> {
+        config.validate()?;
+        Ok(Self { config, vocabulary: Vocabulary::new(mapper), plans: FnvMap::default(), detection_ids: Vec::new(), progress: None })
+    }
+
+    /// The parameters.
+    pub fn config(&self) -> &LandmarkConfig {
+        &self.config
+    }
+
+    /// Number of instructions parsed and cached.
+    pub fn cached_plans(&self) -> usize {
+        self.plans.len()
+    }
+
+    /// Parses and maps an instruction (uncached).
+    pub fn prepare(&mut self, instruction: &str) -> InstructionPlan {
+        self.vocabulary.prepare(instruction, self.config.expected_moves)
+    }
+
+    fn decide(&mut self, input: &PlannerInput) -> Decision {
+        let cfg = self.config;
+        let Some(p) = self.progress.as_mut() else { return Decision::Stop };
+        let labels = &mut self.vocabulary.labels;
+        let det = &mut self.detection_ids;
+        det.clear();
+        det.extend(input.detections.iter().map(|d| labels.id(&d.label)));
+        let moves = input.visited.len().saturating_sub(1) as u32;
+        match input.reason {
+            PlanReason::SubgoalDone => {
+                if p.box_clause.take() == Some(p.clause) {
+                    p.enter(p.clause + 1, moves);
+                }
+            }
+            PlanReason::TargetLost | PlanReason::Infeasible => {
+                p.box_clause = None;
+                p.box_failed = true;
+            }
+            PlanReason::Start => {}
+        }
+        if moves >= cfg.max_moves {
+            return Decision::Stop;
+        }
+        let plan = Arc::clone(&p.plan);
+        let observed = |c: &PlanClause, distinctive: bool| {
+            det.iter().any(|&l| c.toward.matches(l, labels) && !(distinctive && labels.is_ubiquitous(l)))
+        };
+        // A distinctive landmark of a later clause, observed here, moves the planner on.
+        let last_ahead = (p.clause + cfg.lookahead as usize).min(plan.clauses.len().saturating_sub(1));
+        if let Some(j) = (p.clause + 1..=last_ahead).rev().find(|&j| observed(&plan.clauses[j], true)) {
+            p.enter(j, moves);
+        }
+        if let Some(g) = plan.goal_clause
+            && g > p.clause
+            && moves >= cfg.goal_min_moves
+            && observed(&plan.clauses[g], false)
+        {
+            p.enter(g, moves);
+        }
+        loop {
+            let Some(c) = plan.clauses.get(p.clause) else { return Decision::Stop };
+            let used = moves - p.clause_start;
+            // A moving clause is done when it has used its moves. Its landmarks only steer: observed
+            // objects lie within a few metres, so approaching one would end the clause without
+            // moving (measured on R2R train: shorter walks, lower SR).
+            if !c.clause.stop && used >= c.budget {
+                p.enter(p.clause + 1, moves);
+                continue;
+            }
+            let seen = |door: bool| {
+                let k = det.iter().position(|&l| if door { c.toward.matches_door(l, labels) } else { c.toward.matches(l, labels) })?;
+                Some(input.detections[k].label.as_str())
+            };
+            if c.clause.stop {
+                let door_first = if c.clause.action == Action::Through { seen(true) } else { None };
+                if let Some(label) = door_first.or_else(|| seen(false)).filter(|_| !p.box_failed) {
+                    let skill = if door_first.is_some() { Skill::Through } else { Skill::Approach };
+                    p.box_clause = Some(p.clause);
+                    return Decision::Go(box_subgoal(skill, label, true));
+                }
+                if c.toward.is_empty() || used >= cfg.stop_search_moves {
+                    return Decision::Stop;
+                }
+            } else if c.clause.action == Action::Through
+                && !p.box_failed
+                && let Some(label) = seen(true)
+            {
+                p.box_clause = Some(p.clause);
+                return Decision::Go(box_subgoal(Skill::Through, label, false));
+            }
+            let at = Position { plan: &plan, clause: p.clause, used };
+            return match best_candidate(input, &at, &cfg, labels) {
+                Some(cand) => move_to(&cand.viewpoint, false),
+                None => Decision::Stop,
+            };
+        }
+    }
+}
+
+fn box_subgoal(skill: Skill, label: &str, stop_after: bool) -> Subgoal {
+    Subgoal { skill, target_label: Some(label.to_string()), target_viewpoint: None, stop_after }
+}
+
+impl Planner for LandmarkPlanner {
+    fn reset(&mut self, ctx: &EpisodeContext) -> Result<(), ModuleError> {
+        let cached = self.plans.get(&ctx.instr_id).filter(|p| p.instruction == ctx.instruction).cloned();
+        let plan = match cached {
+            Some(p) => p,
+            None => {
+                let p = Arc::new(self.prepare(&ctx.instruction));
+                self.plans.insert(ctx.instr_id.clone(), Arc::clone(&p));
+                p
+            }
+        };
+        self.progress = Some(Progress { plan, clause: 0, clause_start: 0, box_clause: None, box_failed: false });
+        Ok(())
+    }
+
+    fn plan(&mut self, input: &PlannerInput) -> Result<PlanOutput, ModuleError> {
+        if self.progress.is_none() {
+            return Err(ModuleError::failed("landmark planner: plan() called before reset()"));
+        }
+        Ok(offline(self.decide(input)))
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,160 @@
+//! Shared by the agent's real-data tests, example and bench: load a split with its scenes, run
+//! one planner over every episode, score the trajectories.
+#![allow(dead_code)]
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use vlnbound_agent::planner::{LandmarkConfig, LandmarkPlanner, OraclePlanner, RandomWalkConfig, RandomWalkPlanner};
+use vlnbound_agent::{EpisodeRecord, IdealPerception, LoopConfig, LoopWorkspace, Modules, NormalizingMapper, Scene, SkillNavigator};
+use vlnbound_core::metrics::{EpisodeMetrics, Summary, score_episode, validate_trajectory};
+use vlnbound_core::{EpisodeContext, ModuleError, Observation, Perception, PerceptionInput, Planner, Split};
+use vlnbound_r2r::Dataset;
+
+/// The data directory, or `None` (with a notice) when `VLNBOUND_DATA` is unset and
+/// `VLNBOUND_REQUIRE_DATA` is not `1`.
+pub fn data_dir() -> Option<PathBuf> {
+    match std::env::var_os("VLNBOUND_DATA") {
+        Some(d) if !d.is_empty() => Some(PathBuf::from(d)),
+        _ => {
+            if std::env::var("VLNBOUND_REQUIRE_DATA").as_deref() == Ok("1") {
+                panic!("VLNBOUND_REQUIRE_DATA=1 but VLNBOUND_DATA is not set");
+            }
+            eprintln!("notice: VLNBOUND_DATA is not set; skipping the real-data check");
+            None
+        }
+    }
+}
+
+/// A split with one scene per scan.
+pub struct World {
+    pub dataset: Dataset,
+    pub scenes: BTreeMap<String, Scene>,
+}
+
+impl World {
+    pub fn load(data_dir: &std::path::Path, split: Split) -> World {
+        let dataset = Dataset::load(data_dir, split).expect("split loads");
+        let mut scenes = BTreeMap::new();
+        for (scan, graph) in dataset.graphs() {
+            let table = vlnbound_r2r::objects::load_table(data_dir, scan).expect("object table loads");
+            scenes.insert(scan.clone(), Scene::new(graph.clone(), table).expect("scene"));
+        }
+        World { dataset, scenes }
+    }
+
+    pub fn contexts(&self, seed: u64) -> Vec<EpisodeContext> {
+        self.dataset
+            .episodes()
+            .iter()
+            .map(|e| EpisodeContext {
+                instr_id: e.instr_id.clone(),
+                scan: e.scan.clone(),
+                instruction: e.instruction.clone(),
+                start_viewpoint: e.start().to_string(),
+                heading_rad: e.heading_rad,
+                seed,
+            })
+            .collect()
+    }
+}
+
+/// The planners compared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    Landmark,
+    RandomWalk,
+    Oracle,
+}
+
+impl Kind {
+    pub const ALL: [Kind; 3] = [Kind::Landmark, Kind::RandomWalk, Kind::Oracle];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Landmark => "landmark",
+            Kind::RandomWalk => "random-walk",
+            Kind::Oracle => "oracle",
+        }
+    }
+
+    pub fn build(self, world: &World, landmark: LandmarkConfig) -> Box<dyn Planner> {
+        match self {
+            Kind::Landmark => Box::new(LandmarkPlanner::new(landmark, Arc::new(NormalizingMapper)).expect("config")),
+            Kind::RandomWalk => Box::new(RandomWalkPlanner::new(RandomWalkConfig::default())),
+            Kind::Oracle => {
+                let paths: HashMap<String, Vec<String>> =
+                    world.dataset.episodes().iter().map(|e| (e.instr_id.clone(), e.path.clone())).collect();
+                Box::new(OraclePlanner::with_paths(paths))
+            }
+        }
+    }
+}
+
+/// Sees nothing: the planner's fallbacks alone.
+pub struct Blind;
+impl Perception for Blind {
+    fn observe(&mut self, _: &PerceptionInput) -> Result<Observation, ModuleError> {
+        Ok(Observation { vocabulary: "matterport-raw".into(), detections: Vec::new() })
+    }
+}
+
+/// Runs `planner` over `contexts` with ideal perception; returns the records.
+pub fn run_all(world: &World, contexts: &[EpisodeContext], planner: &mut dyn Planner, config: &LoopConfig) -> Vec<EpisodeRecord> {
+    run_all_with(world, contexts, planner, &mut IdealPerception::default(), config)
+}
+
+/// Runs `planner` over `contexts` with `perception`; returns the records.
+pub fn run_all_with(
+    world: &World,
+    contexts: &[EpisodeContext],
+    planner: &mut dyn Planner,
+    perception: &mut dyn Perception,
+    config: &LoopConfig,
+) -> Vec<EpisodeRecord> {
+    let mut ws = LoopWorkspace::new();
+    let mut navigator = SkillNavigator::default();
+    contexts
+        .iter()
+        .map(|ctx| {
+            let scene = &world.scenes[&ctx.scan];
+            ws.run_episode(
+                ctx,
+                scene,
+                Modules { perception: &mut *perception, mapper: &NormalizingMapper, planner: &mut *planner, navigator: &mut navigator },
+                config,
+            )
+        })
+        .collect()
+}
+
+/// Validates and scores every record against its reference path.
+pub fn score_all(world: &World, records: &[EpisodeRecord]) -> Vec<EpisodeMetrics> {
+    records
+        .iter()
+        .map(|rec| {
+            let i = world.dataset.episode_index(&rec.instr_id).expect("known instr_id");
+            let graph = &world.scenes[&rec.scan].graph();
+            let nodes = rec.trajectory_nodes(graph).expect("trajectory of known viewpoints");
+            let reference = world.dataset.reference(i);
+            validate_trajectory(graph, &rec.instr_id, reference, &nodes).expect("valid trajectory");
+            score_episode(graph, reference, &nodes)
+        })
+        .collect()
+}
+
+pub fn summary_line(name: &str, s: &Summary) -> String {
+    format!(
+        "{name:<12} n={:<5} SR={:>5.1}% [{:>4.1},{:>4.1}] OSR={:>5.1}% SPL={:>5.1}% NE={:>5.2} m TL={:>5.2} m steps={:>4.2}",
+        s.episodes,
+        100.0 * s.sr,
+        100.0 * s.sr_ci95.0,
+        100.0 * s.sr_ci95.1,
+        100.0 * s.osr,
+        100.0 * s.spl,
+        s.ne_m,
+        s.tl_m,
+        s.steps
+    )
+}
