@@ -81,15 +81,14 @@ fn main() {
                 1e6 / warm,
                 steps_per_episode
             );
-            results.push((cold, warm));
+            results.push((cold, warm, steps_per_episode));
         }
-        let (oc, ow) = results[0];
-        let (lc, lw) = results[1];
+        let (oc, ow, _) = results[0];
+        let (lc, lw, steps) = results[1];
         println!("  [{label}] landmark / oracle throughput: cold {:.2}, warm {:.2}", lc / oc, lw / ow);
-        let sweep_episodes = 23_490.0;
-        println!(
-            "  [{label}] projected 23,490-episode sweep, landmark warm, 2 cores: {:.2} s",
-            sweep_episodes * (results[1].1.recip()) * 5.5 / 2.0
-        );
+        // 23,490 episodes = 10 arms of val_unseen: each worker parses an instruction once
+        // (cold) and reuses it for the other arms (warm); ideal scaling over 2 cores.
+        let per_episode_s = steps * (0.1 / lc + 0.9 / lw);
+        println!("  [{label}] projected 23,490-episode sweep, landmark, 2 cores: {:.2} s (budget 2 s)", 23_490.0 * per_episode_s / 2.0);
     }
 }

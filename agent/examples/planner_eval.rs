@@ -9,9 +9,12 @@
 mod support;
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
 use std::time::Instant;
 
-use vlnbound_agent::LoopConfig;
+use vlnbound_agent::{IdealPerception, LoopConfig, NormalizingMapper};
+use vlnbound_core::VocabularyMapper;
+use vlnbound_vocab_mapper::{Params, VocabMapper};
 use vlnbound_agent::episode::StepAction;
 use vlnbound_agent::planner::LandmarkConfig;
 use vlnbound_core::Split;
@@ -30,14 +33,20 @@ fn main() {
     eprintln!("loaded {split}: {} episodes, {} scans in {:.1?}", world.dataset.episodes().len(), world.scenes.len(), t0.elapsed());
     let contexts = world.contexts(0);
     let config = LoopConfig { measure_latency: false, ..LoopConfig::default() };
+    // MAPPER=vocab: the vocab-mapper plugin's navigation vocabulary, in process; else the
+    // normalising fallback.
+    let mapper: Arc<dyn VocabularyMapper> = match std::env::var("MAPPER").as_deref() {
+        Ok("vocab") => Arc::new(VocabMapper::new(Params::default()).expect("vocab mapper")),
+        _ => Arc::new(NormalizingMapper),
+    };
     let only = std::env::var("PLANNERS").unwrap_or_default();
     for kind in support::Kind::ALL {
         if !only.is_empty() && !only.split(',').any(|k| k == kind.name()) {
             continue;
         }
-        let mut planner = kind.build(&world, landmark);
+        let mut planner = kind.build_with(&world, landmark, Arc::clone(&mapper));
         let t = Instant::now();
-        let records = support::run_all(&world, &contexts, planner.as_mut(), &config);
+        let records = support::run_all_with(&world, &contexts, planner.as_mut(), &mut IdealPerception::default(), mapper.as_ref(), &config);
         let elapsed = t.elapsed();
         let failed = records.iter().filter(|r| r.failed()).count();
         let metrics = support::score_all(&world, &records);
@@ -52,8 +61,8 @@ fn main() {
         if kind != support::Kind::Landmark {
             continue;
         }
-        let mut blind = kind.build(&world, landmark);
-        let blind_records = support::run_all_with(&world, &contexts, blind.as_mut(), &mut support::Blind, &config);
+        let mut blind = kind.build_with(&world, landmark, Arc::clone(&mapper));
+        let blind_records = support::run_all_with(&world, &contexts, blind.as_mut(), &mut support::Blind, mapper.as_ref(), &config);
         let blind_summary = Summary::of(&support::score_all(&world, &blind_records));
         println!("{}  (no detections: direction words and exploration only)", support::summary_line("  blind", &blind_summary));
         let mut first_on_path = 0usize;

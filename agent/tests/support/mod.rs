@@ -9,7 +9,7 @@ use std::sync::Arc;
 use vlnbound_agent::planner::{LandmarkConfig, LandmarkPlanner, OraclePlanner, RandomWalkConfig, RandomWalkPlanner};
 use vlnbound_agent::{EpisodeRecord, IdealPerception, LoopConfig, LoopWorkspace, Modules, NormalizingMapper, Scene, SkillNavigator};
 use vlnbound_core::metrics::{EpisodeMetrics, Summary, score_episode, validate_trajectory};
-use vlnbound_core::{EpisodeContext, ModuleError, Observation, Perception, PerceptionInput, Planner, Split};
+use vlnbound_core::{EpisodeContext, ModuleError, Observation, Perception, PerceptionInput, Planner, Split, VocabularyMapper};
 use vlnbound_r2r::Dataset;
 
 /// The data directory, or `None` (with a notice) when `VLNBOUND_DATA` is unset and
@@ -80,8 +80,12 @@ impl Kind {
     }
 
     pub fn build(self, world: &World, landmark: LandmarkConfig) -> Box<dyn Planner> {
+        self.build_with(world, landmark, Arc::new(NormalizingMapper))
+    }
+
+    pub fn build_with(self, world: &World, landmark: LandmarkConfig, mapper: Arc<dyn VocabularyMapper>) -> Box<dyn Planner> {
         match self {
-            Kind::Landmark => Box::new(LandmarkPlanner::new(landmark, Arc::new(NormalizingMapper)).expect("config")),
+            Kind::Landmark => Box::new(LandmarkPlanner::new(landmark, mapper).expect("config")),
             Kind::RandomWalk => Box::new(RandomWalkPlanner::new(RandomWalkConfig::default())),
             Kind::Oracle => {
                 let paths: HashMap<String, Vec<String>> =
@@ -102,15 +106,16 @@ impl Perception for Blind {
 
 /// Runs `planner` over `contexts` with ideal perception; returns the records.
 pub fn run_all(world: &World, contexts: &[EpisodeContext], planner: &mut dyn Planner, config: &LoopConfig) -> Vec<EpisodeRecord> {
-    run_all_with(world, contexts, planner, &mut IdealPerception::default(), config)
+    run_all_with(world, contexts, planner, &mut IdealPerception::default(), &NormalizingMapper, config)
 }
 
-/// Runs `planner` over `contexts` with `perception`; returns the records.
+/// Runs `planner` over `contexts` with `perception` and `mapper`; returns the records.
 pub fn run_all_with(
     world: &World,
     contexts: &[EpisodeContext],
     planner: &mut dyn Planner,
     perception: &mut dyn Perception,
+    mapper: &dyn VocabularyMapper,
     config: &LoopConfig,
 ) -> Vec<EpisodeRecord> {
     let mut ws = LoopWorkspace::new();
@@ -122,7 +127,7 @@ pub fn run_all_with(
             ws.run_episode(
                 ctx,
                 scene,
-                Modules { perception: &mut *perception, mapper: &NormalizingMapper, planner: &mut *planner, navigator: &mut navigator },
+                Modules { perception: &mut *perception, mapper, planner: &mut *planner, navigator: &mut navigator },
                 config,
             )
         })
