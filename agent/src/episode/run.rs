@@ -180,17 +180,14 @@ impl LoopWorkspace {
                 Decided::Move { to, skill, target_point, subgoal_done } => (to, skill, target_point, subgoal_done),
             };
             // Move along the shortest path, recording every viewpoint passed.
-            let problem = match graph.index_of(&to) {
-                None => Some(format!("navigator moved to `{to}`, which is not a viewpoint of scan `{}`", ctx.scan)),
-                Some(_) if !self.nav.navigable.iter().any(|v| v.viewpoint == to) => {
-                    Some(format!("navigator moved to `{to}`, which is outside V_nav ({} hops)", config.navigable_hops))
-                }
-                Some(_) => None,
-            };
-            let target = match (problem, graph.index_of(&to)) {
-                (None, Some(target)) => target,
-                (problem, _) => {
-                    let msg = problem.unwrap_or_default();
+            // `to` must be in V_nav (which holds only viewpoints of the scan).
+            let target = match self.nav.navigable.iter().position(|v| v.viewpoint == to) {
+                Some(k) => self.nav_nodes[k],
+                None => {
+                    let msg = match graph.index_of(&to) {
+                        None => format!("navigator moved to `{to}`, which is not a viewpoint of scan `{}`", ctx.scan),
+                        Some(_) => format!("navigator moved to `{to}`, which is outside V_nav ({} hops)", config.navigable_hops),
+                    };
                     rec.outcome = fail(ModuleRole::Loop, ModuleError::failed(format!("{} at t={t}: {msg}", ctx.instr_id)));
                     timing.step_ns = elapsed_ns(step_start);
                     rec.steps.push(step);

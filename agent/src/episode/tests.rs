@@ -129,13 +129,13 @@ fn multi_hop_moves_record_every_viewpoint_passed() {
 }
 
 /// A navigator that jumps anywhere.
-struct Teleport;
+struct Teleport(&'static str);
 impl Navigator for Teleport {
     fn reset(&mut self, _: &EpisodeContext) -> Result<(), ModuleError> {
         Ok(())
     }
     fn step(&mut self, _: &NavigatorInput) -> Result<NavigatorOutput, ModuleError> {
-        Ok(NavigatorOutput::Move { to: "f".into(), skill: Skill::MoveTo, target_point: None, subgoal_done: false })
+        Ok(NavigatorOutput::Move { to: self.0.into(), skill: Skill::MoveTo, target_point: None, subgoal_done: false })
     }
 }
 
@@ -166,12 +166,19 @@ fn failures_end_the_episode_with_the_module_and_reason() {
     assert_eq!(rec.graph.len(), 2);
 
     let mut oracle = OraclePlanner::new(path(&["a", "b"]));
-    let rec = run_episode(&ctx("a"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut oracle, &mut Teleport, &cfg);
+    let rec = run_episode(&ctx("a"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut oracle, &mut Teleport("f"), &cfg);
     match &rec.outcome {
         EpisodeOutcome::Failed { role: ModuleRole::Loop, error } => assert!(error.message.contains("outside V_nav"), "{}", error.message),
         other => panic!("{other:?}"),
     }
     assert_eq!(visited(&rec), ["a"]);
+    let rec = run_episode(&ctx("a"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut oracle, &mut Teleport("nowhere"), &cfg);
+    match &rec.outcome {
+        EpisodeOutcome::Failed { role: ModuleRole::Loop, error } => {
+            assert!(error.message.contains("`nowhere`, which is not a viewpoint"), "{}", error.message)
+        }
+        other => panic!("{other:?}"),
+    }
 
     // A bad start viewpoint and a wrong scan are loop failures, not panics.
     let mut oracle = OraclePlanner::new(path(&["zz"]));

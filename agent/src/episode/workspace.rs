@@ -37,6 +37,8 @@ pub struct LoopWorkspace {
     ideal_generation: u64,
     pub(crate) labels: LabelCache,
     pub(crate) nav: NavigatorInput,
+    /// Node index of each entry of `nav.navigable`.
+    pub(crate) nav_nodes: Vec<NodeIdx>,
     pub(crate) plan: PlannerInput,
     bfs_mark: Vec<u32>,
     bfs_stamp: u32,
@@ -67,6 +69,7 @@ impl LoopWorkspace {
                 subgoal: None,
                 navigable: Vec::new(),
             },
+            nav_nodes: Vec::new(),
             plan: PlannerInput {
                 t: 0,
                 viewpoint: String::new(),
@@ -144,8 +147,11 @@ impl LoopWorkspace {
     pub(crate) fn fill_navigable(&mut self, scene: &Scene, node: NodeIdx, hops: u32) {
         let graph = scene.graph();
         let nav = &mut self.nav.navigable;
+        let nodes = &mut self.nav_nodes;
+        nodes.clear();
         let mut len = 0usize;
         let mut put = |v: NodeIdx, h: u32| {
+            nodes.push(v);
             if len < nav.len() {
                 let slot = &mut nav[len];
                 slot.viewpoint.clear();
