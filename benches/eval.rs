@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use vlnbound_core::{Prediction, Split, TrajectoryPoint};
 use vlnbound_r2r::{Dataset, write_predictions};
 
-const RUNS: usize = 9;
+const RUNS: usize = 15;
 const PYTHON_RUNS: usize = 5;
 const TARGET_MS: f64 = 30.0;
 
@@ -38,36 +38,65 @@ fn main() {
     let preds = dir.join("val_unseen_reference.json");
     write_predictions(&preds, &predictions).expect("write submission");
 
-    let exe = env!("CARGO_BIN_EXE_vlnbound");
-    let rust = Command::new(exe).args(["eval", "--split", "val_unseen", "--preds"]).arg(&preds).arg("--data").arg(&data_dir).to_owned();
+    let rust = || {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_vlnbound"));
+        c.args(["eval", "--split", "val_unseen", "--preds"]).arg(&preds).arg("--data").arg(&data_dir);
+        c
+    };
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference/r2r_eval.py");
-    let python = Command::new("python3")
-        .arg(&script)
-        .args(["--split", "val_unseen", "--summary-only", "--preds"])
-        .arg(&preds)
-        .arg("--data")
-        .arg(&data_dir)
-        .to_owned();
+    let python = || {
+        let mut c = Command::new("python3");
+        c.arg(&script).args(["--split", "val_unseen", "--summary-only", "--preds"]).arg(&preds).arg("--data").arg(&data_dir);
+        c
+    };
 
-    let rust_ms = median_ms(rust, RUNS);
-    let python_ms = median_ms(python, PYTHON_RUNS);
-    println!("eval val_unseen ({} trajectories), end to end, median of {RUNS} runs: {rust_ms:.1} ms", predictions.len());
-    println!("python reference evaluator, median of {PYTHON_RUNS} runs: {python_ms:.1} ms");
-    println!("speed-up: {:.1}x; target <= {TARGET_MS} ms: {}", python_ms / rust_ms, if rust_ms <= TARGET_MS { "met" } else { "NOT met" });
+    let (rust_ms, rust_cpu_ms) = median_ms(rust, RUNS);
+    let (python_ms, python_cpu_ms) = median_ms(python, PYTHON_RUNS);
+    println!("machine load average (1 min): {}", load_average());
+    println!(
+        "vlnbound eval, val_unseen ({} trajectories), end to end: median {rust_ms:.1} ms of {RUNS} runs (mean CPU {rust_cpu_ms:.1} ms)",
+        predictions.len()
+    );
+    println!("python reference evaluator, same input: median {python_ms:.1} ms of {PYTHON_RUNS} runs (mean CPU {python_cpu_ms:.1} ms)");
+    println!(
+        "speed-up: {:.1}x wall, {:.1}x CPU; target median <= {TARGET_MS} ms: {}",
+        python_ms / rust_ms,
+        python_cpu_ms / rust_cpu_ms,
+        if rust_ms <= TARGET_MS { "met" } else { "NOT met" }
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Runs `cmd` once to warm the file cache, then `runs` times; the median wall time in ms.
-fn median_ms(mut cmd: Command, runs: usize) -> f64 {
-    let run = |cmd: &mut Command| -> Duration {
+/// Runs the command once to warm the file cache, then `runs` times: the median wall time and
+/// the mean CPU time (user + system, from the children's times in /proc) in ms.
+fn median_ms(cmd: impl Fn() -> Command, runs: usize) -> (f64, f64) {
+    let run = || -> Duration {
+        let mut c = cmd();
         let t = Instant::now();
-        let out = cmd.output().expect("start the command");
+        let out = c.output().expect("start the command");
         let elapsed = t.elapsed();
-        assert!(out.status.success(), "{cmd:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(out.status.success(), "{c:?} failed: {}", String::from_utf8_lossy(&out.stderr));
         elapsed
     };
-    run(&mut cmd);
-    let mut times: Vec<Duration> = (0..runs).map(|_| run(&mut cmd)).collect();
+    run();
+    let cpu_before = children_cpu_ms();
+    let mut times: Vec<Duration> = (0..runs).map(|_| run()).collect();
+    let cpu_ms = (children_cpu_ms() - cpu_before) / runs as f64;
     times.sort();
-    times[runs / 2].as_secs_f64() * 1e3
+    (times[runs / 2].as_secs_f64() * 1e3, cpu_ms)
+}
+
+/// User + system time of the finished children of this process, ms (Linux; 0 elsewhere).
+fn children_cpu_ms() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else { return 0.0 };
+    // Fields after the parenthesised command name; cutime and cstime are fields 16 and 17.
+    let Some(rest) = stat.rsplit_once(')').map(|(_, r)| r) else { return 0.0 };
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| fields.get(i - 3).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    // Linux reports clock ticks of 1/100 s (USER_HZ) here.
+    (ticks(16) + ticks(17)) * 10.0
+}
+
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg").ok().and_then(|s| s.split_whitespace().next().map(str::to_string)).unwrap_or_default()
 }

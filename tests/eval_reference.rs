@@ -140,7 +140,8 @@ fn rejects_what_the_reference_rejects() {
     let ep = &dataset.episodes()[5];
     let g = dataset.graph(&ep.scan).unwrap();
     let far = (0..g.len() as u32).find(|&v| !g.has_edge(dataset.reference(5)[0], v) && v != dataset.reference(5)[0]).unwrap();
-    let cases: Vec<(&str, Box<dyn Fn(&mut Vec<Value>) + '_>, String)> = vec![
+    type Mutation<'a> = Box<dyn Fn(&mut Vec<Value>) + 'a>;
+    let cases: Vec<(&str, Mutation<'_>, String)> = vec![
         ("missing", Box::new(|e: &mut Vec<Value>| { e.remove(5); }), "1 of 2349".to_string()),
         ("wrong-start", Box::new(|e: &mut Vec<Value>| { e[5]["trajectory"].as_array_mut().unwrap().remove(0); }), ep.instr_id.clone()),
         ("no-edge", Box::new(move |e: &mut Vec<Value>| {

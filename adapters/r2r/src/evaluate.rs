@@ -21,7 +21,7 @@ use vlnbound_core::{Episode, Split};
 use crate::dataset::Dataset;
 use crate::episodes::parse_instr_id;
 use crate::predictions::{Submission, SubmittedTrajectory};
-use crate::R2rError;
+use crate::{R2rError, par};
 
 /// Instructions per path that the official evaluation scores.
 pub const OFFICIAL_INSTRUCTIONS_PER_PATH: usize = 3;
@@ -93,11 +93,14 @@ pub fn evaluate(dataset: &Dataset, preds_path: &Path, submission: &Submission) -
     }
     let episodes = dataset.episodes();
     let scored: Vec<bool> = episodes.iter().map(is_scored).collect();
-    let mut slots: Vec<Option<EpisodeResult>> = vec![None; episodes.len()];
     let scored_index = |id: &str| dataset.episode_index(id).filter(|&i| scored[i]);
     dataset.warm_shortest_paths((0..episodes.len()).filter(|&i| scored[i]));
     let mut ignored_unknown = Ignored::default();
     let mut ignored_duplicates = Ignored::default();
+    // Which entry scores which episode is decided in file order (the first entry of an id);
+    // the scoring itself runs in parallel, and the first failure in file order is reported.
+    let mut taken = vec![false; episodes.len()];
+    let mut chosen: Vec<(usize, &SubmittedTrajectory)> = Vec::with_capacity(episodes.len());
     for entry in &submission.entries {
         let Some(id) = entry.instr_id.as_deref() else {
             ignored_unknown.push("<not a string>");
@@ -107,11 +110,16 @@ pub fn evaluate(dataset: &Dataset, preds_path: &Path, submission: &Submission) -
             ignored_unknown.push(id);
             continue;
         };
-        if slots[i].is_some() {
+        if std::mem::replace(&mut taken[i], true) {
             ignored_duplicates.push(id);
             continue;
         }
-        slots[i] = Some(score_entry(dataset, preds_path, i, &entry.trajectory)?);
+        chosen.push((i, &entry.trajectory));
+    }
+    let mut slots: Vec<Option<EpisodeResult>> = vec![None; episodes.len()];
+    let scored_entries = par::map_chunked(&chosen, 64, |&(i, trajectory)| score_entry(dataset, preds_path, i, trajectory));
+    for (&(i, _), result) in chosen.iter().zip(scored_entries) {
+        slots[i] = Some(result?);
     }
     let total = scored.iter().filter(|&&s| s).count();
     let missing: Vec<&str> =

@@ -31,6 +31,12 @@ pub(crate) fn map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> 
     out.into_iter().map(|(_, r)| r).collect()
 }
 
+/// [`map`] over chunks of `chunk` items, for many small items (one atomic step per chunk).
+pub(crate) fn map_chunked<T: Sync, R: Send>(items: &[T], chunk: usize, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    let chunks: Vec<&[T]> = items.chunks(chunk.max(1)).collect();
+    map(&chunks, |c| c.iter().map(&f).collect::<Vec<R>>()).into_iter().flatten().collect()
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
@@ -38,5 +44,6 @@ mod tests {
         let v: Vec<u64> = (0..100).collect();
         assert_eq!(super::map(&v, |x| x * 2), (0..100).map(|x| x * 2).collect::<Vec<_>>());
         assert!(super::map(&[] as &[u8], |x| *x).is_empty());
+        assert_eq!(super::map_chunked(&v, 7, |x| x + 1), (1..101).collect::<Vec<_>>());
     }
 }
