@@ -237,3 +237,43 @@ impl<'de> Deserialize<'de> for TrajectoryField {
         d.deserialize_any(V)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use vlnbound_core::TrajectoryPoint;
+
+    #[test]
+    fn predictions_round_trip_and_read_as_a_submission() {
+        let dir = std::env::temp_dir().join(format!("vlnbound-r2r-preds-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("preds.json");
+        let preds = vec![Prediction {
+            instr_id: "7_1".into(),
+            trajectory: vec![
+                TrajectoryPoint { viewpoint: "a".into(), heading_rad: 1.25, elevation_rad: -0.5 },
+                TrajectoryPoint::at("b"),
+            ],
+        }];
+        write_predictions(&path, &preds).unwrap();
+        assert_eq!(read_predictions(&path).unwrap(), preds);
+        let sub = read_submission(&path).unwrap();
+        assert_eq!(sub, Submission::from_predictions(&preds));
+        assert_eq!(sub.entries[0].trajectory, SubmittedTrajectory::Points(vec!["a".into(), "b".into()]));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn lenient_reading_classifies_odd_entries() {
+        let text = br#"[{"instr_id": 3, "trajectory": [["a"]]}, {"instr_id": "1_0", "extra": {"x": [1]}},
+                        {"instr_id": "1_1", "trajectory": "abc"}, {"instr_id": "1_2", "trajectory": [["a", NaN], [5]]}]"#;
+        let tokens = json::find_non_finite(text);
+        let entries: Vec<SubmissionEntry> = serde_json::from_slice(&json::replace_non_finite(text, &tokens)).unwrap();
+        assert_eq!(entries[0].instr_id, None);
+        assert_eq!(entries[1].trajectory, SubmittedTrajectory::Missing);
+        assert!(matches!(&entries[2].trajectory, SubmittedTrajectory::Malformed(w) if w.contains("a string")));
+        assert!(matches!(&entries[3].trajectory, SubmittedTrajectory::Malformed(w) if w.contains("point 1")));
+        let e = serde_json::from_slice::<Vec<SubmissionEntry>>(br#"[{"trajectory": []}]"#).unwrap_err();
+        assert!(e.to_string().contains("instr_id"), "{e}");
+    }
+}
