@@ -86,9 +86,9 @@ fn main() {
         let (oc, ow, _) = results[0];
         let (lc, lw, steps) = results[1];
         println!("  [{label}] landmark / oracle throughput: cold {:.2}, warm {:.2}", lc / oc, lw / ow);
-        // 23,490 episodes = 10 arms of val_unseen: each worker parses an instruction once
-        // (cold) and reuses it for the other arms (warm); ideal scaling over 2 cores.
-        let per_episode_s = steps * (0.1 / lc + 0.9 / lw);
+        // 23,490 episodes = 10 arms of val_unseen. The harness builds one planner per arm, so
+        // every episode parses its instruction once: the cold rate; ideal scaling over 2 cores.
+        let per_episode_s = steps / lc;
         println!("  [{label}] projected 23,490-episode sweep, landmark, 2 cores: {:.2} s (budget 2 s)", 23_490.0 * per_episode_s / 2.0);
     }
 }
