@@ -119,24 +119,26 @@ fn main() {
 
     let mut first = PluginPerception::new(&lib, &params, &InstanceOptions::default()).expect("create");
     first.reset(&ctx).expect("reset");
-    let mut other = input.clone();
-    other.scan = "other-scan".into();
-    let mut flip = false;
+    let mut fresh = input.clone();
+    let mut visit = 0u64;
     let mut variants: [&mut dyn FnMut(); 3] = [
         &mut || drop(black_box(native.observe(black_box(&input)))),
         // Revisits: the viewpoint's objects are already in the plugin's cache slot.
         &mut || drop(black_box(loaded.try_observe(black_box(&input)))),
-        // First visits: alternating scans empties the cache, so every call sends the whole input.
+        // First visits: a new viewpoint id every call, so every call sends the whole input.
         &mut || {
-            flip = !flip;
-            drop(black_box(first.try_observe(black_box(if flip { &other } else { &input }))));
+            visit += 1;
+            fresh.viewpoint = format!("v{visit}");
+            drop(black_box(first.try_observe(black_box(&fresh))));
         },
     ];
     let calls = measure(&mut variants);
     // Where the time goes: the four postcard steps of one whole call.
     let req = encode(&input).expect("encode");
     let resp = encode(&expected).expect("encode");
+    let copy = input.ideal.clone();
     let steps = measure(&mut [
+        &mut || drop(black_box(black_box(&copy) == black_box(&input.ideal))),
         &mut || drop(black_box(encode(black_box(&input)))),
         &mut || drop(black_box(decode::<PerceptionInput>(black_box(&req)))),
         &mut || drop(black_box(encode(black_box(&expected)))),
@@ -167,6 +169,6 @@ fn main() {
     report("plugin, first visit (whole input)", &calls[2], &calls[0]);
     report("in-process, on a worker", &armed[0], &armed[0]);
     report("plugin, revisit, deadline armed", &armed[1], &armed[0]);
-    let [a, b, c, d] = [0, 1, 2, 3].map(|i| us(Samples::median(&steps[i].cpu)));
-    println!("  whole-input postcard steps (cpu us): encode request {a:.2} ({} B), decode request {b:.2}, encode response {c:.2} ({} B), decode response {d:.2}", req.len(), resp.len());
+    let [eq, a, b, c, d] = [0, 1, 2, 3, 4].map(|i| us(Samples::median(&steps[i].cpu)));
+    println!("  steps (cpu us): revisit check (objects equal) {eq:.2}; postcard: encode request {a:.2} ({} B), decode request {b:.2}, encode response {c:.2} ({} B), decode response {d:.2}", req.len(), resp.len());
 }

@@ -87,8 +87,10 @@ stateful_wrapper!(
     PluginNavigator, Navigator, Navigator, Step, try_step, step, NavigatorInput, NavigatorOutput
 );
 
-/// Cache slots per instance; past that, inputs are sent whole.
-const MAX_SLOTS: usize = 4096;
+/// Cache slots per instance: each holds one viewpoint's ideal objects, on both sides of the
+/// boundary (about 4 KB per side for 10 objects, so at most a few MB per instance); when they
+/// are all used, the cache starts over.
+const MAX_SLOTS: usize = 1024;
 
 /// A perception plugin behind [`Perception`].
 pub struct PluginPerception {
@@ -96,21 +98,44 @@ pub struct PluginPerception {
     cache: InputCache,
 }
 
-/// What the plugin holds in its cache slots (mirrored): the ideal objects stored per viewpoint
-/// of the current scan.
+/// The host's mirror of the plugin's cache slots: which slot holds which viewpoint (of which
+/// scan), and the ideal objects stored there. Keyed by scan too, because episodes of different
+/// scans may alternate on one instance.
 #[derive(Default)]
 struct InputCache {
-    scan: String,
-    slot_of_viewpoint: BTreeMap<String, u32>,
+    slot_of: BTreeMap<String, BTreeMap<String, u32>>,
     stored: Vec<Vec<SceneObject>>,
 }
 
 impl InputCache {
-    fn start_scan(&mut self, scan: &str) {
-        // Slots are reused from 0: every later `Store` overwrites the plugin's copy.
-        self.scan = scan.to_string();
-        self.slot_of_viewpoint.clear();
-        self.stored.clear();
+    fn slot_of(&self, input: &PerceptionInput) -> Option<u32> {
+        self.slot_of.get(&input.scan)?.get(&input.viewpoint).copied()
+    }
+
+    /// The slot for a new viewpoint, starting over when every slot is used (every later `Store`
+    /// overwrites the plugin's copy, and only stored slots are ever sent as `Cached`).
+    fn next_slot(&mut self) -> u32 {
+        if self.stored.len() >= MAX_SLOTS {
+            self.slot_of.clear();
+            self.stored.clear();
+        }
+        self.stored.len() as u32
+    }
+
+    fn record(&mut self, slot: u32, input: &PerceptionInput) {
+        let i = slot as usize;
+        if i == self.stored.len() {
+            self.stored.push(input.ideal.clone());
+        } else {
+            self.stored[i] = input.ideal.clone();
+        }
+        self.slot_of.entry(input.scan.clone()).or_default().insert(input.viewpoint.clone(), slot);
+    }
+
+    fn forget(&mut self, input: &PerceptionInput) {
+        if let Some(m) = self.slot_of.get_mut(&input.scan) {
+            m.remove(&input.viewpoint);
+        }
     }
 }
 
@@ -139,11 +164,7 @@ impl PluginPerception {
 
     /// Observes the scene at one viewpoint.
     pub fn try_observe(&mut self, input: &PerceptionInput) -> Result<Observation, HostError> {
-        if self.cache.scan != input.scan {
-            self.cache.start_scan(&input.scan);
-        }
-        let cached = self.cache.slot_of_viewpoint.get(&input.viewpoint).copied();
-        let (request, storing) = match cached {
+        let (request, storing) = match self.cache.slot_of(input) {
             Some(slot) if self.cache.stored[slot as usize] == input.ideal => {
                 let request = ObserveRequestRef::Cached {
                     slot,
@@ -155,27 +176,16 @@ impl PluginPerception {
                 (request, None)
             }
             Some(slot) => (ObserveRequestRef::Store { slot, input }, Some(slot)),
-            None if self.cache.stored.len() < MAX_SLOTS => {
-                let slot = self.cache.stored.len() as u32;
+            None => {
+                let slot = self.cache.next_slot();
                 (ObserveRequestRef::Store { slot, input }, Some(slot))
             }
-            None => (ObserveRequestRef::Full(input), None),
         };
         let result = self.inner.call(Method::Observe, &request);
         match (storing, &result) {
-            (Some(slot), Ok(_)) => {
-                let i = slot as usize;
-                if i == self.cache.stored.len() {
-                    self.cache.stored.push(input.ideal.clone());
-                } else {
-                    self.cache.stored[i] = input.ideal.clone();
-                }
-                self.cache.slot_of_viewpoint.insert(input.viewpoint.clone(), slot);
-            }
+            (Some(slot), Ok(_)) => self.cache.record(slot, input),
             // Whether the plugin kept the input is unknown: send it whole next time.
-            (_, Err(_)) => {
-                self.cache.slot_of_viewpoint.remove(&input.viewpoint);
-            }
+            (_, Err(_)) => self.cache.forget(input),
             (None, Ok(_)) => {}
         }
         result

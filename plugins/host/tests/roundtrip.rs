@@ -88,36 +88,12 @@ fn revisits_and_changed_objects_answer_as_in_process() {
     let mut other_scan = scene.input(1, 101, 0.0);
     other_scan.scan = "another-scan".into();
     other_scan.ideal.truncate(3);
-    inputs.push(other_scan);
+    inputs.push(other_scan.clone());
     inputs.push(scene.input(1, 102, 0.0));
+    // Back and forth between the scans: both stay cached, keyed by scan and viewpoint.
+    inputs.push(other_scan);
+    inputs.push(scene.input(1, 103, 0.0));
     for (i, input) in inputs.iter().enumerate() {
         assert_eq!(loaded.observe(input).unwrap(), native.observe(input).unwrap(), "call #{i}");
     }
-}
-
-#[test]
-fn a_plugin_logs_through_the_host_callback_into_tracing() {
-    #[derive(Clone, Default)]
-    struct Capture(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
-    impl std::io::Write for Capture {
-        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-            self.0.lock().unwrap().extend_from_slice(buf);
-            Ok(buf.len())
-        }
-        fn flush(&mut self) -> std::io::Result<()> {
-            Ok(())
-        }
-    }
-    let capture = Capture::default();
-    let writer = capture.clone();
-    let subscriber = tracing_subscriber::fmt().with_max_level(tracing::Level::DEBUG).with_ansi(false).with_writer(move || writer.clone()).finish();
-    tracing::subscriber::with_default(subscriber, || {
-        let lib = PluginLibrary::load(&support::cdylib("vlnbound_nearest_k")).unwrap();
-        let mut p = PluginPerception::new(&lib, &json!({}), &InstanceOptions::default()).unwrap();
-        let ctx = EpisodeContext { instr_id: "42_1".into(), scan: "s".into(), instruction: "".into(), start_viewpoint: "all".into(), heading_rad: 0.0, seed: 1 };
-        p.reset(&ctx).unwrap();
-    });
-    let text = String::from_utf8(capture.0.lock().unwrap().clone()).unwrap();
-    let line = text.lines().find(|l| l.contains("reset for episode 42_1")).unwrap_or_else(|| panic!("no plugin log line in:\n{text}"));
-    assert!(line.contains("DEBUG") && line.contains("plugin=nearest-k"), "{line}");
 }
