@@ -4,13 +4,13 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use vlnbound_core::Split;
 
 use super::Location;
 
 /// A validated experiment: what `vlnbound run` executes.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Experiment {
     /// The file it came from.
     pub source: PathBuf,
@@ -52,7 +52,7 @@ pub struct Experiment {
 }
 
 /// Which episodes to run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum DatasetSpec {
     /// A real R2R split.
@@ -88,7 +88,7 @@ pub enum DatasetSpec {
 }
 
 /// Where a module comes from.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ModuleSource {
     /// Compiled into vlnbound.
@@ -98,7 +98,7 @@ pub enum ModuleSource {
 }
 
 /// A module and its parameters.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModuleSpec {
     /// Where it comes from.
     pub source: ModuleSource,
@@ -111,7 +111,7 @@ pub struct ModuleSpec {
 }
 
 /// Whether an arm is simulated perception (a bound) or a real detector.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Role {
     /// Simulated perception: drawn as bound curves.
@@ -121,7 +121,7 @@ pub enum Role {
 }
 
 /// One perception stage of an expanded arm.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StageSpec {
     /// Plugin name or path.
     pub plugin: String,
@@ -134,7 +134,7 @@ pub struct StageSpec {
 }
 
 /// An arm as it runs: one point of its sweep.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ArmSpec {
     /// Unique name, sweep values included (`masking[retention=0.2]`).
     pub name: String,
@@ -169,7 +169,11 @@ impl ArmSpec {
 mod opt_secs {
     use std::time::Duration;
 
-    use serde::Serializer;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Duration>, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.map(Duration::from_secs_f64))
+    }
 
     pub fn serialize<S: Serializer>(d: &Option<Duration>, s: S) -> Result<S::Ok, S::Error> {
         match d {
