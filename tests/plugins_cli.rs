@@ -200,3 +200,25 @@ fn perceive_on_the_synthetic_world_sees_the_object_table_of_the_viewpoint() {
     assert!(!ids.is_empty());
     assert_eq!(perceived_ids(&world, &scan, &viewpoint), ids);
 }
+
+#[test]
+fn plugins_check_runs_on_a_real_scan() {
+    let Some(data) = data_dir() else { return };
+    require_cdylib("vlnbound_ideal_drift");
+    let args = ["plugins", "check", "ideal-drift", "--params", "target_iou = 0.3", "--calls", "20", "--scan", "5q7pvUzZiYa", "--data", data.to_str().unwrap()];
+    let out = ok_stdout(&args);
+    assert!(out.contains("passed: 7/7 checks"), "{out}");
+}
+
+#[test]
+fn plugins_check_runs_on_the_synthetic_world() {
+    require_cdylib("vlnbound_nearest_k");
+    let world = temp_dir("check-synth");
+    ok_stdout(&["synth", "--out", world.to_str().unwrap(), "--houses", "1", "--paths-per-house", "1"]);
+    let scans = std::fs::read_to_string(world.join("mp3d/connectivity/scans.txt")).unwrap();
+    let scan = scans.lines().next().expect("one scan").trim().to_string();
+    let out = ok_stdout(&["plugins", "check", "nearest-k", "--calls", "20", "--scan", &scan, "--data", world.to_str().unwrap()]);
+    assert!(out.contains("passed: 7/7 checks"), "{out}");
+    let detections: usize = out.lines().find(|l| l.contains("inside-scene")).and_then(|l| l.split_whitespace().nth(2)).and_then(|n| n.parse().ok()).unwrap_or(0);
+    assert!(detections > 0, "{out}");
+}

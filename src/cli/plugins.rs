@@ -1,11 +1,13 @@
 //! `vlnbound plugins`: list the plugins on the search path, and run the conformance suite.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use anyhow::Context as _;
+use nalgebra::Point3;
 use vlnbound_plugin_host::conformance::{CheckOptions, Scene, check_perception};
 use vlnbound_plugin_host::{PluginLibrary, SearchPath, params_from_toml_str};
+use vlnbound_r2r::resolve_data_dir;
 
 /// `vlnbound plugins` subcommands.
 #[derive(clap::Subcommand)]
@@ -34,6 +36,12 @@ pub enum PluginsCommand {
         /// Per-call deadline, seconds.
         #[arg(long, default_value_t = 10.0)]
         timeout_s: f64,
+        /// Observe this scan of the data directory instead of the built-in room.
+        #[arg(long)]
+        scan: Option<String>,
+        /// Data directory for --scan (default: $VLNBOUND_DATA); the synthetic world works too.
+        #[arg(long, requires = "scan")]
+        data: Option<PathBuf>,
         /// Extra plugin directory (repeatable), searched last.
         #[arg(long = "plugin-dir")]
         plugin_dirs: Vec<PathBuf>,
@@ -44,8 +52,12 @@ pub enum PluginsCommand {
 pub fn run(cmd: PluginsCommand) -> anyhow::Result<()> {
     match cmd {
         PluginsCommand::List { verbose, plugin_dirs } => list(&SearchPath::standard(&plugin_dirs), verbose),
-        PluginsCommand::Check { plugin, params, calls, timeout_s, plugin_dirs } => {
-            check(&SearchPath::standard(&plugin_dirs), &plugin, &params, calls, timeout_s)
+        PluginsCommand::Check { plugin, params, calls, timeout_s, scan, data, plugin_dirs } => {
+            let scene = match scan {
+                Some(scan) => scene_of(data.as_deref(), &scan)?,
+                None => Scene::room(30),
+            };
+            check(&SearchPath::standard(&plugin_dirs), &plugin, &params, scene, calls, timeout_s)
         }
     }
 }
@@ -93,13 +105,26 @@ fn print_details(lib: &PluginLibrary) {
     }
 }
 
-fn check(search: &SearchPath, plugin: &str, params: &str, calls: usize, timeout_s: f64) -> anyhow::Result<()> {
+/// The scene of a real (or synthetic) scan: its object table, and the viewpoints that see an
+/// object with their camera positions, the one that sees most first (it is the timed one).
+fn scene_of(data: Option<&Path>, scan: &str) -> anyhow::Result<Scene> {
+    let data_dir = resolve_data_dir(data)?;
+    let graph = vlnbound_r2r::connectivity::load_graph(&data_dir, scan)?;
+    let table = vlnbound_r2r::objects::load_table(&data_dir, scan)?;
+    let mut viewpoints: Vec<(String, Point3<f64>)> =
+        table.viewpoints().filter_map(|v| graph.index_of(v).map(|i| (v.to_string(), graph.position(i)))).collect();
+    viewpoints.sort_by_key(|(v, _)| (std::cmp::Reverse(table.visible_indices(v).len()), v.clone()));
+    anyhow::ensure!(!viewpoints.is_empty(), "scan `{scan}` has no viewpoint that sees an object ({})", data_dir.display());
+    Ok(Scene::from_table(table, viewpoints))
+}
+
+fn check(search: &SearchPath, plugin: &str, params: &str, scene: Scene, calls: usize, timeout_s: f64) -> anyhow::Result<()> {
     anyhow::ensure!(timeout_s.is_finite() && timeout_s > 0.0, "--timeout-s must be a positive number of seconds, got {timeout_s}");
     let params = params_from_toml_str(plugin, params)?;
     let lib = search.find(plugin)?;
     let options = CheckOptions {
         params,
-        scene: Scene::room(30),
+        scene,
         timing_calls: calls.max(1),
         call_timeout: Duration::from_secs_f64(timeout_s),
         ..CheckOptions::default()
