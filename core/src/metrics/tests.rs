@@ -101,3 +101,14 @@ fn validation_names_the_instruction() {
     assert!(validate_trajectory(&g, "7_3", &REF, &[]).unwrap_err().to_string().contains("7_3"));
     assert!(validate_trajectory(&g, "7_4", &REF, &[A, A, B]).is_ok());
 }
+
+#[test]
+fn step_lengths_are_shortest_path_distances_even_off_edges() {
+    // Scoring does not require a validated trajectory: a jump a -> c costs d(a, c) = 4 m, as
+    // the official evaluation's TL (a sum of shortest-path distances) does.
+    let g = corridor();
+    let m = score_episode(&g, &REF, &[A, C, D]);
+    assert!(close(m.trajectory_length_m, 6.0) && close(m.spl, 1.0));
+    // DTW against a, b, c, d: a-a 0, c-b 2, c-c 0, d-d 0.
+    assert!(close(m.ndtw, (-2.0f64 / 12.0).exp()));
+}
