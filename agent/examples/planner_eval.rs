@@ -14,6 +14,7 @@ use std::time::Instant;
 
 use vlnbound_agent::{IdealPerception, LoopConfig, NormalizingMapper};
 use vlnbound_core::VocabularyMapper;
+use vlnbound_r2r::objects::TableOptions;
 use vlnbound_vocab_mapper::{Params, VocabMapper};
 use vlnbound_agent::episode::StepAction;
 use vlnbound_agent::planner::LandmarkConfig;
@@ -29,9 +30,13 @@ fn main() {
         None => LandmarkConfig::default(),
     };
     let t0 = Instant::now();
-    let world = support::World::load(&dir, split);
+    // TABLES=unlisted: add the annotated objects REVERIE does not list (doors on 5q7pvUzZiYa);
+    // SCAN=<id>: only that scan's episodes.
+    let options = TableOptions { unlisted_annotated: std::env::var("TABLES").as_deref() == Ok("unlisted"), ..TableOptions::default() };
+    let world = support::World::load_with(&dir, split, &options);
     eprintln!("loaded {split}: {} episodes, {} scans in {:.1?}", world.dataset.episodes().len(), world.scenes.len(), t0.elapsed());
-    let contexts = world.contexts(0);
+    let scan = std::env::var("SCAN").unwrap_or_default();
+    let contexts: Vec<_> = world.contexts(0).into_iter().filter(|c| scan.is_empty() || c.scan == scan).collect();
     let config = LoopConfig { measure_latency: false, ..LoopConfig::default() };
     // MAPPER=vocab: the vocab-mapper plugin's navigation vocabulary, in process; else the
     // normalising fallback.
@@ -65,6 +70,25 @@ fn main() {
         let blind_records = support::run_all_with(&world, &contexts, blind.as_mut(), &mut support::Blind, mapper.as_ref(), &config);
         let blind_summary = Summary::of(&support::score_all(&world, &blind_records));
         println!("{}  (no detections: direction words and exploration only)", support::summary_line("  blind", &blind_summary));
+        // DUMP=<file>: one JSON line per episode (instr_id, success, skills of the moves).
+        if let Ok(path) = std::env::var("DUMP") {
+            let lines: Vec<String> = records
+                .iter()
+                .zip(&metrics)
+                .map(|(r, m)| {
+                    let skills: Vec<String> = r
+                        .steps
+                        .iter()
+                        .filter_map(|s| match &s.action {
+                            StepAction::Move { skill, .. } => Some(format!("{skill:?}")),
+                            StepAction::End => None,
+                        })
+                        .collect();
+                    serde_json::json!({"instr_id": r.instr_id, "success": m.success, "skills": skills, "outcome": format!("{:?}", r.outcome)}).to_string()
+                })
+                .collect();
+            std::fs::write(&path, lines.join("\n")).expect("dump written");
+        }
         let mut first_on_path = 0usize;
         let mut outcomes: BTreeMap<String, (usize, usize)> = BTreeMap::new();
         let mut moves_hist: BTreeMap<usize, (usize, usize)> = BTreeMap::new();

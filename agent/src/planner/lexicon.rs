@@ -27,9 +27,9 @@ pub fn canonical_head(word: &str) -> &str {
 }
 
 /// Canonical heads so common in Matterport houses that seeing one says little about where the
-/// agent is (REVERIE's most frequent object names).
+/// agent is (REVERIE's most frequent object names, and doors where a table lists them).
 pub const UBIQUITOUS_HEADS: &[&str] = &[
-    "picture", "chair", "window", "pillow", "lamp", "cabinet", "curtain", "plant", "decoration", "towel", "shelf", "frame",
+    "door", "picture", "chair", "window", "pillow", "lamp", "cabinet", "curtain", "plant", "decoration", "towel", "shelf", "frame",
     "vent", "box", "book", "cushion", "decor", "vase", "switch", "clock", "blind", "basket", "bottle", "container",
 ];
 

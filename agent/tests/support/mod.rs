@@ -11,6 +11,7 @@ use vlnbound_agent::{EpisodeRecord, IdealPerception, LoopConfig, LoopWorkspace, 
 use vlnbound_core::metrics::{EpisodeMetrics, Summary, score_episode, validate_trajectory};
 use vlnbound_core::{EpisodeContext, ModuleError, Observation, Perception, PerceptionInput, Planner, Split, VocabularyMapper};
 use vlnbound_r2r::Dataset;
+use vlnbound_r2r::objects::{ObjectSources, TableOptions};
 
 /// The data directory, or `None` (with a notice) when `VLNBOUND_DATA` is unset and
 /// `VLNBOUND_REQUIRE_DATA` is not `1`.
@@ -35,10 +36,16 @@ pub struct World {
 
 impl World {
     pub fn load(data_dir: &std::path::Path, split: Split) -> World {
+        Self::load_with(data_dir, split, &TableOptions::default())
+    }
+
+    /// With table options (e.g. the annotated doors of 5q7pvUzZiYa).
+    pub fn load_with(data_dir: &std::path::Path, split: Split, options: &TableOptions) -> World {
         let dataset = Dataset::load(data_dir, split).expect("split loads");
+        let sources = ObjectSources::load(data_dir).expect("label tables load");
         let mut scenes = BTreeMap::new();
         for (scan, graph) in dataset.graphs() {
-            let table = vlnbound_r2r::objects::load_table(data_dir, scan).expect("object table loads");
+            let (table, _) = sources.table(data_dir, scan, options).expect("object table loads");
             scenes.insert(scan.clone(), Scene::new(graph.clone(), table).expect("scene"));
         }
         World { dataset, scenes }

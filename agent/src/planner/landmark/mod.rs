@@ -7,8 +7,8 @@
 //!    4 to 6 edges) spread over the clauses that move, at least one each. A stop clause is never
 //!    done by moves. When a distinctive landmark of one of the next `lookahead` clauses is
 //!    observed, the planner skips ahead to that clause.
-//! 2. **Goal.** After `goal_min_moves` moves, an observed landmark of the goal clause (the last
-//!    stop clause that names one) makes that clause current.
+//! 2. **Goal.** After `goal_min_moves` moves, an observed distinctive landmark of the goal
+//!    clause (the last stop clause that names one) makes that clause current.
 //! 3. **Stop.** After `max_moves` moves, when the chain is exhausted, or at a stop clause whose
 //!    landmark is not seen (or that has none) once it has searched `stop_search_moves` moves.
 //! 4. **Box skills.** A stop clause whose landmark is observed: Approach it (Through for a door)
@@ -55,6 +55,8 @@ pub struct LandmarkConfig {
     pub lookahead: u32,
     /// Moves before an observed goal landmark may end the episode.
     pub goal_min_moves: u32,
+    /// Through only a door listed in the direction of the best-scoring neighbour.
+    pub through_ahead_only: bool,
     /// Weight of heading agreement (cosine of the heading error).
     pub direction_weight: f64,
     /// Bonus for a candidate whose direction shows a landmark of the current clause.
@@ -81,6 +83,7 @@ impl Default for LandmarkConfig {
             stop_search_moves: 1,
             lookahead: 0,
             goal_min_moves: 4,
+            through_ahead_only: true,
             direction_weight: 1.0,
             landmark_weight: 0.6,
             next_landmark_weight: 0.3,
@@ -123,6 +126,7 @@ struct Progress {
     clause: usize,
     clause_start: u32,
     box_clause: Option<usize>,
+    /// The current clause's box subgoal failed (target lost, infeasible) or is done: walk on.
     box_failed: bool,
 }
 
@@ -182,8 +186,10 @@ impl LandmarkPlanner {
         let moves = input.visited.len().saturating_sub(1) as u32;
         match input.reason {
             PlanReason::SubgoalDone => {
+                // A Through done on a moving clause: the clause walks on for the rest of its
+                // moves (not through the same door again).
                 if p.box_clause.take() == Some(p.clause) {
-                    p.enter(p.clause + 1, moves);
+                    p.box_failed = true;
                 }
             }
             PlanReason::TargetLost | PlanReason::Infeasible => {
@@ -207,7 +213,7 @@ impl LandmarkPlanner {
         if let Some(g) = plan.goal_clause
             && g > p.clause
             && moves >= cfg.goal_min_moves
-            && observed(&plan.clauses[g], false)
+            && observed(&plan.clauses[g], true)
         {
             p.enter(g, moves);
         }
@@ -225,34 +231,48 @@ impl LandmarkPlanner {
                 let k = det.iter().position(|&l| if door { c.toward.matches_door(l, labels) } else { c.toward.matches(l, labels) })?;
                 Some(input.detections[k].label.as_str())
             };
-            if c.clause.stop {
-                let door_first = if c.clause.action == Action::Through { seen(true) } else { None };
-                if let Some(label) = door_first.or_else(|| seen(false)).filter(|_| !p.box_failed) {
-                    let skill = if door_first.is_some() { Skill::Through } else { Skill::Approach };
-                    p.box_clause = Some(p.clause);
-                    return Decision::Go(box_subgoal(skill, label, true));
-                }
-                if c.toward.is_empty() || used >= cfg.stop_search_moves {
-                    return Decision::Stop;
-                }
-            } else if c.clause.action == Action::Through
-                && !p.box_failed
-                && let Some(label) = seen(true)
-            {
-                p.box_clause = Some(p.clause);
-                return Decision::Go(box_subgoal(Skill::Through, label, false));
+            let box_target = if p.box_failed {
+                None
+            } else if c.clause.stop {
+                let door = if c.clause.action == Action::Through { seen(true) } else { None };
+                door.map(|l| (Skill::Through, l)).or_else(|| seen(false).map(|l| (Skill::Approach, l)))
+            } else if c.clause.action == Action::Through {
+                seen(true).map(|l| (Skill::Through, l))
+            } else {
+                None
+            };
+            if box_target.is_none() && c.clause.stop && (c.toward.is_empty() || used >= cfg.stop_search_moves) {
+                return Decision::Stop;
             }
+            // The neighbour the clause points to: the move, or the box skill's direction hint
+            // (the navigator picks, among same-label objects, the one in that direction).
             let at = Position { plan: &plan, clause: p.clause, used };
-            return match best_candidate(input, &at, &cfg, labels) {
-                Some(cand) => move_to(&cand.viewpoint, false),
-                None => Decision::Stop,
+            let best_cand = best_candidate(input, &at, &cfg, labels);
+            let best = best_cand.map(|cand| cand.viewpoint.as_str());
+            // Through only a door in the direction the clause goes: with several doors in view,
+            // the nearest may lead off the path.
+            let box_target = match box_target {
+                Some((Skill::Through, label)) if cfg.through_ahead_only && !best_cand.is_some_and(|b| b.objects.iter().any(|o| o == label)) => None,
+                other => other,
+            };
+            if box_target.is_none() && c.clause.stop && (c.toward.is_empty() || used >= cfg.stop_search_moves) {
+                return Decision::Stop;
+            }
+            return match (box_target, best) {
+                (Some((skill, label)), hint) => {
+                    p.box_clause = Some(p.clause);
+                    Decision::Go(Subgoal {
+                        skill,
+                        target_label: Some(label.to_string()),
+                        target_viewpoint: hint.map(str::to_string),
+                        stop_after: c.clause.stop,
+                    })
+                }
+                (None, Some(v)) => move_to(v, false),
+                (None, None) => Decision::Stop,
             };
         }
     }
-}
-
-fn box_subgoal(skill: Skill, label: &str, stop_after: bool) -> Subgoal {
-    Subgoal { skill, target_label: Some(label.to_string()), target_viewpoint: None, stop_after }
 }
 
 impl Planner for LandmarkPlanner {

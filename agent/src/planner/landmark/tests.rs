@@ -133,11 +133,17 @@ fn a_stop_clause_approaches_its_observed_landmark_or_stops() {
         assert_eq!(target(&out.decision), Some("ahead"), "move {k}");
         visited.push(id);
     }
-    // Fireplace observed: Approach it and stop there.
+    // Fireplace observed: Approach it and stop there; the direction hint is where the clause
+    // would walk (straight on).
     let out = p.plan(&input(&visited, compass(), vec![det("chair"), det("fireplace")], PlanReason::SubgoalDone)).unwrap();
     assert_eq!(
         out.decision,
-        Decision::Go(Subgoal { skill: Skill::Approach, target_label: Some("fireplace".into()), target_viewpoint: None, stop_after: true })
+        Decision::Go(Subgoal {
+            skill: Skill::Approach,
+            target_label: Some("fireplace".into()),
+            target_viewpoint: Some("ahead".into()),
+            stop_after: true
+        })
     );
     // The navigator lost it: search one move (stop_search_moves = 1) ...
     let out = p.plan(&input(&visited, compass(), vec![], PlanReason::TargetLost)).unwrap();
@@ -146,6 +152,28 @@ fn a_stop_clause_approaches_its_observed_landmark_or_stops() {
     visited.push(&ids[6]);
     let out = p.plan(&input(&visited, compass(), vec![], PlanReason::SubgoalDone)).unwrap();
     assert_eq!(out.decision, Decision::Stop);
+}
+
+#[test]
+fn through_a_door_ahead_once_then_walk_on() {
+    let text = "Go through the door and walk down the hall. Stop at the piano.";
+    let mut p = planner();
+    p.reset(&ctx("8_0", text)).unwrap();
+    // A doorway to the left only: not in the clause's direction, so no Through.
+    let side = vec![cand("ahead", 0.0, 0.0, &[]), cand("left", 270.0, 0.0, &["doorway"])];
+    let out = p.plan(&input(&["v0"], side, vec![det("doorway")], PlanReason::Start)).unwrap();
+    assert_eq!(target(&out.decision), Some("ahead"));
+    // A doorway ahead: Through it, hinting the direction.
+    p.reset(&ctx("8_0", text)).unwrap();
+    let ahead = vec![cand("ahead", 0.0, 0.0, &["doorway"]), cand("left", 270.0, 0.0, &[])];
+    let out = p.plan(&input(&["v0"], ahead.clone(), vec![det("doorway")], PlanReason::Start)).unwrap();
+    assert_eq!(
+        out.decision,
+        Decision::Go(Subgoal { skill: Skill::Through, target_label: Some("doorway".into()), target_viewpoint: Some("ahead".into()), stop_after: false })
+    );
+    // Done: the same door, still in view, is not traversed again; the clause walks on.
+    let out = p.plan(&input(&["v0", "v1"], ahead, vec![det("doorway")], PlanReason::SubgoalDone)).unwrap();
+    assert_eq!(target(&out.decision), Some("ahead"));
 }
 
 #[test]
