@@ -8,12 +8,13 @@
 use std::ffi::c_void;
 use std::marker::PhantomData;
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::PluginInfo;
 use crate::abi::{ABI_VERSION, FfiBuffer, LogFn, Method, PluginVTable, status};
 use crate::core::{Navigator, Perception, PerceptionInput, Planner, VocabularyMapper};
 use crate::manifest::{CreateRequest, PluginDescriptor, PluginKind};
-use crate::wire::{Failure, MapRequest, ObserveRequest, decode, decode_borrowed, encode, panic_message};
+use crate::wire::{Failure, MapRequest, ObserveRequest, decode, decode_borrowed, encode_with_capacity, panic_message};
 
 /// One plugin type seen through one core trait. Implemented by the `*Export` markers below;
 /// the macros pick the marker, plugin authors never implement this.
@@ -177,8 +178,14 @@ fn req<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, Failure> {
     decode(bytes).map_err(Failure::BadRequest)
 }
 
+/// The largest response encoded so far by this library: responses of one plugin have similar
+/// sizes, so starting the buffer there avoids regrowing it on every call.
+static RESPONSE_SIZE_HINT: AtomicUsize = AtomicUsize::new(0);
+
 fn resp<T: serde::Serialize>(value: &T) -> Result<Vec<u8>, Failure> {
-    encode(value).map_err(Failure::BadRequest)
+    let bytes = encode_with_capacity(value, RESPONSE_SIZE_HINT.load(Ordering::Relaxed)).map_err(Failure::BadRequest)?;
+    RESPONSE_SIZE_HINT.fetch_max(bytes.len(), Ordering::Relaxed);
+    Ok(bytes)
 }
 
 macro_rules! marker {

@@ -79,7 +79,13 @@ pub enum ObserveRequestRef<'a> {
 
 /// Encodes a request or response with postcard.
 pub fn encode<T: Serialize + ?Sized>(value: &T) -> Result<Vec<u8>, String> {
-    postcard::to_allocvec(value).map_err(|e| format!("postcard encoding failed: {e}"))
+    encode_with_capacity(value, 0)
+}
+
+/// Encodes with postcard into a buffer of `capacity` bytes to start with, which saves the
+/// reallocations of a growing buffer when the size is about known.
+pub fn encode_with_capacity<T: Serialize + ?Sized>(value: &T, capacity: usize) -> Result<Vec<u8>, String> {
+    postcard::to_extend(value, Vec::with_capacity(capacity)).map_err(|e| format!("postcard encoding failed: {e}"))
 }
 
 /// Decodes a postcard request or response that owns its data.
