@@ -21,9 +21,11 @@ pub fn read_predictions(path: &Path) -> Result<Vec<Prediction>, R2rError> {
     json::read_json(path)
 }
 
-/// Writes predictions atomically in the submission format.
+/// Writes predictions atomically in the submission format (compact JSON, as the official
+/// agents write it).
 pub fn write_predictions(path: &Path, predictions: &[Prediction]) -> Result<(), R2rError> {
-    json::write_json_atomic(path, predictions)
+    let bytes = serde_json::to_vec(predictions).map_err(|e| R2rError::invalid(path, format!("cannot serialise JSON: {e}")))?;
+    json::write_atomic(path, &bytes)
 }
 
 /// A submission read the way the official evaluation reads it.
