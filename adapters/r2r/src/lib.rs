@@ -9,7 +9,7 @@
 //! - [`episodes`]: `r2r/R2R_<split>.json` into one [`Episode`](vlnbound_core::Episode) per instruction.
 //! - [`predictions`]: the submission format, strict and official-lenient.
 //! - [`dataset`]: a split with the graphs of its scans; [`resolve_data_dir`].
-//! - [`evaluate`]: scoring a submission as the official evaluation does.
+//! - [`evaluate`](mod@evaluate): scoring a submission as the official evaluation does.
 //! - [`check`]: verifying a whole data directory.
 //! - [`json`]: JSON reading with `file:line:column` errors and atomic writes.
 //! - [`labels`]: the label tables (Matterport / ScanNet raw labels to NYU40 and mpcat40, class lists).
