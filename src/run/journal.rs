@@ -73,10 +73,27 @@ impl Journal {
 
     /// Appends one record as a line and flushes it.
     pub fn append<T: Serialize>(&mut self, record: &T) -> Result<(), HarnessError> {
-        self.line.clear();
+        self.push(record)?;
+        self.flush()
+    }
+
+    /// Queues one record as a line; [`Journal::flush`] writes every queued line with one
+    /// `write` (a group commit: a kill loses at most the unflushed lines, never half a line
+    /// that a reader would keep).
+    pub fn push<T: Serialize>(&mut self, record: &T) -> Result<(), HarnessError> {
         serde_json::to_writer(&mut self.line, record).map_err(|e| HarnessError::io(&self.path, std::io::Error::other(e)))?;
         self.line.push(b'\n');
-        self.file.write_all(&self.line).map_err(|e| HarnessError::io(&self.path, e))
+        Ok(())
+    }
+
+    /// Writes the queued lines.
+    pub fn flush(&mut self) -> Result<(), HarnessError> {
+        if self.line.is_empty() {
+            return Ok(());
+        }
+        let r = self.file.write_all(&self.line).map_err(|e| HarnessError::io(&self.path, e));
+        self.line.clear();
+        r
     }
 
     /// The journal's path.

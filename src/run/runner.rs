@@ -139,16 +139,33 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunReport, HarnessErro
             });
         }
         drop(tx);
-        for (item, out) in rx {
-            let out = out.unwrap_or_else(|reason| ctx.failed(item, &reason));
-            journal.append(&out.result)?;
-            tjournal.append(&out.timing)?;
-            if let (Some(j), Some(steps)) = (steps_journal.as_mut(), &out.steps) {
-                j.append(&serde_json::json!({"arm": out.result.arm, "seed": out.result.seed, "instr_id": out.result.instr_id, "steps": steps}))?;
+        // Group commit: everything that arrived while the last batch was written goes out
+        // in one write per journal, flushed before waiting for more.
+        let mut batch = Vec::new();
+        while let Ok(first) = rx.recv() {
+            batch.push(first);
+            while batch.len() < 512 {
+                match rx.try_recv() {
+                    Ok(x) => batch.push(x),
+                    Err(_) => break,
+                }
             }
-            progress.finish(item.arm, out.result.metrics.success);
-            timings.insert(out.result.key(), out.timing);
-            results.insert(out.result.key(), out.result);
+            for (item, out) in batch.drain(..) {
+                let out = out.unwrap_or_else(|reason| ctx.failed(item, &reason));
+                journal.push(&out.result)?;
+                tjournal.push(&out.timing)?;
+                if let (Some(j), Some(steps)) = (steps_journal.as_mut(), &out.steps) {
+                    j.push(&serde_json::json!({"arm": out.result.arm, "seed": out.result.seed, "instr_id": out.result.instr_id, "steps": steps}))?;
+                }
+                progress.finish(item.arm, out.result.metrics.success);
+                timings.insert(out.result.key(), out.timing);
+                results.insert(out.result.key(), out.result);
+            }
+            journal.flush()?;
+            tjournal.flush()?;
+            if let Some(j) = steps_journal.as_mut() {
+                j.flush()?;
+            }
         }
     }
     progress.close();

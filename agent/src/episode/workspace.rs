@@ -6,7 +6,7 @@ use std::collections::VecDeque;
 use nalgebra::Point3;
 use vlnbound_core::graph::NodeIdx;
 use vlnbound_core::modules::{NavigableViewpoint, PlanReason};
-use vlnbound_core::{Navigator, NavigatorInput, Perception, PerceptionInput, Planner, PlannerInput, TemporalObjectGraph, VocabularyMapper};
+use vlnbound_core::{Navigator, NavigatorInput, Perception, PerceptionInput, Planner, PlannerInput, SceneObject, TemporalObjectGraph, VocabularyMapper};
 
 use crate::mapper::LabelCache;
 use crate::scene::Scene;
@@ -123,7 +123,9 @@ impl LoopWorkspace {
             t: 0,
             position_in_world: scene.graph().position(node),
             heading_rad: 0.0,
-            ideal: scene.visible(node).cloned().collect(),
+            // Modules see the objects, not which other viewpoints see them: leaving
+            // `visible_from` out keeps the input (and what crosses a plugin boundary) small.
+            ideal: scene.visible(node).map(|o| SceneObject { visible_from: Vec::new(), ..o.clone() }).collect(),
             frames: Vec::new(),
         })
     }

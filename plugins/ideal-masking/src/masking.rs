@@ -1,10 +1,13 @@
 //! The `ideal-masking` perception module.
 
+use std::cell::RefCell;
+use std::collections::HashMap;
+
 use vlnbound_plugin_sdk::core::text::singular_tokens;
 use vlnbound_plugin_sdk::core::{Detection, EpisodeContext, ModuleError, Observation, Perception, PerceptionInput};
 use vlnbound_plugin_sdk::{Manifest, PluginInfo};
 
-use crate::order::{distance_order, instruction_first_order, kept_count, random_key, random_order};
+use crate::order::{distance_order, instruction_first_order_by, kept_count, mentioned, random_key, random_order};
 use crate::params::{MaskOrder, MaskingParams};
 
 /// Ideal perception with missed detections.
@@ -19,13 +22,16 @@ pub struct IdealMasking {
     params: MaskingParams,
     instruction_tokens: Vec<String>,
     episode_seed: u64,
+    /// Whether the instruction mentions each object, by object id; an episode stays in one
+    /// scan, so ids are unique here, and the cache is cleared on reset.
+    mentions: RefCell<HashMap<String, bool>>,
 }
 
 impl IdealMasking {
     /// A module with checked parameters.
     pub fn new(params: MaskingParams) -> Result<Self, ModuleError> {
         params.validate()?;
-        Ok(Self { params, instruction_tokens: Vec::new(), episode_seed: 0 })
+        Ok(Self { params, instruction_tokens: Vec::new(), episode_seed: 0, mentions: RefCell::new(HashMap::new()) })
     }
 
     /// The parameters.
@@ -36,7 +42,13 @@ impl IdealMasking {
     /// The full fixed order of `input.ideal` (indices), before truncation.
     pub fn fixed_order(&self, input: &PerceptionInput) -> Vec<usize> {
         match self.params.order {
-            MaskOrder::InstructionFirst => instruction_first_order(&input.ideal, &input.position_in_world, &self.instruction_tokens),
+            MaskOrder::InstructionFirst => {
+                let mut cache = self.mentions.borrow_mut();
+                instruction_first_order_by(&input.ideal, &input.position_in_world, |o| match cache.get(o.id.as_str()) {
+                    Some(&m) => m,
+                    None => *cache.entry(o.id.clone()).or_insert_with(|| mentioned(o, &self.instruction_tokens)),
+                })
+            }
             MaskOrder::Distance => distance_order(&input.ideal, &input.position_in_world),
             MaskOrder::Random => random_order(&input.ideal, random_key(&input.scan, &input.viewpoint, self.params.seed, self.episode_seed)),
         }
@@ -54,6 +66,7 @@ impl Perception for IdealMasking {
     fn reset(&mut self, ctx: &EpisodeContext) -> Result<(), ModuleError> {
         self.instruction_tokens = singular_tokens(&ctx.instruction);
         self.episode_seed = ctx.seed;
+        self.mentions.get_mut().clear();
         Ok(())
     }
 

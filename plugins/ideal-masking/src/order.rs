@@ -57,8 +57,14 @@ pub fn distance_order(objects: &[SceneObject], camera_in_world: &Point3<f64>) ->
 /// Indices of `objects`: those the instruction mentions first, then the rest, each group by
 /// distance, ties by id.
 pub fn instruction_first_order(objects: &[SceneObject], camera_in_world: &Point3<f64>, instruction_tokens: &[String]) -> Vec<usize> {
+    instruction_first_order_by(objects, camera_in_world, |o| mentioned(o, instruction_tokens))
+}
+
+/// [`instruction_first_order`] with the mention test given as a function (so callers can
+/// memoise it per object).
+pub fn instruction_first_order_by(objects: &[SceneObject], camera_in_world: &Point3<f64>, mut is_mentioned: impl FnMut(&SceneObject) -> bool) -> Vec<usize> {
     let distance: Vec<f64> = objects.iter().map(|o| (o.bbox.center - camera_in_world).norm()).collect();
-    let unmentioned: Vec<bool> = objects.iter().map(|o| !mentioned(o, instruction_tokens)).collect();
+    let unmentioned: Vec<bool> = objects.iter().map(|o| !is_mentioned(o)).collect();
     sorted_indices(objects, |a, b| unmentioned[a].cmp(&unmentioned[b]).then(distance[a].total_cmp(&distance[b])))
 }
 
