@@ -75,11 +75,17 @@ pub fn singular_tokens(text: &str) -> Vec<String> {
 /// Whether the (already singularised) token sequence `haystack` contains the phrase `phrase`
 /// as consecutive tokens, comparing singular forms.
 pub fn contains_phrase(haystack: &[String], phrase: &str) -> bool {
-    let needle = singular_tokens(phrase);
+    contains_tokens(haystack, &singular_tokens(phrase))
+}
+
+/// Whether `haystack` contains `needle` (both already singular tokens) as consecutive tokens;
+/// an empty needle is never contained. For callers that tokenise a phrase once and test it
+/// against many texts.
+pub fn contains_tokens(haystack: &[String], needle: &[String]) -> bool {
     if needle.is_empty() || needle.len() > haystack.len() {
         return false;
     }
-    haystack.windows(needle.len()).any(|w| w == needle.as_slice())
+    haystack.windows(needle.len()).any(|w| w == needle)
 }
 
 #[cfg(test)]

@@ -93,12 +93,12 @@ pub(super) fn curves(arms: &[ArmSummary], control: &str) -> Vec<Curve> {
 }
 
 /// Adds the per-episode S_match fit to each curve.
-pub(super) fn fit_episodes(curves: &mut [Curve], records: &[ResultRecord]) {
+pub(super) fn fit_episodes(curves: &mut [Curve], records: &[&ResultRecord]) {
     for c in curves {
         let pts: Vec<(f64, f64)> = c
             .points
             .iter()
-            .flat_map(|p| records.iter().filter(move |r| r.arm == p.arm).map(move |r| (p.x, r.scores.s_match)))
+            .flat_map(|p| records.iter().filter(move |r| r.arm == p.arm && !r.failed()).map(move |r| (p.x, r.scores.s_match)))
             .collect();
         c.smatch_fit_episodes = linear_fit(&pts);
     }

@@ -113,10 +113,11 @@ pub struct Analysis {
     pub smatch_buckets: Vec<Bucket>,
 }
 
-/// Analyses `records` (any order) of `exp`.
-pub fn analyse(exp: &Experiment, records: &[ResultRecord], episodes: usize, episode_hash: &str) -> Analysis {
+/// Analyses `records` (any order) of `exp`. Episodes that failed in a module count as
+/// failures in the rates but are left out of the S_match fits and buckets (they have no graph).
+pub fn analyse(exp: &Experiment, records: &[&ResultRecord], episodes: usize, episode_hash: &str) -> Analysis {
     let mut by_arm: BTreeMap<&str, Vec<&ResultRecord>> = BTreeMap::new();
-    for r in records {
+    for &r in records {
         by_arm.entry(r.arm.as_str()).or_default().push(r);
     }
     let arms: Vec<ArmSummary> = exp
@@ -138,7 +139,8 @@ pub fn analyse(exp: &Experiment, records: &[ResultRecord], episodes: usize, epis
     let drift = curves::curves(&arms, "target_iou");
     let pooled: Vec<&ResultRecord> = records
         .iter()
-        .filter(|r| arms.iter().any(|a| a.name == r.arm && a.role == Role::Bound && curves::is_pure(a, "retention")))
+        .copied()
+        .filter(|r| !r.failed() && arms.iter().any(|a| a.name == r.arm && a.role == Role::Bound && curves::is_pure(a, "retention")))
         .collect();
     let smatch_buckets = curves::buckets(&pooled, &exp.smatch_buckets);
     Analysis { experiment: exp.name.clone(), episodes, episode_hash: episode_hash.to_string(), seeds: exp.seeds.clone(), arms, retention, drift, smatch_buckets }

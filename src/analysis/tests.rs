@@ -78,7 +78,9 @@ fn records() -> Vec<ResultRecord> {
 #[test]
 fn arm_rates_curves_and_saturation() {
     let exp = config::parse(Path::new("t.toml"), TOML).unwrap();
-    let a = analyse(&exp, &records(), 10, "h");
+    let recs = records();
+    let refs: Vec<&ResultRecord> = recs.iter().collect();
+    let a = analyse(&exp, &refs, 10, "h");
     assert_eq!(a.arms.len(), 4);
     let half = &a.arms[1];
     assert_eq!((half.sr.k, half.sr.n), (6, 10));
@@ -102,7 +104,9 @@ fn arm_rates_curves_and_saturation() {
 #[test]
 fn smatch_buckets_pool_bound_arms_only() {
     let exp = config::parse(Path::new("t.toml"), TOML).unwrap();
-    let a = analyse(&exp, &records(), 10, "h");
+    let recs = records();
+    let refs: Vec<&ResultRecord> = recs.iter().collect();
+    let a = analyse(&exp, &refs, 10, "h");
     let b = &a.smatch_buckets;
     assert_eq!(b.len(), 5);
     // [0, 0.2): mask 0.0 (0 of 10); [0.4, 0.6): mask 0.5 (6 of 10), esam excluded;

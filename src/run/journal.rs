@@ -86,6 +86,11 @@ impl Journal {
         Ok(())
     }
 
+    /// Queues one already serialized line (with its trailing newline).
+    pub fn push_line(&mut self, line: &[u8]) {
+        self.line.extend_from_slice(line);
+    }
+
     /// Writes the queued lines.
     pub fn flush(&mut self) -> Result<(), HarnessError> {
         if self.line.is_empty() {
@@ -100,6 +105,13 @@ impl Journal {
     pub fn path(&self) -> &Path {
         &self.path
     }
+}
+
+/// One record as a JSON line, newline included.
+pub fn json_line<T: Serialize>(record: &T) -> Result<Vec<u8>, HarnessError> {
+    let mut line = serde_json::to_vec(record).map_err(|e| HarnessError::Other(e.to_string()))?;
+    line.push(b'\n');
+    Ok(line)
 }
 
 /// Serializes records in the given order as JSON lines.

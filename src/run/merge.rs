@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use vlnbound_r2r::json::write_json_atomic;
 
 use super::journal::{Journal, dedup_by_key};
-use super::output::{RunDir, canonical_order, write_outputs};
+use super::output::{Lines, RunDir, canonical_order, write_outputs};
 use super::{ResultRecord, RunKey, TimingRecord};
 use crate::HarnessError;
 use crate::analysis::{Analysis, analyse};
@@ -65,8 +65,8 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<Analysis, HarnessError> {
     manifest.shard = None;
     write_json_atomic(&out_dir.manifest(), &manifest).map_err(|e| bad(&out_dir.manifest(), e.to_string()))?;
     write_json_atomic(&out_dir.episodes(), &ids_doc).map_err(|e| bad(&out_dir.episodes(), e.to_string()))?;
-    let all: Vec<ResultRecord> = canonical_order(exp, &ids, &results).into_iter().cloned().collect();
+    let all: Vec<&ResultRecord> = canonical_order(exp, &ids, &results);
     let analysis = analyse(exp, &all, ids.len(), &manifest.episode_hash);
-    write_outputs(&out_dir, exp, &ids, &results, &timings, &analysis)?;
+    write_outputs(&out_dir, exp, &ids, &results, &timings, &Lines::default(), &analysis)?;
     Ok(analysis)
 }

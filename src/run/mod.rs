@@ -10,6 +10,7 @@ pub mod output;
 mod progress;
 pub mod record;
 mod runner;
+mod schedule;
 pub mod synthetic;
 pub mod world;
 

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::sync::{Arc, Condvar, Mutex};
 
 use serde::de::DeserializeOwned;
-use vlnbound_agent::planner::{LandmarkConfig, LandmarkPlanner, OraclePlanner, RandomWalkConfig, RandomWalkPlanner};
+use vlnbound_agent::planner::{LandmarkConfig, LandmarkPlanner, OraclePlanner, PlanCache, RandomWalkConfig, RandomWalkPlanner};
 use vlnbound_agent::{NavigatorConfig, NormalizingMapper, PerceptionChain, SkillNavigator};
 use vlnbound_core::modules::PlanOutput;
 use vlnbound_core::{Episode, EpisodeContext, ModuleError, Navigator, Perception, Planner, PlannerInput, VocabularyMapper};
@@ -19,7 +19,8 @@ use crate::config::{Experiment, ModuleSource, ModuleSpec};
 /// How to make one arm's planner.
 #[derive(Clone)]
 enum PlannerKind {
-    Landmark(LandmarkConfig),
+    /// The parse cache is shared by every arm using this planner spec.
+    Landmark(LandmarkConfig, PlanCache),
     RandomWalk(RandomWalkConfig),
     Oracle,
     Llm(Box<LlmPlannerConfig>),
@@ -150,7 +151,9 @@ impl Runtime {
     /// A fresh planner of arm `arm` for `episode`.
     pub fn planner(&self, arm: usize, episode: &Episode) -> Result<Box<dyn Planner>, ModuleError> {
         Ok(match &self.arms[arm].planner {
-            PlannerKind::Landmark(cfg) => Box::new(LandmarkPlanner::new(*cfg, self.mapper.clone()).map_err(|e| ModuleError::bad_parameters(e.to_string()))?),
+            PlannerKind::Landmark(cfg, cache) => Box::new(
+                LandmarkPlanner::with_plan_cache(*cfg, self.mapper.clone(), cache.clone()).map_err(|e| ModuleError::bad_parameters(e.to_string()))?,
+            ),
             PlannerKind::RandomWalk(cfg) => Box::new(RandomWalkPlanner::new(*cfg)),
             PlannerKind::Oracle => Box::new(OraclePlanner::new(episode.path.clone())),
             PlannerKind::Llm(cfg) => {
@@ -173,7 +176,7 @@ fn planner_kind(
             "landmark" => {
                 let cfg: LandmarkConfig = parse_params(exp, spec)?;
                 LandmarkPlanner::new(cfg, mapper.clone()).map_err(|e| module_error(exp, spec, &e.to_string()))?;
-                PlannerKind::Landmark(cfg)
+                PlannerKind::Landmark(cfg, PlanCache::default())
             }
             "random-walk" => PlannerKind::RandomWalk(parse_params(exp, spec)?),
             "oracle" => {

@@ -158,6 +158,35 @@ pub fn canonical_order<'a, T>(exp: &Experiment, episode_ids: &[String], records:
     out
 }
 
+/// Records already serialized (as written to the journals), reused for the canonical files
+/// so that nothing is serialized twice.
+#[derive(Debug, Default)]
+pub struct Lines {
+    /// Result lines by key.
+    pub results: BTreeMap<RunKey, Vec<u8>>,
+    /// Timing lines by key.
+    pub timing: BTreeMap<RunKey, Vec<u8>>,
+}
+
+/// The records in canonical order as JSON lines, taking the cached line of a key if there is
+/// one (serialization is deterministic, so both give the same bytes).
+fn lines_in_order<T: Serialize>(exp: &Experiment, ids: &[String], records: &BTreeMap<RunKey, T>, cached: &BTreeMap<RunKey, Vec<u8>>) -> Result<Vec<u8>, HarnessError> {
+    let mut out = Vec::with_capacity(cached.values().map(Vec::len).sum::<usize>() + 1024);
+    for arm in &exp.arms {
+        for &seed in &exp.seeds {
+            for id in ids {
+                let key = RunKey { arm: arm.name.clone(), seed, instr_id: id.clone() };
+                match (cached.get(&key), records.get(&key)) {
+                    (Some(line), _) => out.extend_from_slice(line),
+                    (None, Some(r)) => out.extend_from_slice(&super::journal::json_line(r)?),
+                    (None, None) => {}
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
 /// Writes the canonical results, timings, predictions and summary of a complete run.
 pub fn write_outputs(
     dir: &RunDir,
@@ -165,14 +194,13 @@ pub fn write_outputs(
     episode_ids: &[String],
     results: &BTreeMap<RunKey, ResultRecord>,
     timings: &BTreeMap<RunKey, TimingRecord>,
+    lines: &Lines,
     analysis: &Analysis,
 ) -> Result<(), HarnessError> {
     let io = |p: &Path, e: vlnbound_r2r::R2rError| HarnessError::RunDir { path: p.to_path_buf(), message: e.to_string() };
-    let ordered = canonical_order(exp, episode_ids, results);
-    let bytes = super::journal::to_json_lines(ordered.iter().copied())?;
+    let bytes = lines_in_order(exp, episode_ids, results, &lines.results)?;
     write_atomic(&dir.results(), &bytes).map_err(|e| io(&dir.results(), e))?;
-    let ordered_t = canonical_order(exp, episode_ids, timings);
-    let bytes = super::journal::to_json_lines(ordered_t.iter().copied())?;
+    let bytes = lines_in_order(exp, episode_ids, timings, &lines.timing)?;
     write_atomic(&dir.timing(), &bytes).map_err(|e| io(&dir.timing(), e))?;
     for arm in &exp.arms {
         for &seed in &exp.seeds {
@@ -182,7 +210,9 @@ pub fn write_outputs(
                 .map(ResultRecord::prediction)
                 .collect();
             let p = dir.predictions(&arm.name, seed);
-            write_json_atomic(&p, &preds).map_err(|e| io(&p, e))?;
+            // Compact, as R2R submissions usually are (and several times faster to write).
+            let bytes = serde_json::to_vec(&preds).map_err(|e| HarnessError::Other(e.to_string()))?;
+            write_atomic(&p, &bytes).map_err(|e| io(&p, e))?;
         }
     }
     write_json_atomic(&dir.summary(), analysis).map_err(|e| io(&dir.summary(), e))

@@ -2,17 +2,19 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
-use std::sync::{Arc, mpsc};
+use std::sync::Arc;
 use std::time::Instant;
 
 use vlnbound_agent::LoopConfig;
 use vlnbound_plugin_host::{ExecOptions, Executor};
 use vlnbound_r2r::json::write_json_atomic;
 
-use super::job::{JobContext, JobOutput, WorkItem};
+use super::job::{JobContext, WorkItem};
+use super::schedule::Event;
 use super::journal::{Journal, dedup_by_key};
 use super::modules::Runtime;
-use super::output::{RunDir, RunManifest, Shard, config_hash, write_outputs};
+use super::journal::json_line;
+use super::output::{Lines, RunDir, RunManifest, Shard, config_hash, write_outputs};
 use super::progress::Progress;
 use super::{ResultRecord, RunKey, TimingRecord, World};
 use crate::HarnessError;
@@ -59,8 +61,10 @@ pub struct RunReport {
 pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunReport, HarnessError> {
     let started = Instant::now();
     let world = Arc::new(World::load(&exp.dataset, opts.data_dir.as_deref())?);
+    tracing::info!(episodes = world.episodes.len(), scenes = world.scenes.len(), "loaded {} in {:.3} s", world.source, started.elapsed().as_secs_f64());
     // Plugins and parameters are checked before the run directory is touched.
     let runtime = Arc::new(Runtime::new(exp)?);
+    tracing::info!("modules ready at {:.3} s", started.elapsed().as_secs_f64());
     let dir = opts.output_dir.clone().unwrap_or_else(|| match opts.shard {
         Some(s) => exp.output_dir.join(format!("shard-{}-of-{}", s.index, s.count)),
         None => exp.output_dir.clone(),
@@ -129,31 +133,18 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunReport, HarnessErro
     let mut progress = Progress::new(&names, &per_arm, &already, opts.quiet);
     let episodes_started = Instant::now();
     let ran = todo.len();
+    let mut lines = Lines::default();
     {
         let executor = Executor::new(ExecOptions { workers, ..ExecOptions::default() }).map_err(|e| HarnessError::Plugin(e.to_string()))?;
-        let (tx, rx) = mpsc::channel::<(WorkItem, Result<JobOutput, String>)>();
-        for item in todo {
-            let (c, tx) = (ctx.clone(), tx.clone());
-            executor.submit(move || c.run(item), move |r| {
-                let _ = tx.send((item, r.map_err(|e| e.to_string())));
-            });
-        }
-        drop(tx);
-        // Group commit: everything that arrived while the last batch was written goes out
-        // in one write per journal, flushed before waiting for more.
-        let mut batch = Vec::new();
-        while let Ok(first) = rx.recv() {
-            batch.push(first);
-            while batch.len() < 512 {
-                match rx.try_recv() {
-                    Ok(x) => batch.push(x),
-                    Err(_) => break,
-                }
-            }
-            for (item, out) in batch.drain(..) {
-                let out = out.unwrap_or_else(|reason| ctx.failed(item, &reason));
-                journal.push(&out.result)?;
-                tjournal.push(&out.timing)?;
+        // Results are committed in groups: everything that arrived while the last group was
+        // written goes out in one write per journal, flushed before waiting for more.
+        super::schedule::run_chunked(&executor, &ctx, &world, todo, |events| -> Result<(), HarnessError> {
+            for Event::Done(item, out) in events {
+                let (rline, tline) = (json_line(&out.result)?, json_line(&out.timing)?);
+                journal.push_line(&rline);
+                tjournal.push_line(&tline);
+                lines.results.insert(out.result.key(), rline);
+                lines.timing.insert(out.result.key(), tline);
                 if let (Some(j), Some(steps)) = (steps_journal.as_mut(), &out.steps) {
                     j.push(&serde_json::json!({"arm": out.result.arm, "seed": out.result.seed, "instr_id": out.result.instr_id, "steps": steps}))?;
                 }
@@ -166,16 +157,25 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunReport, HarnessErro
             if let Some(j) = steps_journal.as_mut() {
                 j.flush()?;
             }
-        }
+            Ok(())
+        })?;
     }
     progress.close();
     let episodes_s = episodes_started.elapsed().as_secs_f64();
-    let all: Vec<ResultRecord> = super::output::canonical_order(exp, &shard_ids, &results).into_iter().cloned().collect();
+    tracing::info!("{ran} episode runs in {episodes_s:.3} s");
+    let all: Vec<&ResultRecord> = super::output::canonical_order(exp, &shard_ids, &results);
     let analysis = analyse(exp, &all, shard_ids.len(), &manifest.episode_hash);
     std::fs::create_dir_all(run_dir.dir.join("preds")).map_err(|e| HarnessError::io(&run_dir.dir, e))?;
-    write_outputs(&run_dir, exp, &shard_ids, &results, &timings, &analysis)?;
+    tracing::info!("analyses at {:.3} s", started.elapsed().as_secs_f64());
+    write_outputs(&run_dir, exp, &shard_ids, &results, &timings, &lines, &analysis)?;
+    tracing::info!("outputs written at {:.3} s", started.elapsed().as_secs_f64());
     let failed = all.iter().filter(|r| r.failed()).count();
-    Ok(RunReport { dir, ran, skipped, failed, wall_s: started.elapsed().as_secs_f64(), episodes_s, analysis })
+    drop(all);
+    let wall_s = started.elapsed().as_secs_f64();
+    // Freeing a large run (records, lines, scenes, plugin caches) takes a noticeable fraction
+    // of a fast sweep; nothing waits for it, so it happens off the caller's thread.
+    let _ = std::thread::Builder::new().name("vlnbound-free".into()).spawn(move || drop((results, timings, lines, ctx, world)));
+    Ok(RunReport { dir, ran, skipped, failed, wall_s, episodes_s, analysis })
 }
 
 /// Creates the run directory, or checks that a resumed one holds this experiment.

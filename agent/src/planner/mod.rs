@@ -7,4 +7,4 @@ pub mod landmark;
 pub mod lexicon;
 
 pub use baselines::{OraclePlanner, RandomWalkConfig, RandomWalkPlanner};
-pub use landmark::{LandmarkConfig, LandmarkPlanner};
+pub use landmark::{LandmarkConfig, LandmarkPlanner, PlanCache};

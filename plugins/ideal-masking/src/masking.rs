@@ -7,7 +7,7 @@ use vlnbound_plugin_sdk::core::text::singular_tokens;
 use vlnbound_plugin_sdk::core::{Detection, EpisodeContext, ModuleError, Observation, Perception, PerceptionInput};
 use vlnbound_plugin_sdk::{Manifest, PluginInfo};
 
-use crate::order::{distance_order, instruction_first_order_by, kept_count, mentioned, random_key, random_order};
+use crate::order::{category_tokens, distance_order, instruction_first_order_by, kept_count, mentioned_tokens, name_tokens, random_key, random_order};
 use crate::params::{MaskOrder, MaskingParams};
 
 /// Ideal perception with missed detections.
@@ -25,13 +25,16 @@ pub struct IdealMasking {
     /// Whether the instruction mentions each object, by object id; an episode stays in one
     /// scan, so ids are unique here, and the cache is cleared on reset.
     mentions: RefCell<HashMap<String, bool>>,
+    /// Tokens of each raw name and of each category seen so far (kept across episodes: they
+    /// do not depend on the instruction).
+    tokens: RefCell<(HashMap<String, Vec<String>>, HashMap<String, Vec<String>>)>,
 }
 
 impl IdealMasking {
     /// A module with checked parameters.
     pub fn new(params: MaskingParams) -> Result<Self, ModuleError> {
         params.validate()?;
-        Ok(Self { params, instruction_tokens: Vec::new(), episode_seed: 0, mentions: RefCell::new(HashMap::new()) })
+        Ok(Self { params, instruction_tokens: Vec::new(), episode_seed: 0, mentions: RefCell::new(HashMap::new()), tokens: RefCell::new((HashMap::new(), HashMap::new())) })
     }
 
     /// The parameters.
@@ -44,9 +47,21 @@ impl IdealMasking {
         match self.params.order {
             MaskOrder::InstructionFirst => {
                 let mut cache = self.mentions.borrow_mut();
-                instruction_first_order_by(&input.ideal, &input.position_in_world, |o| match cache.get(o.id.as_str()) {
-                    Some(&m) => m,
-                    None => *cache.entry(o.id.clone()).or_insert_with(|| mentioned(o, &self.instruction_tokens)),
+                let mut tokens = self.tokens.borrow_mut();
+                let (names, categories) = &mut *tokens;
+                instruction_first_order_by(&input.ideal, &input.position_in_world, |o| {
+                    if let Some(&m) = cache.get(o.id.as_str()) {
+                        return m;
+                    }
+                    if !names.contains_key(&o.raw_name) {
+                        names.insert(o.raw_name.clone(), name_tokens(&o.raw_name));
+                    }
+                    if !categories.contains_key(&o.category) {
+                        categories.insert(o.category.clone(), category_tokens(&o.category));
+                    }
+                    let m = mentioned_tokens(&names[&o.raw_name], &categories[&o.category], &self.instruction_tokens);
+                    cache.insert(o.id.clone(), m);
+                    m
                 })
             }
             MaskOrder::Distance => distance_order(&input.ideal, &input.position_in_world),

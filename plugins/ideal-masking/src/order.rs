@@ -13,7 +13,7 @@ use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use vlnbound_plugin_sdk::core::SceneObject;
 use vlnbound_plugin_sdk::core::seed::stable_hash;
-use vlnbound_plugin_sdk::core::text::{contains_phrase, normalize_label};
+use vlnbound_plugin_sdk::core::text::{contains_phrase, contains_tokens, normalize_label, singular_tokens};
 
 /// Category names that describe nothing, so an instruction word never "mentions" them.
 const NON_DESCRIPTIVE_CATEGORIES: [&str; 5] = ["unknown", "void", "misc", "objects", "unlabeled"];
@@ -45,6 +45,24 @@ pub fn mentioned(object: &SceneObject, instruction_tokens: &[String]) -> bool {
     }
     let category = normalize_label(&object.category);
     !NON_DESCRIPTIVE_CATEGORIES.contains(&category.as_str()) && contains_phrase(instruction_tokens, &category)
+}
+
+/// The singular tokens of a raw name as [`mentioned`] compares it (normalised first).
+pub fn name_tokens(raw_name: &str) -> Vec<String> {
+    singular_tokens(&normalize_label(raw_name))
+}
+
+/// The singular tokens of a category as [`mentioned`] compares it: empty (never mentioned)
+/// for the non-descriptive categories.
+pub fn category_tokens(category: &str) -> Vec<String> {
+    let c = normalize_label(category);
+    if NON_DESCRIPTIVE_CATEGORIES.contains(&c.as_str()) { Vec::new() } else { singular_tokens(&c) }
+}
+
+/// [`mentioned`] with the object's name and category tokenised by [`name_tokens`] and
+/// [`category_tokens`].
+pub fn mentioned_tokens(name_tokens: &[String], category_tokens: &[String], instruction_tokens: &[String]) -> bool {
+    contains_tokens(instruction_tokens, name_tokens) || contains_tokens(instruction_tokens, category_tokens)
 }
 
 /// Indices of `objects` by Euclidean distance from `camera_in_world` to the box centre,
@@ -117,6 +135,25 @@ mod tests {
                     assert_eq!(kept_count(rho, n), by_hand(i, d, n), "rho {rho} ({i}/{d}) N {n}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn pre_tokenised_mention_test_agrees_with_mentioned() {
+        use vlnbound_plugin_sdk::core::{BoxProvenance, OrientedBox};
+        let instruction = singular_tokens("Walk past the sliding doors and the Kitchen Counter, then stop by the misc chairs.");
+        let cases = [("sliding#door", "door"), ("counter", "kitchen counter"), ("stool", "misc"), ("chair_2", "chair"), ("lamp", "lighting"), ("objects", "objects")];
+        for (raw, category) in cases {
+            let o = SceneObject {
+                id: raw.into(),
+                raw_name: raw.into(),
+                category: category.into(),
+                nyu40: None,
+                bbox: OrientedBox::axis_aligned(Point3::origin(), nalgebra::Vector3::new(1.0, 1.0, 1.0)),
+                provenance: BoxProvenance::Estimated,
+                visible_from: Vec::new(),
+            };
+            assert_eq!(mentioned_tokens(&name_tokens(raw), &category_tokens(category), &instruction), mentioned(&o, &instruction), "{raw} / {category}");
         }
     }
 }

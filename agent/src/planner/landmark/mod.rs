@@ -143,14 +143,41 @@ impl Progress {
 pub struct LandmarkPlanner {
     config: LandmarkConfig,
     vocabulary: Vocabulary,
-    plans: FnvMap<String, Arc<InstructionPlan>>,
+    /// The plan of the last episode, bound to this planner's ids (seeds of one episode run
+    /// back to back reuse it).
+    last: Option<(String, Arc<InstructionPlan>)>,
+    shared: PlanCache,
     detection_ids: Vec<u32>,
     progress: Option<Progress>,
 }
 
+/// Instruction plans by `instr_id`, shared between planners and threads.
+#[derive(Clone, Default)]
+pub struct PlanCache(Arc<std::sync::Mutex<FnvMap<String, Arc<InstructionPlan>>>>);
+
+impl PlanCache {
+    fn get(&self, instr_id: &str) -> Option<Arc<InstructionPlan>> {
+        self.0.lock().unwrap_or_else(|p| p.into_inner()).get(instr_id).cloned()
+    }
+
+    fn len(&self) -> usize {
+        self.0.lock().map_or(0, |m| m.len())
+    }
+
+    fn insert(&self, instr_id: &str, plan: Arc<InstructionPlan>) {
+        self.0.lock().unwrap_or_else(|p| p.into_inner()).insert(instr_id.to_string(), plan);
+    }
+}
+
+impl std::fmt::Debug for PlanCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("PlanCache")
+    }
+}
+
 impl std::fmt::Debug for LandmarkPlanner {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("LandmarkPlanner").field("config", &self.config).field("cached_plans", &self.plans.len()).finish()
+        f.debug_struct("LandmarkPlanner").field("config", &self.config).field("cached_plans", &self.cached_plans()).finish()
     }
 }
 
@@ -158,7 +185,16 @@ impl LandmarkPlanner {
     /// A planner mapping instruction words with `mapper`.
     pub fn new(config: LandmarkConfig, mapper: Arc<dyn VocabularyMapper>) -> Result<Self, AgentError> {
         config.validate()?;
-        Ok(Self { config, vocabulary: Vocabulary::new(mapper), plans: FnvMap::default(), detection_ids: Vec::new(), progress: None })
+        Self::with_plan_cache(config, mapper, PlanCache::default())
+    }
+
+    /// A planner that shares instruction parses through `shared` with every planner given
+    /// the same cache (the harness gives one to all arms with the same planner parameters and
+    /// mapper, so an instruction is parsed once per run, not once per arm). A shared plan is
+    /// rebound to this planner's label ids, so planners never see each other's ids.
+    pub fn with_plan_cache(config: LandmarkConfig, mapper: Arc<dyn VocabularyMapper>, shared: PlanCache) -> Result<Self, AgentError> {
+        config.validate()?;
+        Ok(Self { config, vocabulary: Vocabulary::new(mapper), last: None, shared, detection_ids: Vec::new(), progress: None })
     }
 
     /// The parameters.
@@ -168,7 +204,7 @@ impl LandmarkPlanner {
 
     /// Number of instructions parsed and cached.
     pub fn cached_plans(&self) -> usize {
-        self.plans.len()
+        self.shared.len()
     }
 
     /// Parses and maps an instruction (uncached).
@@ -277,12 +313,20 @@ impl LandmarkPlanner {
 
 impl Planner for LandmarkPlanner {
     fn reset(&mut self, ctx: &EpisodeContext) -> Result<(), ModuleError> {
-        let cached = self.plans.get(&ctx.instr_id).filter(|p| p.instruction == ctx.instruction).cloned();
+        let cached = self.last.as_ref().filter(|(id, p)| *id == ctx.instr_id && p.instruction == ctx.instruction).map(|(_, p)| Arc::clone(p));
         let plan = match cached {
             Some(p) => p,
             None => {
-                let p = Arc::new(self.prepare(&ctx.instruction));
-                self.plans.insert(ctx.instr_id.clone(), Arc::clone(&p));
+                let shared = self.shared.get(&ctx.instr_id).filter(|p| p.instruction == ctx.instruction);
+                let p = match shared {
+                    Some(s) => Arc::new(s.rebind(&mut self.vocabulary.labels)),
+                    None => {
+                        let p = Arc::new(self.prepare(&ctx.instruction));
+                        self.shared.insert(&ctx.instr_id, Arc::clone(&p));
+                        p
+                    }
+                };
+                self.last = Some((ctx.instr_id.clone(), Arc::clone(&p)));
                 p
             }
         };

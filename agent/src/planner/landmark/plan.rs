@@ -41,6 +41,21 @@ impl TermSet {
     pub fn is_empty(&self) -> bool {
         self.terms.is_empty()
     }
+
+    /// The same terms with ids from `labels` (ids are per interner; only membership is used,
+    /// so a rebound set behaves exactly like one built with `labels`).
+    pub fn rebind(&self, labels: &mut LabelIds) -> TermSet {
+        let mut set = TermSet { terms: self.terms.clone(), term_ids: Vec::with_capacity(self.terms.len()), head_ids: Vec::new() };
+        for term in &self.terms {
+            let id = labels.id(term);
+            let head = labels.canon(id);
+            set.term_ids.push(id);
+            if !set.head_ids.contains(&head) {
+                set.head_ids.push(head);
+            }
+        }
+        set
+    }
 }
 
 /// A clause with its landmarks in the navigation vocabulary.
@@ -67,6 +82,23 @@ pub struct InstructionPlan {
     pub uses_stairs: bool,
     /// The last stop clause, if it names a landmark: where the episode should end.
     pub goal_clause: Option<usize>,
+}
+
+impl InstructionPlan {
+    /// The same plan with label ids from `labels` (see [`TermSet::rebind`]): how a plan parsed
+    /// by one planner is used by another.
+    pub fn rebind(&self, labels: &mut LabelIds) -> InstructionPlan {
+        InstructionPlan {
+            instruction: self.instruction.clone(),
+            clauses: self
+                .clauses
+                .iter()
+                .map(|c| PlanClause { clause: c.clause.clone(), toward: c.toward.rebind(labels), away: c.away.rebind(labels), budget: c.budget })
+                .collect(),
+            uses_stairs: self.uses_stairs,
+            goal_clause: self.goal_clause,
+        }
+    }
 }
 
 /// The planner's vocabulary: the mapper, its memoised instruction phrases and the interner.

@@ -221,3 +221,22 @@ fn turn_angles_are_clockwise() {
     assert_eq!(score::turn_angle(super::super::instruction::Turn::Right), FRAC_PI_2);
     assert_eq!(score::turn_angle(super::super::instruction::Turn::Around), PI);
 }
+
+/// Regression: plans shared between planners carried the producer's label ids, so a planner
+/// whose interner had seen other labels first misread them (results then depended on which
+/// arms a worker had run before). Shared plans are now rebound to each planner's ids.
+#[test]
+fn shared_plans_are_rebound_to_each_planners_label_ids() {
+    let cache = PlanCache::default();
+    let mut producer = LandmarkPlanner::with_plan_cache(LandmarkConfig::default(), Arc::new(NormalizingMapper), cache.clone()).unwrap();
+    producer.reset(&ctx("2_0", "Walk towards the couch.")).unwrap();
+    // The consumer interns other labels first, so its ids differ from the producer's.
+    let mut consumer = LandmarkPlanner::with_plan_cache(LandmarkConfig::default(), Arc::new(NormalizingMapper), cache).unwrap();
+    consumer.reset(&ctx("9_0", "Go up the stairs past the refrigerator, the table and the chair.")).unwrap();
+    consumer.reset(&ctx("2_0", "Walk towards the couch.")).unwrap();
+    assert_eq!(consumer.cached_plans(), 2);
+    // As in `landmarks_in_a_direction_and_what_is_left_behind_steer`: the couch decides.
+    let cands = vec![cand("ahead", 0.0, 0.0, &[]), cand("couch side", 40.0, 0.0, &["sofa"])];
+    let decision = consumer.plan(&input(&["v0"], cands, vec![], PlanReason::Start)).unwrap().decision;
+    assert_eq!(target(&decision), Some("couch side"));
+}
