@@ -236,3 +236,33 @@ params = { retension = 0.5 }
     assert!(err.contains("arms[2].perception[0].params") && err.contains("ideal-masking") && err.contains("retension"), "{err}");
     assert!(!out_dir.exists(), "nothing may be written before the parameters are checked");
 }
+
+#[test]
+fn quickstart_runs_and_its_report_has_every_figure_and_table() {
+    require_plugins();
+    let d = scratch("quickstart");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = d.join("run");
+    run(&["run", root.join("configs/quickstart.toml").to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"]);
+    let report = d.join("report");
+    run(&["report", out.to_str().unwrap(), "--out", report.to_str().unwrap()]);
+    for fig in ["fig_a_sr_vs_retention", "fig_b_smatch_vs_retention", "fig_c_sr_vs_smatch", "fig_d_sr_vs_target_iou"] {
+        let png = read(&report.join(format!("{fig}.png")));
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{fig}.png is not a PNG");
+        assert!(png.len() > 10_000, "{fig}.png is suspiciously small");
+        let svg = String::from_utf8(read(&report.join(format!("{fig}.svg")))).unwrap();
+        assert!(svg.contains("<svg") && svg.contains("SR") | svg.contains("S_match"), "{fig}.svg lacks its labels");
+    }
+    let md = String::from_utf8(read(&report.join("README.md"))).unwrap();
+    assert!(md.contains("| slow-retention[retention=0.2] |") && md.contains("saturation at retention"), "{md}");
+    let csv = String::from_utf8(read(&report.join("arms.csv"))).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 12, "a header and one row per arm");
+    let curves = String::from_utf8(read(&report.join("curves.csv"))).unwrap();
+    assert_eq!(curves.lines().filter(|l| l.starts_with("retention,")).count(), 6);
+    assert_eq!(curves.lines().filter(|l| l.starts_with("target_iou,")).count(), 6);
+    let json: serde_json::Value = serde_json::from_slice(&read(&report.join("report.json"))).unwrap();
+    assert_eq!(json["arms"].as_array().unwrap().len(), 12);
+    // No temporary file is left behind by the atomic writes.
+    let leftovers: Vec<_> = std::fs::read_dir(&report).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().contains(".tmp")).collect();
+    assert!(leftovers.is_empty());
+}

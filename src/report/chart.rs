@@ -88,13 +88,21 @@ impl Figure for Chart {
             .y_label_area_size(60)
             .build_cartesian_2d(self.x_range.0..self.x_range.1, self.y_range.0..self.y_range.1)
             .map_err(de)?;
+        let percent = self.y_label.contains('%');
+        let y_fmt = move |v: &f64| if percent { format!("{v:.0}") } else { format!("{v:.1}") };
         chart
             .configure_mesh()
             .x_desc(self.x_label.as_str())
             .y_desc(self.y_label.as_str())
+            .x_labels(11)
+            .y_labels(11)
+            .x_label_formatter(&|v| format!("{v:.1}"))
+            .y_label_formatter(&y_fmt)
             .label_style(text_style(14.0, black))
             .axis_desc_style(text_style(16.0, black))
-            .light_line_style(RGBColor(235, 235, 235))
+            .bold_line_style(RGBColor(225, 225, 225))
+            .max_light_lines(1)
+            .light_line_style(RGBColor(245, 245, 245))
             .draw()
             .map_err(de)?;
         for s in &self.series {
