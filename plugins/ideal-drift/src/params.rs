@@ -1,6 +1,6 @@
 //! The parameter table of `ideal-drift`, parsed strictly and then checked.
 
-use serde::{Deserialize, Deserializer};
+use serde::Deserialize;
 use vlnbound_plugin_sdk::core::ModuleError;
 use vlnbound_plugin_sdk::{Manifest, ParamSpec, ParamType, bad_param, parse_params};
 
@@ -33,13 +33,12 @@ impl DriftAxes {
 #[serde(deny_unknown_fields)]
 pub struct DriftParams {
     /// Target IoU `phi` between each drifted box and its ideal box, in `[0, 1]` (required).
-    #[serde(deserialize_with = "de_target_iou")]
     pub target_iou: f64,
     /// Axes of the sign vector.
-    #[serde(default, deserialize_with = "de_axes")]
+    #[serde(default)]
     pub axes: DriftAxes,
     /// Seed of the per-object directions, combined with the episode's seed.
-    #[serde(default, deserialize_with = "de_seed")]
+    #[serde(default)]
     pub seed: u64,
 }
 
@@ -70,23 +69,6 @@ pub fn manifest() -> Manifest {
     .param(ParamSpec::required("target_iou", ParamType::Float, "Target IoU phi in [0, 1]; 1 = no drift, 0 = boxes just touch."))
     .param(ParamSpec::new("axes", ParamType::String, "world", "Axes of the sign vector: \"world\" or \"box\" (the box's own axes)."))
     .param(ParamSpec::new("seed", ParamType::Integer, 0, "Seed of the per-object directions, combined with the episode seed."))
-}
-
-/// Deserializes one field, naming its key in the error (serde alone says only "invalid type").
-fn named<'de, T: Deserialize<'de>, D: Deserializer<'de>>(key: &str, d: D) -> Result<T, D::Error> {
-    T::deserialize(d).map_err(|e| serde::de::Error::custom(format_args!("parameter `{key}`: {e}")))
-}
-
-fn de_target_iou<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    named("target_iou", d)
-}
-
-fn de_axes<'de, D: Deserializer<'de>>(d: D) -> Result<DriftAxes, D::Error> {
-    named("axes", d)
-}
-
-fn de_seed<'de, D: Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
-    named("seed", d)
 }
 
 #[cfg(test)]

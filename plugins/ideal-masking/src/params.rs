@@ -1,6 +1,6 @@
 //! The parameter table of `ideal-masking`, parsed strictly and then checked.
 
-use serde::{Deserialize, Deserializer};
+use serde::Deserialize;
 use vlnbound_plugin_sdk::core::ModuleError;
 use vlnbound_plugin_sdk::{Manifest, ParamSpec, ParamType, bad_param, parse_params};
 
@@ -37,13 +37,12 @@ impl MaskOrder {
 #[serde(deny_unknown_fields)]
 pub struct MaskingParams {
     /// Retention ratio `rho` in `[0, 1]` (required).
-    #[serde(deserialize_with = "de_retention")]
     pub retention: f64,
     /// The fixed ordering.
-    #[serde(default, deserialize_with = "de_order")]
+    #[serde(default)]
     pub order: MaskOrder,
     /// Seed of the `random` order, combined with the episode's seed.
-    #[serde(default, deserialize_with = "de_seed")]
+    #[serde(default)]
     pub seed: u64,
 }
 
@@ -74,23 +73,6 @@ pub fn manifest() -> Manifest {
     .param(ParamSpec::required("retention", ParamType::Float, "Retention ratio rho in [0, 1]; K = round(rho N), halves away from zero."))
     .param(ParamSpec::new("order", ParamType::String, "instruction-first", "Fixed order: \"instruction-first\", \"distance\" or \"random\"."))
     .param(ParamSpec::new("seed", ParamType::Integer, 0, "Seed of the random order, combined with the episode seed."))
-}
-
-/// Deserializes one field, naming its key in the error (serde alone says only "invalid type").
-fn named<'de, T: Deserialize<'de>, D: Deserializer<'de>>(key: &str, d: D) -> Result<T, D::Error> {
-    T::deserialize(d).map_err(|e| serde::de::Error::custom(format_args!("parameter `{key}`: {e}")))
-}
-
-fn de_retention<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    named("retention", d)
-}
-
-fn de_order<'de, D: Deserializer<'de>>(d: D) -> Result<MaskOrder, D::Error> {
-    named("order", d)
-}
-
-fn de_seed<'de, D: Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
-    named("seed", d)
 }
 
 #[cfg(test)]

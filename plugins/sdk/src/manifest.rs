@@ -195,8 +195,16 @@ pub fn parse_params<P: DeserializeOwned>(plugin: &str, params: &serde_json::Valu
             )));
         }
     };
-    serde_json::from_value(value)
-        .map_err(|e| ModuleError::bad_parameters(format!("plugin `{plugin}`: bad parameters: {e}")))
+    // The key path names the parameter even when serde's own message does not ("invalid type").
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        if path.is_empty() || path == "." {
+            ModuleError::bad_parameters(format!("plugin `{plugin}`: bad parameters: {inner}"))
+        } else {
+            ModuleError::bad_parameters(format!("plugin `{plugin}`: parameter `{path}`: {inner}"))
+        }
+    })
 }
 
 /// A parameter check failed: builds the `BadParameters` error naming the plugin and key.
