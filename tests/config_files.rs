@@ -77,3 +77,28 @@ fn json_schema_is_committed_and_current() {
     }
     assert_eq!(committed, generated, "configs/experiment.schema.json is stale: run `vlnbound config schema > configs/experiment.schema.json`");
 }
+
+#[test]
+fn relative_plugin_dirs_and_data_are_taken_from_the_file() {
+    let text = r#"
+[experiment]
+name = "rel"
+plugin_dirs = ["plugins", "/opt/vlnbound/plugins"]
+[dataset]
+kind = "r2r"
+split = "val_seen"
+data = "../data"
+[[arms]]
+name = "a"
+[[arms.perception]]
+plugin = "ideal-masking"
+"#;
+    let exp = config::parse(Path::new("/work/exps/rel.toml"), text).unwrap();
+    assert_eq!(exp.plugin_dirs, vec![PathBuf::from("/work/exps/plugins"), PathBuf::from("/opt/vlnbound/plugins")]);
+    match exp.dataset {
+        config::DatasetSpec::R2r { data, .. } => assert_eq!(data, Some(PathBuf::from("/work/exps/../data"))),
+        other => panic!("{other:?}"),
+    }
+    // The output directory stays relative to where vlnbound runs.
+    assert_eq!(exp.output_dir, PathBuf::from("runs/rel"));
+}

@@ -9,18 +9,7 @@ use nalgebra::{Point3, Vector3};
 use serde_json::{Value, json};
 use vlnbound_core::{BoxProvenance, ObjectTable, OrientedBox, SceneObject};
 
-/// The real data directory, or `None` (with a notice) when `VLNBOUND_DATA` is unset, unless
-/// `VLNBOUND_REQUIRE_DATA=1` makes that a failure.
-fn data_dir() -> Option<PathBuf> {
-    match std::env::var_os("VLNBOUND_DATA").filter(|v| !v.is_empty()) {
-        Some(d) => Some(PathBuf::from(d)),
-        None if std::env::var("VLNBOUND_REQUIRE_DATA").as_deref() == Ok("1") => panic!("VLNBOUND_REQUIRE_DATA=1 but VLNBOUND_DATA is unset"),
-        None => {
-            eprintln!("notice: VLNBOUND_DATA is unset; skipping a real-data test");
-            None
-        }
-    }
-}
+use vlnbound_testkit::data_dir;
 
 /// The viewpoint that sees the most objects (ties broken by id) and the ids it sees, sorted.
 fn busiest_viewpoint(table: &ObjectTable) -> (String, Vec<String>) {

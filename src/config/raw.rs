@@ -42,7 +42,7 @@ pub struct RawMeta {
     /// One paragraph on what the experiment measures.
     #[serde(default)]
     pub description: Option<String>,
-    /// Output directory (relative paths are relative to the current directory).
+    /// Output directory (relative paths: from the current directory; default `runs/<name>`).
     #[serde(default)]
     pub output_dir: Option<PathBuf>,
     /// Seeds; each arm runs once per seed (default `[0]`).
@@ -57,7 +57,7 @@ pub struct RawMeta {
     #[serde(default)]
     #[schemars(with = "Option<f64>")]
     pub lambda: Option<Spanned<f64>>,
-    /// Extra directories searched for plugins.
+    /// Extra directories searched for plugins (relative paths: from the experiment file).
     #[serde(default)]
     pub plugin_dirs: Vec<PathBuf>,
     /// Per plugin call timeout in seconds (default 30; 0 disables it).
@@ -89,7 +89,7 @@ pub struct RawDataset {
     #[serde(default)]
     #[schemars(with = "Option<String>")]
     pub split: Option<Spanned<String>>,
-    /// r2r: data directory (default: `$VLNBOUND_DATA`).
+    /// r2r: data directory (default: `$VLNBOUND_DATA`; relative paths: from the experiment file).
     #[serde(default)]
     #[schemars(with = "Option<PathBuf>")]
     pub data: Option<Spanned<PathBuf>>,

@@ -136,7 +136,7 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
         seeds,
         max_steps,
         lambda,
-        plugin_dirs: meta.plugin_dirs.clone(),
+        plugin_dirs: meta.plugin_dirs.iter().map(|d| relative_to_file(file, d)).collect(),
         call_timeout,
         workers,
         max_concurrent_llm,
@@ -185,7 +185,7 @@ fn dataset(cx: &Ctx<'_>, raw: &RawDataset) -> Result<DatasetSpec, ConfigError> {
             }
             Ok(DatasetSpec::R2r {
                 split: split_of(None)?,
-                data: raw.data.as_ref().map(|d| d.get_ref().clone()),
+                data: raw.data.as_ref().map(|d| relative_to_file(cx.file, d.get_ref())),
                 scans: raw.scans.as_ref().map(|s| s.get_ref().clone()).unwrap_or_default(),
                 episodes: raw.episodes.clone(),
                 sample: sample(cx, &raw.sample)?,
@@ -326,6 +326,11 @@ fn expand_arm(cx: &Ctx<'_>, i: usize, arm: &RawArm) -> Result<Vec<ArmSpec>, Conf
         out.push(ArmSpec { name, base: base.clone(), role, stages: specs, swept, measured: arm.measured.clone(), planner: planner.clone() });
     }
     Ok(out)
+}
+
+/// A path from the file, relative to the file's directory unless absolute.
+fn relative_to_file(file: &Path, p: &Path) -> PathBuf {
+    if p.is_absolute() { p.to_path_buf() } else { file.parent().unwrap_or(Path::new("")).join(p) }
 }
 
 fn table_json(t: Option<&Spanned<toml::Table>>) -> serde_json::Value {

@@ -12,19 +12,8 @@ use vlnbound_core::NavGraph;
 use vlnbound_core::graph::NodeIdx;
 use vlnbound_r2r::Dataset;
 
-/// The real data directory from `VLNBOUND_DATA`; `None` with a notice when unset, unless
-/// `VLNBOUND_REQUIRE_DATA=1`, which makes a missing data directory a failure.
-pub fn data_dir() -> Option<PathBuf> {
-    let required = std::env::var("VLNBOUND_REQUIRE_DATA").is_ok_and(|v| v == "1");
-    match std::env::var_os("VLNBOUND_DATA").map(PathBuf::from) {
-        Some(d) if d.is_dir() => Some(d),
-        other => {
-            assert!(!required, "VLNBOUND_REQUIRE_DATA=1 but VLNBOUND_DATA is {other:?}, not a directory");
-            eprintln!("notice: VLNBOUND_DATA is not set; skipping this real-data test");
-            None
-        }
-    }
-}
+#[allow(unused_imports)]
+pub use vlnbound_testkit::data_dir;
 
 /// A fresh empty directory under the system temp dir, unique to this test.
 pub fn scratch_dir(name: &str) -> PathBuf {

@@ -3,7 +3,6 @@
 #![allow(dead_code)]
 
 use std::collections::{BTreeMap, HashMap};
-use std::path::PathBuf;
 use std::sync::Arc;
 
 use vlnbound_agent::planner::{LandmarkConfig, LandmarkPlanner, OraclePlanner, RandomWalkConfig, RandomWalkPlanner};
@@ -13,20 +12,8 @@ use vlnbound_core::{EpisodeContext, ModuleError, Observation, Perception, Percep
 use vlnbound_r2r::Dataset;
 use vlnbound_r2r::objects::{ObjectSources, TableOptions};
 
-/// The data directory, or `None` (with a notice) when `VLNBOUND_DATA` is unset and
-/// `VLNBOUND_REQUIRE_DATA` is not `1`.
-pub fn data_dir() -> Option<PathBuf> {
-    match std::env::var_os("VLNBOUND_DATA") {
-        Some(d) if !d.is_empty() => Some(PathBuf::from(d)),
-        _ => {
-            if std::env::var("VLNBOUND_REQUIRE_DATA").as_deref() == Ok("1") {
-                panic!("VLNBOUND_REQUIRE_DATA=1 but VLNBOUND_DATA is not set");
-            }
-            eprintln!("notice: VLNBOUND_DATA is not set; skipping the real-data check");
-            None
-        }
-    }
-}
+#[allow(unused_imports)]
+pub use vlnbound_testkit::data_dir;
 
 /// A split with one scene per scan.
 pub struct World {

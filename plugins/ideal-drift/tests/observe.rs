@@ -1,7 +1,6 @@
 //! The `ideal-drift` module end to end: parameters, order, determinism, degenerate boxes, and
 //! the annotated boxes of the real scan when `VLNBOUND_DATA` is set.
 
-use std::path::PathBuf;
 
 use nalgebra::{Point3, Vector3};
 use serde_json::json;
@@ -116,18 +115,7 @@ fn bad_parameters_are_rejected() {
     }
 }
 
-/// The data directory, or `None` (with a notice) when `VLNBOUND_DATA` is unset; a missing
-/// directory fails the test when `VLNBOUND_REQUIRE_DATA=1`.
-fn data_dir() -> Option<PathBuf> {
-    match std::env::var_os("VLNBOUND_DATA") {
-        Some(d) => Some(PathBuf::from(d)),
-        None if std::env::var("VLNBOUND_REQUIRE_DATA").as_deref() == Ok("1") => panic!("VLNBOUND_REQUIRE_DATA=1 but VLNBOUND_DATA is unset"),
-        None => {
-            eprintln!("VLNBOUND_DATA is unset: skipping the real-data check");
-            None
-        }
-    }
-}
+use vlnbound_testkit::data_dir;
 
 /// Every box of the annotated scan (VLA-3D) and of two scans with estimated boxes, as the
 /// project's R2R adapter builds the object tables.

@@ -9,18 +9,7 @@ use vlnbound_plugin_sdk::core::text::singular_tokens;
 use vlnbound_vocab_mapper::tables::key;
 use vlnbound_vocab_mapper::{Params, VocabMapper};
 
-/// `VLNBOUND_DATA`, or `None` with a notice (a failure when `VLNBOUND_REQUIRE_DATA=1`).
-fn data_dir() -> Option<PathBuf> {
-    let required = std::env::var("VLNBOUND_REQUIRE_DATA").is_ok_and(|v| v == "1");
-    match std::env::var_os("VLNBOUND_DATA").map(PathBuf::from) {
-        Some(d) if d.is_dir() => Some(d),
-        other => {
-            assert!(!required, "VLNBOUND_REQUIRE_DATA=1 but VLNBOUND_DATA is {other:?}, not a directory");
-            eprintln!("notice: VLNBOUND_DATA is not set; skipping this real-data test");
-            None
-        }
-    }
-}
+use vlnbound_testkit::data_dir;
 
 fn json(path: PathBuf) -> serde_json::Value {
     serde_json::from_slice(&std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).unwrap()

@@ -3,7 +3,7 @@
 
 #![allow(dead_code)]
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use nalgebra::{Point3, Vector3};
 use vlnbound_ideal_masking::IdealMasking;
@@ -33,18 +33,8 @@ pub fn object(id: &str, raw_name: &str, category: &str, center: Point3<f64>) -> 
     SceneObject { id: id.into(), raw_name: raw_name.into(), category: category.into(), nyu40: None, bbox, provenance: BoxProvenance::Synthetic, visible_from: Vec::new() }
 }
 
-/// The data directory, or `None` (with a notice) when `VLNBOUND_DATA` is unset; a missing
-/// directory fails the test when `VLNBOUND_REQUIRE_DATA=1`.
-pub fn data_dir() -> Option<PathBuf> {
-    match std::env::var_os("VLNBOUND_DATA") {
-        Some(d) => Some(PathBuf::from(d)),
-        None if std::env::var("VLNBOUND_REQUIRE_DATA").as_deref() == Ok("1") => panic!("VLNBOUND_REQUIRE_DATA=1 but VLNBOUND_DATA is unset"),
-        None => {
-            eprintln!("VLNBOUND_DATA is unset: skipping the real-data check");
-            None
-        }
-    }
-}
+#[allow(unused_imports)]
+pub use vlnbound_testkit::data_dir;
 
 /// One real scan: its object table (the project's loader), navigation graph and the R2R
 /// episodes on it (val_unseen, else val_seen, else train).

@@ -1,0 +1,30 @@
+//! Test helpers shared by vlnbound's crates (a dev-dependency only).
+//!
+//! The real-data rule: tests that need the real data read `VLNBOUND_DATA`; when it is not a
+//! directory they print a notice and skip, unless `VLNBOUND_REQUIRE_DATA=1` (CI), which makes
+//! a missing data directory a failure.
+#![deny(missing_docs)]
+
+use std::path::PathBuf;
+
+/// The real data directory from `VLNBOUND_DATA`; `None` with a notice when unset, unless
+/// `VLNBOUND_REQUIRE_DATA=1`, which makes a missing data directory a failure.
+pub fn data_dir() -> Option<PathBuf> {
+    let required = std::env::var("VLNBOUND_REQUIRE_DATA").is_ok_and(|v| v == "1");
+    match std::env::var_os("VLNBOUND_DATA").map(PathBuf::from) {
+        Some(d) if d.is_dir() => Some(d),
+        other => {
+            assert!(!required, "VLNBOUND_REQUIRE_DATA=1 but VLNBOUND_DATA is {other:?}, not a directory");
+            eprintln!("notice: VLNBOUND_DATA is not set; skipping this real-data test");
+            None
+        }
+    }
+}
+
+/// A fresh empty directory `vlnbound-<prefix>-<name>-<pid>` under the system temp dir.
+pub fn scratch_dir(prefix: &str, name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("vlnbound-{prefix}-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap_or_else(|e| panic!("cannot create {}: {e}", d.display()));
+    d
+}
