@@ -17,10 +17,7 @@ fn require_plugins() {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("vlnbound-harness-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    vlnbound_testkit::scratch_dir("harness", name)
 }
 
 /// A small experiment: masking and drift sweeps on a 6-house synthetic world.

@@ -17,10 +17,7 @@ pub use vlnbound_testkit::data_dir;
 
 /// A fresh empty directory under the system temp dir, unique to this test.
 pub fn scratch_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("vlnbound-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    vlnbound_testkit::scratch_dir("cli", name)
 }
 
 /// `vlnbound` with `args`, `VLNBOUND_DATA` removed from its environment.

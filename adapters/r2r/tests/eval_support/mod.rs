@@ -11,10 +11,7 @@ pub use vlnbound_testkit::data_dir;
 
 /// A fresh empty directory under the system temp dir, unique to this test.
 pub fn scratch_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("vlnbound-r2r-eval-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    vlnbound_testkit::scratch_dir("r2r-eval", name)
 }
 
 /// Writes `text` to `dir/rel`, creating parent directories; returns the path.
