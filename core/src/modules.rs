@@ -93,7 +93,9 @@ pub enum Skill {
     Approach,
     /// Pass through a traversable object along its thinnest axis.
     Through,
-    /// Move to a given neighbouring viewpoint (a candidate-direction decision).
+    /// Move to a given viewpoint (a candidate-direction decision): a neighbour in one move, or
+    /// a viewpoint farther along a candidate's direction ([`Candidate::further`]) hop by hop,
+    /// following [`NavigatorInput::route`].
     MoveTo,
 }
 
@@ -134,6 +136,12 @@ pub struct Candidate {
     pub rise_m: f64,
     /// Observed object names (navigation vocabulary) in that direction.
     pub objects: Vec<String>,
+    /// Viewpoints beyond this one that continue in its direction, nearest first: a chain along
+    /// graph edges of unvisited viewpoints, each hop within the loop's sector of this
+    /// candidate's heading (empty when the loop offers none). A planner may target any of them
+    /// with MoveTo ("go that way"): the navigator then walks there one hop per time node.
+    #[serde(default)]
+    pub further: Vec<String>,
 }
 
 /// Why the planner is being asked.
@@ -231,6 +239,11 @@ pub struct NavigatorInput {
     pub subgoal: Option<Subgoal>,
     /// The navigable set `V_nav`, the current viewpoint included.
     pub navigable: Vec<NavigableViewpoint>,
+    /// When the subgoal is a MoveTo whose target lies beyond `navigable` but within the loop's
+    /// route range: a shortest graph path to it, the current viewpoint excluded (the first
+    /// entry is in `navigable`, the last is the target). Empty otherwise.
+    #[serde(default)]
+    pub route: Vec<String>,
 }
 
 /// The navigator's answer.

@@ -38,6 +38,7 @@ fn input(k: usize) -> PlannerInput {
             distance_m: 1.5 + 0.3 * c as f64,
             rise_m: 0.0,
             objects: vec![LABELS[(c + k) % LABELS.len()].into()],
+            further: vec![],
         })
         .collect();
     PlannerInput {

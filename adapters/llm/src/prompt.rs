@@ -165,8 +165,8 @@ mod tests {
             graph,
             detections: vec![det("table"), det("door"), det("sofa"), det("table")],
             candidates: vec![
-                Candidate { viewpoint: "vp1".into(), heading_rad: std::f64::consts::PI, distance_m: 2.04, rise_m: 0.0, objects: vec!["table".into()] },
-                Candidate { viewpoint: "vp3".into(), heading_rad: 0.5, distance_m: 1.5, rise_m: 1.2, objects: vec!["sofa".into(), "door".into()] },
+                Candidate { viewpoint: "vp1".into(), heading_rad: std::f64::consts::PI, distance_m: 2.04, rise_m: 0.0, objects: vec!["table".into()], further: vec![] },
+                Candidate { viewpoint: "vp3".into(), heading_rad: 0.5, distance_m: 1.5, rise_m: 1.2, objects: vec!["sofa".into(), "door".into()], further: vec![] },
             ],
             visited: vec!["vp0".into(), "vp1".into(), "vp2".into()],
             reason: PlanReason::SubgoalDone,

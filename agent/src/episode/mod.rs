@@ -9,6 +9,14 @@
 //! the slow/fast trigger, counted per step. A move follows the shortest graph path to `v*` and
 //! records every viewpoint passed, so the trajectory is valid for the official evaluation.
 //!
+//! - **Multi-hop MoveTo.** Each candidate carries the viewpoints beyond it in its direction
+//!   (`Candidate::further`, up to `route_hops - 1`: from the candidate, repeatedly the unvisited
+//!   neighbour whose heading is closest to the candidate's, within `candidate_sector_deg`, not
+//!   changing floor unless the first hop does, in the same direction). While the subgoal is a
+//!   MoveTo to a viewpoint beyond `V_nav` but within `route_hops`, the navigator input carries a
+//!   shortest path to it (`NavigatorInput::route`); the navigator moves one hop per time node, so
+//!   every viewpoint on the way is perceived and added to the graphs, and the planner is not
+//!   asked until the navigator answers `NeedPlan` (target reached, or no route).
 //! - `max_steps` bounds the number of moves; the agent perceives once more where it ends, so an
 //!   episode has at most `max_steps + 1` time nodes.
 //! - A subgoal with `stop_after` that completes ends the episode at the viewpoint it reached.
@@ -38,6 +46,12 @@ pub struct LoopConfig {
     pub max_steps: u32,
     /// `V_nav`: the current viewpoint and every viewpoint within this many graph hops.
     pub navigable_hops: u32,
+    /// How far a MoveTo may reach, graph hops: each candidate offers up to `route_hops - 1`
+    /// viewpoints beyond it in its direction ([`Candidate::further`](vlnbound_core::Candidate::further)),
+    /// and a MoveTo target beyond `V_nav` but within this many hops is walked to one hop per
+    /// time node along [`NavigatorInput::route`](vlnbound_core::NavigatorInput::route). 1 turns
+    /// both off.
+    pub route_hops: u32,
     /// Planner calls allowed in one step before the episode ends as stuck.
     pub max_plans_per_step: u32,
     /// A detection is listed among a candidate's objects when its heading from the agent is
@@ -49,7 +63,7 @@ pub struct LoopConfig {
 
 impl Default for LoopConfig {
     fn default() -> Self {
-        Self { max_steps: 15, navigable_hops: 1, max_plans_per_step: 4, candidate_sector_deg: 45.0, measure_latency: true }
+        Self { max_steps: 15, navigable_hops: 1, route_hops: 3, max_plans_per_step: 4, candidate_sector_deg: 45.0, measure_latency: true }
     }
 }
 
@@ -58,6 +72,9 @@ impl LoopConfig {
     pub fn validate(&self) -> Result<(), AgentError> {
         if self.navigable_hops == 0 {
             return Err(AgentError::bad("loop", "navigable_hops", "must be at least 1 (0 would never move)"));
+        }
+        if self.route_hops == 0 {
+            return Err(AgentError::bad("loop", "route_hops", "must be at least 1 (1: MoveTo reaches neighbours only)"));
         }
         if self.max_plans_per_step == 0 {
             return Err(AgentError::bad("loop", "max_plans_per_step", "must be at least 1"));

@@ -245,6 +245,8 @@ impl LoopWorkspace {
         let fail = |role, error: ModuleError| Decided::End(EpisodeOutcome::Failed { role, error });
         let mut plans_here = 0u32;
         loop {
+            // The route of a multi-hop MoveTo follows the subgoal (which a plan may just have set).
+            self.fill_route(scene, cur, config.route_hops);
             let ts = timer();
             let out = m.navigator.step(&self.nav);
             timing.navigator_ns += elapsed_ns(ts);
@@ -270,7 +272,7 @@ impl LoopWorkspace {
             self.plan.viewpoint.clone_from(&self.nav.viewpoint);
             self.plan.heading_rad = heading;
             self.plan.reason = reason;
-            fill_candidates(&mut self.plan.candidates, scene, cur, &self.nav.detections, sector_rad);
+            fill_candidates(&mut self.plan.candidates, scene, cur, &self.nav.detections, &self.plan.visited, sector_rad, config.route_hops);
             std::mem::swap(&mut self.nav.detections, &mut self.plan.detections);
             let ts = timer();
             let res = m.planner.plan(&self.plan);
@@ -293,8 +295,17 @@ impl LoopWorkspace {
 }
 
 /// The neighbours of `cur` as planner candidates, each with the labels of the detections whose
-/// heading from the agent is closest to that candidate's heading and within `sector_rad`.
-fn fill_candidates(out: &mut Vec<Candidate>, scene: &Scene, cur: NodeIdx, detections: &[Detection], sector_rad: f64) {
+/// heading from the agent is closest to that candidate's heading and within `sector_rad`, and
+/// the viewpoints further in its direction (see [`further_chain`]).
+fn fill_candidates(
+    out: &mut Vec<Candidate>,
+    scene: &Scene,
+    cur: NodeIdx,
+    detections: &[Detection],
+    visited: &[String],
+    sector_rad: f64,
+    route_hops: u32,
+) {
     let graph = scene.graph();
     let here = graph.position(cur);
     let neighbors = graph.neighbors(cur);
@@ -303,7 +314,14 @@ fn fill_candidates(out: &mut Vec<Candidate>, scene: &Scene, cur: NodeIdx, detect
     for (k, &(v, dist)) in neighbors.iter().enumerate() {
         let d = graph.position(v) - here;
         if k == out.len() {
-            out.push(Candidate { viewpoint: String::new(), heading_rad: 0.0, distance_m: 0.0, rise_m: 0.0, objects: Vec::new() });
+            out.push(Candidate {
+                viewpoint: String::new(),
+                heading_rad: 0.0,
+                distance_m: 0.0,
+                rise_m: 0.0,
+                objects: Vec::new(),
+                further: Vec::new(),
+            });
         }
         let c = &mut out[k];
         c.viewpoint.clear();
@@ -312,6 +330,7 @@ fn fill_candidates(out: &mut Vec<Candidate>, scene: &Scene, cur: NodeIdx, detect
         c.distance_m = dist;
         c.rise_m = d.z;
         c.objects.clear();
+        further_chain(&mut c.further, scene, cur, v, visited, sector_rad, route_hops);
     }
     for det in detections {
         let c = det.bbox.center - here;
@@ -329,6 +348,67 @@ fn fill_candidates(out: &mut Vec<Candidate>, scene: &Scene, cur: NodeIdx, detect
             && !out[k].objects.contains(&det.label)
         {
             out[k].objects.push(det.label.clone());
+        }
+    }
+}
+
+/// A rise above this is a floor change (stairs), metres.
+const FLOOR_CHANGE_M: f64 = 0.5;
+
+/// Fills `out` with the viewpoints beyond neighbour `first` of `cur` "that way": from `first`,
+/// repeatedly the neighbour whose heading is closest to the heading from `cur` to `first`
+/// (within `sector_rad`; lowest index on ties), skipping `cur`, the other neighbours of `cur`
+/// (one hop away already), visited viewpoints and the chain itself, and changing floor only
+/// when the first hop does, in the same direction; at most `route_hops - 1` viewpoints.
+fn further_chain(out: &mut Vec<String>, scene: &Scene, cur: NodeIdx, first: NodeIdx, visited: &[String], sector_rad: f64, route_hops: u32) {
+    let graph = scene.graph();
+    let d0 = graph.position(first) - graph.position(cur);
+    let heading0 = heading_of(d0.x, d0.y);
+    let climb = if d0.z > FLOOR_CHANGE_M { 1.0 } else if d0.z < -FLOOR_CHANGE_M { -1.0 } else { 0.0 };
+    let mut len = 0usize;
+    let mut at = first;
+    let mut chain = [first; 8];
+    let max_len = (route_hops.saturating_sub(1) as usize).min(chain.len() - 1);
+    if d0.x.hypot(d0.y) < 1e-9 {
+        out.clear();
+        return;
+    }
+    while len < max_len {
+        let here = graph.position(at);
+        let mut best: Option<(NodeIdx, f64)> = None;
+        for &(w, _) in graph.neighbors(at) {
+            if w == cur || chain[..=len].contains(&w) || graph.has_edge(cur, w) {
+                continue;
+            }
+            let d = graph.position(w) - here;
+            let flat = d.x.hypot(d.y);
+            let climbs = if d.z > FLOOR_CHANGE_M { 1.0 } else if d.z < -FLOOR_CHANGE_M { -1.0 } else { 0.0 };
+            if flat < 1e-9 || (climbs != 0.0 && climbs != climb) {
+                continue;
+            }
+            let angle = angle_between(heading_of(d.x, d.y), heading0);
+            if angle > sector_rad || best.is_some_and(|(_, a)| angle >= a) {
+                continue;
+            }
+            let id = graph.id(w);
+            if visited.iter().any(|v| v == id) {
+                continue;
+            }
+            best = Some((w, angle));
+        }
+        let Some((w, _)) = best else { break };
+        len += 1;
+        chain[len] = w;
+        at = w;
+    }
+    out.truncate(len);
+    for (k, &v) in chain[1..=len].iter().enumerate() {
+        let id = graph.id(v);
+        if k < out.len() {
+            out[k].clear();
+            out[k].push_str(id);
+        } else {
+            out.push(id.to_string());
         }
     }
 }

@@ -121,11 +121,124 @@ fn multi_hop_moves_record_every_viewpoint_passed() {
     assert!(matches!(rec.steps[0].action, StepAction::Move { passed: 3, ref to, .. } if to == "d"));
     assert_eq!(rec.outcome, EpisodeOutcome::Stopped(StopBy::Planner));
     assert_eq!(rec.steps.len(), 2);
-    // With one hop, d is outside V_nav: the navigator refuses (Infeasible) and the planner stops.
-    let rec = run_episode(&ctx("a"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut GoOnce("d", false), &mut SkillNavigator::default(), &LoopConfig::default());
+    // With one hop and no routes, d is outside V_nav: the navigator refuses (Infeasible) and
+    // the planner stops.
+    let no_routes = LoopConfig { route_hops: 1, ..LoopConfig::default() };
+    let rec = run_episode(&ctx("a"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut GoOnce("d", false), &mut SkillNavigator::default(), &no_routes);
     assert_eq!(visited(&rec), ["a"]);
     assert_eq!(rec.steps[0].plans.len(), 2);
     assert_eq!(rec.steps[0].plans[1].reason, PlanReason::Infeasible);
+    // Five hops is beyond the default route range (3): refused as well.
+    let rec = run_episode(&ctx("a"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut GoOnce("f", false), &mut SkillNavigator::default(), &LoopConfig::default());
+    assert_eq!(visited(&rec), ["a"]);
+    assert_eq!(rec.steps[0].plans[1].reason, PlanReason::Infeasible);
+}
+
+#[test]
+fn a_far_move_to_is_walked_hop_by_hop_without_asking_the_planner() {
+    let scene = corridor();
+    let rec = run_episode(&ctx("a"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut GoOnce("d", false), &mut SkillNavigator::default(), &LoopConfig::default());
+    assert_eq!(visited(&rec), ["a", "b", "c", "d"]);
+    // One time node per viewpoint: each one perceived and in both graphs.
+    let at: Vec<&str> = rec.steps.iter().map(|s| s.viewpoint.as_str()).collect();
+    assert_eq!(at, ["a", "b", "c", "d"]);
+    assert_eq!(rec.graph.len(), 4);
+    assert!(rec.graph.nodes()[1].names.iter().eq(["chair"]), "{:?}", rec.graph.nodes()[1].names);
+    // The planner was asked at a (the MoveTo) and at d (done: it stops), not on the way.
+    assert_eq!(rec.planner_calls, 2);
+    let reasons: Vec<Vec<PlanReason>> = rec.steps.iter().map(|s| s.plans.iter().map(|p| p.reason).collect()).collect();
+    assert_eq!(reasons, [vec![PlanReason::Start], vec![], vec![], vec![PlanReason::SubgoalDone]]);
+    let moves: Vec<(String, bool, u32)> = rec
+        .steps
+        .iter()
+        .filter_map(|s| match &s.action {
+            StepAction::Move { to, subgoal_done, passed, .. } => Some((to.clone(), *subgoal_done, *passed)),
+            StepAction::End => None,
+        })
+        .collect();
+    assert_eq!(moves, [("b".into(), false, 1), ("c".into(), false, 1), ("d".into(), true, 1)]);
+    // The subgoal stays the one the planner set until it is done.
+    assert!(rec.steps[..3].iter().all(|s| s.subgoal.as_ref().and_then(|g| g.target_viewpoint.as_deref()) == Some("d")));
+    assert_eq!(rec.outcome, EpisodeOutcome::Stopped(StopBy::Planner));
+}
+
+/// Records the candidates of every call, then MoveTo the farthest viewpoint of candidate 0's
+/// direction; stops after `calls` plans.
+struct FarthestAhead {
+    seen: Vec<Vec<(String, Vec<String>)>>,
+    calls: usize,
+}
+impl Planner for FarthestAhead {
+    fn reset(&mut self, _: &EpisodeContext) -> Result<(), ModuleError> {
+        self.seen.clear();
+        Ok(())
+    }
+    fn plan(&mut self, input: &PlannerInput) -> Result<PlanOutput, ModuleError> {
+        self.seen.push(input.candidates.iter().map(|c| (c.viewpoint.clone(), c.further.clone())).collect());
+        let ahead = input.candidates.iter().find(|c| c.heading_rad.abs() < 0.1);
+        let d = match ahead {
+            Some(c) if self.seen.len() <= self.calls => {
+                let to = c.further.last().unwrap_or(&c.viewpoint).clone();
+                Decision::Go(Subgoal { skill: Skill::MoveTo, target_label: None, target_viewpoint: Some(to), stop_after: false })
+            }
+            _ => Decision::Stop,
+        };
+        Ok(PlanOutput { decision: d, usage: PlanUsage::default() })
+    }
+}
+
+/// A 3 x 4 grid, 2 m apart, 4-connected: `gXY` at (2X, 2Y).
+fn grid() -> Scene {
+    let mut vps = Vec::new();
+    for y in 0..4 {
+        for x in 0..3 {
+            vps.push((format!("g{x}{y}"), Point3::new(2.0 * x as f64, 2.0 * y as f64, 1.5)));
+        }
+    }
+    let idx = |x: u32, y: u32| y * 3 + x;
+    let mut edges = Vec::new();
+    for y in 0..4 {
+        for x in 0..3 {
+            if x + 1 < 3 {
+                edges.push((idx(x, y), idx(x + 1, y)));
+            }
+            if y + 1 < 4 {
+                edges.push((idx(x, y), idx(x, y + 1)));
+            }
+        }
+    }
+    let graph = NavGraph::new("grid", vps, edges).unwrap();
+    Scene::new(graph, ObjectTable::new("grid", vec![])).unwrap()
+}
+
+#[test]
+fn candidates_offer_the_viewpoints_further_that_way() {
+    let scene = grid();
+    let mut c = ctx("g10");
+    c.scan = "grid".into();
+    let mut planner = FarthestAhead { seen: Vec::new(), calls: 1 };
+    let rec = run_episode(&c, &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut planner, &mut SkillNavigator::default(), &LoopConfig::default());
+    // From g10 (heading +y): ahead g11 then g12, g13 straight on; sideways g00 and g20 have no
+    // continuation within 45 degrees of their heading (west, east) on a 3-wide grid.
+    let first: Vec<(&str, Vec<&str>)> = planner.seen[0].iter().map(|(v, f)| (v.as_str(), f.iter().map(String::as_str).collect())).collect();
+    let expect: Vec<(&str, Vec<&str>)> = vec![("g00", vec![]), ("g20", vec![]), ("g11", vec!["g12", "g13"])];
+    let mut sorted = first.clone();
+    sorted.sort();
+    let mut expect_sorted = expect;
+    expect_sorted.sort();
+    assert_eq!(sorted, expect_sorted);
+    assert_eq!(visited(&rec), ["g10", "g11", "g12", "g13"]);
+    assert_eq!(rec.planner_calls, 2);
+    // At g13 (visited g10..g12), behind leads to visited viewpoints: no chain; the sides' chains
+    // skip the other neighbours of g13.
+    let last: Vec<(&str, Vec<&str>)> = planner.seen[1].iter().map(|(v, f)| (v.as_str(), f.iter().map(String::as_str).collect())).collect();
+    assert!(last.contains(&("g12", vec![])), "{last:?}");
+    // Without routes the chains are empty.
+    let mut planner = FarthestAhead { seen: Vec::new(), calls: 1 };
+    let one = LoopConfig { route_hops: 1, ..LoopConfig::default() };
+    let rec = run_episode(&c, &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut planner, &mut SkillNavigator::default(), &one);
+    assert!(planner.seen[0].iter().all(|(_, f)| f.is_empty()));
+    assert_eq!(visited(&rec), ["g10", "g11"]);
 }
 
 /// A navigator that jumps anywhere.

@@ -6,7 +6,9 @@ use std::collections::VecDeque;
 use nalgebra::Point3;
 use vlnbound_core::graph::NodeIdx;
 use vlnbound_core::modules::{NavigableViewpoint, PlanReason};
-use vlnbound_core::{Navigator, NavigatorInput, Perception, PerceptionInput, Planner, PlannerInput, SceneObject, TemporalObjectGraph, VocabularyMapper};
+use vlnbound_core::{
+    Navigator, NavigatorInput, Perception, PerceptionInput, Planner, PlannerInput, SceneObject, Skill, TemporalObjectGraph, VocabularyMapper,
+};
 
 use crate::mapper::LabelCache;
 use crate::scene::Scene;
@@ -43,6 +45,8 @@ pub struct LoopWorkspace {
     bfs_mark: Vec<u32>,
     bfs_stamp: u32,
     bfs_queue: VecDeque<(NodeIdx, u32)>,
+    /// Breadth-first parents of the route search (valid where `bfs_mark` holds the stamp).
+    bfs_parent: Vec<NodeIdx>,
 }
 
 impl Default for LoopWorkspace {
@@ -68,6 +72,7 @@ impl LoopWorkspace {
                 detections: Vec::new(),
                 subgoal: None,
                 navigable: Vec::new(),
+                route: Vec::new(),
             },
             nav_nodes: Vec::new(),
             plan: PlannerInput {
@@ -83,6 +88,7 @@ impl LoopWorkspace {
             bfs_mark: Vec::new(),
             bfs_stamp: 0,
             bfs_queue: VecDeque::new(),
+            bfs_parent: Vec::new(),
         }
     }
 
@@ -106,6 +112,8 @@ impl LoopWorkspace {
             self.ideal_names.resize_with(n, || None);
             self.bfs_mark.clear();
             self.bfs_mark.resize(n, 0);
+            self.bfs_parent.clear();
+            self.bfs_parent.resize(n, 0);
             self.bfs_stamp = 0;
         }
         self.labels.bind(mapper);
@@ -171,12 +179,7 @@ impl LoopWorkspace {
                 put(v, 1);
             }
         } else {
-            self.bfs_stamp = self.bfs_stamp.wrapping_add(1);
-            if self.bfs_stamp == 0 {
-                self.bfs_mark.iter_mut().for_each(|m| *m = 0);
-                self.bfs_stamp = 1;
-            }
-            let stamp = self.bfs_stamp;
+            let stamp = next_stamp(&mut self.bfs_stamp, &mut self.bfs_mark);
             self.bfs_mark[node as usize] = stamp;
             self.bfs_queue.clear();
             self.bfs_queue.push_back((node, 0));
@@ -195,4 +198,60 @@ impl LoopWorkspace {
         }
         nav.truncate(len);
     }
+
+    /// Fills `self.nav.route`: when the subgoal is a MoveTo whose target is a viewpoint of the
+    /// scan outside `V_nav` (already filled) and within `max_hops` graph hops of `node`, a
+    /// fewest-hop path to it (neighbours by index on ties), `node` excluded; empty otherwise.
+    pub(crate) fn fill_route(&mut self, scene: &Scene, node: NodeIdx, max_hops: u32) {
+        self.nav.route.clear();
+        let target = match &self.nav.subgoal {
+            Some(sg) if sg.skill == Skill::MoveTo => match sg.target_viewpoint.as_deref() {
+                Some(t) if !self.nav.navigable.iter().any(|v| v.viewpoint == t) => t,
+                _ => return,
+            },
+            _ => return,
+        };
+        let graph = scene.graph();
+        let Some(target) = graph.index_of(target) else { return };
+        let stamp = next_stamp(&mut self.bfs_stamp, &mut self.bfs_mark);
+        self.bfs_mark[node as usize] = stamp;
+        self.bfs_queue.clear();
+        self.bfs_queue.push_back((node, 0));
+        let mut found = false;
+        while let Some((u, h)) = self.bfs_queue.pop_front() {
+            if u == target {
+                found = true;
+                break;
+            }
+            if h == max_hops {
+                continue;
+            }
+            for &(v, _) in graph.neighbors(u) {
+                if self.bfs_mark[v as usize] != stamp {
+                    self.bfs_mark[v as usize] = stamp;
+                    self.bfs_parent[v as usize] = u;
+                    self.bfs_queue.push_back((v, h + 1));
+                }
+            }
+        }
+        if !found {
+            return;
+        }
+        let mut at = target;
+        while at != node {
+            self.nav.route.push(graph.id(at).to_string());
+            at = self.bfs_parent[at as usize];
+        }
+        self.nav.route.reverse();
+    }
+}
+
+/// A fresh breadth-first stamp (marks from earlier searches no longer match).
+fn next_stamp(stamp: &mut u32, marks: &mut [u32]) -> u32 {
+    *stamp = stamp.wrapping_add(1);
+    if *stamp == 0 {
+        marks.iter_mut().for_each(|m| *m = 0);
+        *stamp = 1;
+    }
+    *stamp
 }

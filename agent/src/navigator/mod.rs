@@ -10,15 +10,16 @@
 //!   target-labelled box nearest to the last chosen centre.
 //! - **Done.** A box skill is done when `v*` is the current viewpoint ([`NavigatorOutput::Arrived`]),
 //!   or when the move ends within `reach_radius_m` of `p_target` (`subgoal_done` on the move).
-//!   MoveTo is done once its viewpoint is reached; one move suffices since the target must be in
-//!   `V_nav`.
+//!   MoveTo is done once its viewpoint is reached: in one move when the target is in `V_nav`;
+//!   a target beyond it is walked to one hop per step along `NavigatorInput::route` (the loop's
+//!   fewest-hop path), the subgoal kept until the move that reaches it.
 //! - **Through keeps its direction.** The sign `sgn(u . n)` is fixed at the subgoal's first step;
 //!   later steps orient the (re-observed) normal along that first direction, so an agent that has
 //!   already passed the door is not sent back.
 //! - **New plan.** No subgoal: `NeedPlan(Start)` at `t = 0`, `NeedPlan(SubgoalDone)` later.
 //!   Target label not among the current detections: `NeedPlan(TargetLost)`. A box skill without
-//!   `target_label`, a MoveTo without (or with a non-navigable) `target_viewpoint`, or an empty
-//!   `V_nav`: `NeedPlan(Infeasible)`.
+//!   `target_label`, a MoveTo without `target_viewpoint` or whose target is neither in `V_nav`
+//!   nor the end of a route whose first hop is, or an empty `V_nav`: `NeedPlan(Infeasible)`.
 
 pub mod skills;
 #[cfg(test)]
@@ -215,7 +216,13 @@ impl Navigator for SkillNavigator {
                     Some(v) if input.navigable.iter().any(|n| n.viewpoint == v) => {
                         NavigatorOutput::Move { to: v.to_string(), skill: Skill::MoveTo, target_point: None, subgoal_done: true }
                     }
-                    _ => NavigatorOutput::NeedPlan(PlanReason::Infeasible),
+                    Some(v) => match (input.route.first(), input.route.last()) {
+                        (Some(next), Some(last)) if last == v && input.navigable.iter().any(|n| n.viewpoint == *next) => {
+                            NavigatorOutput::Move { to: next.clone(), skill: Skill::MoveTo, target_point: None, subgoal_done: false }
+                        }
+                        _ => NavigatorOutput::NeedPlan(PlanReason::Infeasible),
+                    },
+                    None => NavigatorOutput::NeedPlan(PlanReason::Infeasible),
                 }
             }
             Skill::Approach | Skill::Through => self.box_skill(input, sg),

@@ -70,7 +70,7 @@ fn det(id: &str, label: &str, b: OrientedBox) -> Detection {
 }
 
 fn input(at: &str, pos: Point3<f64>, detections: Vec<Detection>, navigable: Vec<NavigableViewpoint>, subgoal: Option<Subgoal>) -> NavigatorInput {
-    NavigatorInput { t: 1, viewpoint: at.into(), position_in_world: pos, heading_rad: 0.0, detections, subgoal, navigable }
+    NavigatorInput { t: 1, viewpoint: at.into(), position_in_world: pos, heading_rad: 0.0, detections, subgoal, navigable, route: Vec::new() }
 }
 
 fn through(label: &str) -> Subgoal {
@@ -179,6 +179,27 @@ fn asks_for_a_plan_with_the_right_reason() {
     inp.navigable.clear();
     inp.subgoal = Some(through("door"));
     inp.detections = vec![det("d", "door", yawed_door())];
+    assert_eq!(n.step(&inp).unwrap(), NavigatorOutput::NeedPlan(PlanReason::Infeasible));
+}
+
+#[test]
+fn a_far_move_to_walks_the_route_one_hop_at_a_time() {
+    let navigable = vec![nav("a", 0.0, 0.0, 0), nav("b", 2.0, 0.0, 1)];
+    let mut n = SkillNavigator::default();
+    let far = Some(Subgoal { skill: Skill::MoveTo, target_label: None, target_viewpoint: Some("d".into()), stop_after: false });
+    let mut inp = input("a", Point3::new(0.0, 0.0, 1.0), vec![], navigable, far);
+    // No route: the target is out of reach.
+    assert_eq!(n.step(&inp).unwrap(), NavigatorOutput::NeedPlan(PlanReason::Infeasible));
+    // A route to it: the first hop, the subgoal not done yet.
+    inp.route = vec!["b".into(), "c".into(), "d".into()];
+    assert_eq!(
+        n.step(&inp).unwrap(),
+        NavigatorOutput::Move { to: "b".into(), skill: Skill::MoveTo, target_point: None, subgoal_done: false }
+    );
+    // A route that leads elsewhere, or whose first hop is not navigable, is refused.
+    inp.route = vec!["b".into(), "c".into()];
+    assert_eq!(n.step(&inp).unwrap(), NavigatorOutput::NeedPlan(PlanReason::Infeasible));
+    inp.route = vec!["x".into(), "d".into()];
     assert_eq!(n.step(&inp).unwrap(), NavigatorOutput::NeedPlan(PlanReason::Infeasible));
 }
 

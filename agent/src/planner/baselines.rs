@@ -171,7 +171,7 @@ mod tests {
             detections: vec![],
             candidates: candidates
                 .iter()
-                .map(|c| Candidate { viewpoint: c.to_string(), heading_rad: 0.0, distance_m: 1.0, rise_m: 0.0, objects: vec![] })
+                .map(|c| Candidate { viewpoint: c.to_string(), heading_rad: 0.0, distance_m: 1.0, rise_m: 0.0, objects: vec![], further: vec![] })
                 .collect(),
             visited: visited.iter().map(|s| s.to_string()).collect(),
             reason: PlanReason::Start,

@@ -30,7 +30,7 @@ fn a_planner_plugin_plans_and_keeps_its_state_between_calls() {
     let mut p = PluginPlanner::new(&lib, &json!({}), &InstanceOptions::default()).unwrap();
     p.reset(&ctx()).unwrap();
     p.reset(&ctx()).unwrap();
-    let candidate = Candidate { viewpoint: "b".into(), heading_rad: 1.0, distance_m: 2.0, rise_m: 0.0, objects: vec!["door".into()] };
+    let candidate = Candidate { viewpoint: "b".into(), heading_rad: 1.0, distance_m: 2.0, rise_m: 0.0, objects: vec!["door".into()], further: vec![] };
     let mut input = PlannerInput {
         t: 0,
         viewpoint: "a".into(),
@@ -69,6 +69,7 @@ fn a_navigator_plugin_steps() {
         detections: vec![],
         subgoal: Some(subgoal("b")),
         navigable: vec![here, there],
+        route: vec![],
     };
     assert_eq!(n.step(&input).unwrap(), NavigatorOutput::Move { to: "b".into(), skill: Skill::MoveTo, target_point: None, subgoal_done: true });
     input.subgoal = Some(subgoal("far-away"));

@@ -27,8 +27,9 @@ use std::ffi::c_void;
 /// The ABI version this SDK speaks. Bumped on any change to this module's layouts, the
 /// symbol names, the method codes or the encoding of a payload.
 ///
-/// History: 1, first version; 2, `observe` takes an `ObserveRequest` (input cache slots).
-pub const ABI_VERSION: u32 = 2;
+/// History: 1, first version; 2, `observe` takes an `ObserveRequest` (input cache slots);
+/// 3, `Candidate::further` and `NavigatorInput::route` (multi-hop MoveTo) in the payloads.
+pub const ABI_VERSION: u32 = 3;
 
 /// Prefix of the ABI-version symbol; the crate name follows.
 pub const ABI_SYMBOL_PREFIX: &str = "vlnbound_abi_version_";

@@ -32,6 +32,7 @@ fn cand(id: &str, heading_deg: f64, rise_m: f64, objects: &[&str]) -> Candidate 
         distance_m: 2.0,
         rise_m,
         objects: objects.iter().map(|o| o.to_string()).collect(),
+        further: Vec::new(),
     }
 }
 
