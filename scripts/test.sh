@@ -9,6 +9,12 @@
 # VLNBOUND_REQUIRE_DATA=1 (CI sets both, see .ci/run). Tests of the real local LLM need the
 # llama-server and weights that setup builds; VLNBOUND_REQUIRE_LLM=1 makes them mandatory.
 set -euo pipefail
+# Tests run with each crate's directory as their working directory: a relative data path is
+# made absolute here, against the directory this script was started from.
+if [[ -n "${VLNBOUND_DATA:-}" && "${VLNBOUND_DATA}" != /* ]]; then
+    VLNBOUND_DATA="$(cd "$VLNBOUND_DATA" 2>/dev/null && pwd)" || { echo "VLNBOUND_DATA=$VLNBOUND_DATA is not a directory" >&2; exit 2; }
+    export VLNBOUND_DATA
+fi
 cd "$(dirname "$0")/.."
 start=$SECONDS
 log() { printf '[test.sh %4ds] %s\n' "$((SECONDS - start))" "$*" >&2; }
