@@ -2,7 +2,7 @@
 //! the model to them (JSON schema or GBNF), and the strict parser of its answer.
 //!
 //! The answer is one JSON object `{"choice": "<option>"}` whose value is exactly one of the
-//! option strings: `go <i>` (candidate `i`), `approach <label>`, `through <label>`,
+//! option strings: `go <k>` (the `k`-th direction listed), `approach <label>`, `through <label>`,
 //! `stop at <label>` (Approach, then stop) or `stop`.
 
 use serde_json::{Value, json};
@@ -13,8 +13,13 @@ use crate::wire::OutputConstraint;
 /// What an option does.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum OptionAction {
-    /// MoveTo the candidate with this index.
-    Move(usize),
+    /// MoveTo in the direction of a candidate (see [`crate::prompt::move_target`]).
+    Move {
+        /// The number in the option's text (`go <label>`): its rank in the prompt.
+        label: usize,
+        /// Index into `PlannerInput::candidates`.
+        candidate: usize,
+    },
     /// Approach the object with this label.
     Approach(String),
     /// Go through the object with this label.
@@ -29,7 +34,7 @@ impl OptionAction {
     /// The option's text, as the model must write it.
     pub fn text(&self) -> String {
         match self {
-            OptionAction::Move(i) => format!("go {i}"),
+            OptionAction::Move { label, .. } => format!("go {label}"),
             OptionAction::Approach(l) => format!("approach {l}"),
             OptionAction::Through(l) => format!("through {l}"),
             OptionAction::StopAt(l) => format!("stop at {l}"),
@@ -139,8 +144,8 @@ mod tests {
 
     fn opts() -> AnswerOptions {
         AnswerOptions::new([
-            OptionAction::Move(0),
-            OptionAction::Move(1),
+            OptionAction::Move { label: 0, candidate: 1 },
+            OptionAction::Move { label: 1, candidate: 0 },
             OptionAction::Approach("table".into()),
             OptionAction::Through("door".into()),
             OptionAction::StopAt("table".into()),
@@ -161,7 +166,7 @@ mod tests {
     #[test]
     fn strict_parse() {
         let o = opts();
-        assert_eq!(o.parse(r#"{"choice": "go 1"}"#), Ok(&OptionAction::Move(1)));
+        assert_eq!(o.parse(r#"{"choice": "go 1"}"#), Ok(&OptionAction::Move { label: 1, candidate: 0 }));
         assert_eq!(o.parse(" {\"choice\":\"stop\"}\n"), Ok(&OptionAction::Stop));
         assert!(o.parse(r#"{"choice": "go 7"}"#).unwrap_err().contains("not an offered"));
         assert!(o.parse(r#"{"choice": "stop", "why": "done"}"#).unwrap_err().contains("exactly"));

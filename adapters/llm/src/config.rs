@@ -92,6 +92,12 @@ pub struct LlmPlannerConfig {
     pub max_box_targets: usize,
     /// Labels the Through skill is offered for (doors and other traversable openings).
     pub through_labels: Vec<String>,
+    /// Graph hops one `go <i>` may cover: the MoveTo targets the farthest of the candidate's
+    /// viewpoints further that way (`Candidate::further`) within this many hops, and the
+    /// navigator walks there without asking again. 1: neighbours only.
+    pub max_move_hops: usize,
+    /// Whether `stop` is offered at the first step (an R2R path is never empty).
+    pub stop_at_start: bool,
 }
 
 impl Default for LlmPlannerConfig {
@@ -105,6 +111,8 @@ impl Default for LlmPlannerConfig {
             through_labels: ["door", "doorway", "archway", "arch", "entrance", "entryway", "opening", "gate"]
                 .map(String::from)
                 .to_vec(),
+            max_move_hops: 3,
+            stop_at_start: false,
         }
     }
 }

@@ -16,7 +16,7 @@ use crate::answer::{AnswerOptions, OptionAction};
 use crate::client::{ChatClient, ClientStats, Completion};
 use crate::config::LlmPlannerConfig;
 use crate::error::LlmError;
-use crate::prompt::{REASK_PROMPT, direction_word, messages, options_for};
+use crate::prompt::{REASK_PROMPT, direction_word, messages, move_target, options_for};
 use crate::wire::ChatMessage;
 
 /// Totals of one episode (reset by [`Planner::reset`]).
@@ -130,7 +130,7 @@ impl Planner for LlmPlanner {
             let c = self.call(&msgs, &options, &mut usage)?;
             match options.parse(&c.content) {
                 Ok(action) => {
-                    decision = Some(to_decision(action, input));
+                    decision = Some(to_decision(action, input, self.config.max_move_hops));
                     break;
                 }
                 Err(why) => {
@@ -148,7 +148,7 @@ impl Planner for LlmPlanner {
         let decision = match decision {
             Some(d) => d,
             None => {
-                let d = fallback_decision(input);
+                let d = fallback_decision(input, self.config.max_move_hops);
                 tracing::warn!(t = input.t, decision = ?d, "llm planner: two malformed answers; fallback decision");
                 usage.fallback = true;
                 self.episode.fallbacks += 1;
@@ -166,17 +166,18 @@ impl Planner for LlmPlanner {
     }
 }
 
-/// Maps an option to the core decision.
-pub fn to_decision(action: &OptionAction, input: &PlannerInput) -> Decision {
+/// Maps an option to the core decision; `go <i>` targets [`move_target`] of candidate `i`
+/// within `max_move_hops`.
+pub fn to_decision(action: &OptionAction, input: &PlannerInput, max_move_hops: usize) -> Decision {
     let sg = |skill, label: &str, stop_after| {
         Decision::Go(Subgoal { skill, target_label: Some(label.to_string()), target_viewpoint: None, stop_after })
     };
     match action {
-        OptionAction::Move(i) => match input.candidates.get(*i) {
+        OptionAction::Move { candidate, .. } => match input.candidates.get(*candidate) {
             Some(c) => Decision::Go(Subgoal {
                 skill: Skill::MoveTo,
                 target_label: None,
-                target_viewpoint: Some(c.viewpoint.clone()),
+                target_viewpoint: Some(move_target(c, max_move_hops).0.to_string()),
                 stop_after: false,
             }),
             None => Decision::Stop,
@@ -188,9 +189,9 @@ pub fn to_decision(action: &OptionAction, input: &PlannerInput) -> Decision {
     }
 }
 
-/// The fallback: MoveTo the unvisited candidate closest to straight ahead (any candidate if
+/// The fallback: `go` to the unvisited candidate closest to straight ahead (any candidate if
 /// all were visited); Stop when there is none.
-pub fn fallback_decision(input: &PlannerInput) -> Decision {
+pub fn fallback_decision(input: &PlannerInput, max_move_hops: usize) -> Decision {
     let turn = |c: &vlnbound_core::Candidate| {
         let d = (c.heading_rad - input.heading_rad).rem_euclid(std::f64::consts::TAU);
         d.min(std::f64::consts::TAU - d)
@@ -204,7 +205,7 @@ pub fn fallback_decision(input: &PlannerInput) -> Decision {
     match best {
         Some((i, c)) => {
             tracing::debug!(candidate = i, direction = direction_word(c.heading_rad - input.heading_rad), "fallback candidate");
-            to_decision(&OptionAction::Move(i), input)
+            to_decision(&OptionAction::Move { label: 0, candidate: i }, input, max_move_hops)
         }
         None => Decision::Stop,
     }

@@ -2,11 +2,16 @@
 //! and the options. Kept small on purpose (target: at most 350 prompt tokens per call with
 //! the chat template included): recent time nodes only, a few names each, directions as
 //! words relative to the agent's heading.
+//!
+//! A `go <i>` option is a multi-hop subgoal: it targets the farthest viewpoint of candidate
+//! `i`'s direction within `max_move_hops` ([`move_target`]), shown with its hop count, so one
+//! call covers several moves ("go that way"); the navigator walks there and asks again only
+//! once it has arrived or cannot go on.
 
 use std::collections::BTreeSet;
 use std::fmt::Write;
 
-use vlnbound_core::PlannerInput;
+use vlnbound_core::{Candidate, PlannerInput};
 
 use crate::answer::{AnswerOptions, OptionAction};
 use crate::config::LlmPlannerConfig;
@@ -23,7 +28,11 @@ pub const REASK_PROMPT: &str =
 /// The options of one call: every candidate, box skills on the observed objects, stop.
 pub fn options_for(input: &PlannerInput, instruction: &str, config: &LlmPlannerConfig) -> AnswerOptions {
     let targets = box_targets(input, instruction, config.max_box_targets);
-    let mut actions: Vec<OptionAction> = (0..input.candidates.len()).map(OptionAction::Move).collect();
+    let mut actions: Vec<OptionAction> = direction_order(input, config.max_move_hops)
+        .into_iter()
+        .enumerate()
+        .map(|(label, candidate)| OptionAction::Move { label, candidate })
+        .collect();
     for (label, _) in &targets {
         if config.through_labels.iter().any(|t| t == label) {
             actions.push(OptionAction::Through(label.clone()));
@@ -35,8 +44,38 @@ pub fn options_for(input: &PlannerInput, instruction: &str, config: &LlmPlannerC
             actions.push(OptionAction::StopAt(label.clone()));
         }
     }
-    actions.push(OptionAction::Stop);
+    // Before the first move `stop` only when asked for, or when nothing else is possible.
+    if input.t > 0 || config.stop_at_start || actions.is_empty() {
+        actions.push(OptionAction::Stop);
+    }
     AnswerOptions::new(actions)
+}
+
+/// The candidates in the order the prompt lists them: unvisited before visited, then by the
+/// direction word (ahead, ahead-left/right, left/right, ...: 45-degree sectors of the turn from
+/// the current heading), then the longest reach (hops of [`move_target`]) first, then the
+/// smallest turn, then by index.
+pub fn direction_order(input: &PlannerInput, max_move_hops: usize) -> Vec<usize> {
+    let key = |i: usize| {
+        let c = &input.candidates[i];
+        let turn_deg = wrap_deg((c.heading_rad - input.heading_rad).to_degrees()).abs();
+        let sector = ((turn_deg + 22.5) / 45.0).floor() as u32;
+        let reach = move_target(c, max_move_hops).1;
+        (input.visited.iter().any(|v| v == &c.viewpoint), sector, std::cmp::Reverse(reach), turn_deg, i)
+    };
+    let mut order: Vec<usize> = (0..input.candidates.len()).collect();
+    order.sort_by(|&a, &b| key(a).partial_cmp(&key(b)).unwrap_or(std::cmp::Ordering::Equal));
+    order
+}
+
+/// Where `go` to candidate `c` leads: the farthest of its viewpoints further that way within
+/// `max_hops` (the candidate itself when it has none), and the hops to it.
+pub fn move_target(c: &Candidate, max_hops: usize) -> (&str, usize) {
+    let further = &c.further[..c.further.len().min(max_hops.saturating_sub(1))];
+    match further.last() {
+        Some(v) => (v.as_str(), further.len() + 1),
+        None => (c.viewpoint.as_str(), 1),
+    }
 }
 
 /// Distinct observed labels offered as box-skill targets, at most `max`: those the
@@ -109,10 +148,11 @@ fn user_text(input: &PlannerInput, instruction: &str, options: &AnswerOptions, c
     let _ = writeln!(s, "Options:");
     for (action, text) in options.actions().iter().zip(options.texts()) {
         match action {
-            OptionAction::Move(i) => {
-                let Some(c) = input.candidates.get(*i) else { continue };
+            OptionAction::Move { candidate, .. } => {
+                let Some(c) = input.candidates.get(*candidate) else { continue };
                 let dir = direction_word(c.heading_rad - input.heading_rad);
-                let _ = write!(s, "{text}: {dir}, {:.1} m", c.distance_m);
+                let (_, hops) = move_target(c, config.max_move_hops);
+                let _ = write!(s, "{text}: {dir}, {hops} hop{}", if hops == 1 { "" } else { "s" });
                 // Stairs: R2R instructions say "up" and "down"; a rise under half a metre is flat.
                 if c.rise_m > 0.5 {
                     s.push_str(", up");
@@ -166,7 +206,14 @@ mod tests {
             detections: vec![det("table"), det("door"), det("sofa"), det("table")],
             candidates: vec![
                 Candidate { viewpoint: "vp1".into(), heading_rad: std::f64::consts::PI, distance_m: 2.04, rise_m: 0.0, objects: vec!["table".into()], further: vec![] },
-                Candidate { viewpoint: "vp3".into(), heading_rad: 0.5, distance_m: 1.5, rise_m: 1.2, objects: vec!["sofa".into(), "door".into()], further: vec![] },
+                Candidate {
+                    viewpoint: "vp3".into(),
+                    heading_rad: 0.5,
+                    distance_m: 1.5,
+                    rise_m: 1.2,
+                    objects: vec!["sofa".into(), "door".into()],
+                    further: vec!["vp5".into(), "vp6".into(), "vp7".into()],
+                },
             ],
             visited: vec!["vp0".into(), "vp1".into(), "vp2".into()],
             reason: PlanReason::SubgoalDone,
@@ -200,6 +247,31 @@ mod tests {
     }
 
     #[test]
+    fn go_leads_as_far_as_max_move_hops_and_stop_waits_for_the_first_move() {
+        let input = sample_input();
+        assert_eq!(move_target(&input.candidates[0], 3), ("vp1", 1));
+        assert_eq!(move_target(&input.candidates[1], 3), ("vp6", 3));
+        assert_eq!(move_target(&input.candidates[1], 8), ("vp7", 4));
+        assert_eq!(move_target(&input.candidates[1], 1), ("vp3", 1));
+        let cfg = LlmPlannerConfig::default();
+        let target = |max| match crate::planner::to_decision(&OptionAction::Move { label: 0, candidate: 1 }, &input, max) {
+            vlnbound_core::Decision::Go(sg) => sg.target_viewpoint,
+            d => panic!("{d:?}"),
+        };
+        assert_eq!(target(cfg.max_move_hops).as_deref(), Some("vp6"));
+        assert_eq!(target(1).as_deref(), Some("vp3"));
+        // At t = 0 there is no plain stop unless configured, or unless nothing else is offered.
+        let mut first = sample_input();
+        first.t = 0;
+        assert!(!options_for(&first, "x", &cfg).texts().contains(&"stop".to_string()));
+        let allow = LlmPlannerConfig { stop_at_start: true, ..cfg.clone() };
+        assert!(options_for(&first, "x", &allow).texts().contains(&"stop".to_string()));
+        first.candidates.clear();
+        first.detections.clear();
+        assert_eq!(options_for(&first, "x", &cfg).texts(), ["stop"]);
+    }
+
+    #[test]
     fn mentions_are_whole_words() {
         assert!(mentions("walk past the tables", "table"));
         assert!(mentions("stop at the door.", "door"));
@@ -221,8 +293,9 @@ mod tests {
         assert!(u.contains("t0: bed, lamp\nt1: door, table\n"), "{u}");
         assert!(!u.contains("t2:"), "the current node is shown as 'Visible now': {u}");
         assert!(u.contains("Step 2. Visible now: door, sofa, table\n"), "{u}");
-        assert!(u.contains("go 0: behind, 2.0 m, table, visited\n"), "{u}");
-        assert!(u.contains("go 1: ahead-right, 1.5 m, up, sofa, door\n"), "{u}");
+        // Unvisited directions first. Three viewpoints further that way; `max_move_hops` = 3
+        // lets one go cover three hops.
+        assert!(u.contains("Options:\ngo 0: ahead-right, 3 hops, up, sofa, door\ngo 1: behind, 1 hop, table, visited\n"), "{u}");
         assert!(u.ends_with("stop at table\nstop\n"), "{u}");
         // A rough size check: a few hundred characters, not thousands.
         assert!(u.len() < 700, "{} chars", u.len());

@@ -62,6 +62,9 @@ impl LlmPlannerConfig {
         if self.max_objects_per_candidate > 16 || self.max_names_per_node > 32 {
             return Err(LlmError::bad("max_objects_per_candidate", "limits above 16 (32 per node) bloat the prompt"));
         }
+        if !(1..=8).contains(&self.max_move_hops) {
+            return Err(LlmError::bad("max_move_hops", format!("{} is not in [1, 8]", self.max_move_hops)));
+        }
         if self.through_labels.iter().any(|l| l.trim().is_empty()) {
             return Err(LlmError::bad("through_labels", "contains an empty label"));
         }

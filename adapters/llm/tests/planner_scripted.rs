@@ -25,8 +25,10 @@ fn planner(server: &ScriptedServer, f: impl FnOnce(&mut LlmConfig)) -> LlmPlanne
 
 #[test]
 fn a_valid_answer_maps_to_the_decision_and_counts_tokens() {
+    // Directions are listed unvisited first, straight ahead first: `go 0` is vp3 (0.1 rad
+    // off the heading), `go 1` vp4, `go 2` the visited vp1.
     let server = ScriptedServer::start(vec![
-        Reply::choice("go 1"),
+        Reply::choice("go 0"),
         Reply::choice("through door"),
         Reply::choice("stop at table"),
         Reply::choice("stop"),
@@ -66,7 +68,7 @@ fn a_valid_answer_maps_to_the_decision_and_counts_tokens() {
 
 #[test]
 fn a_malformed_answer_is_reasked_once() {
-    let server = ScriptedServer::start(vec![Reply::answer("I think go 1", 90, 5), Reply::choice("go 2")]);
+    let server = ScriptedServer::start(vec![Reply::answer("I think go 1", 90, 5), Reply::choice("go 1")]);
     let mut p = planner(&server, |_| {});
     let out = p.plan(&planner_input()).unwrap();
     let Decision::Go(sg) = out.decision else { panic!() };

@@ -46,7 +46,7 @@ fn real_server_gives_constrained_decisions_with_token_counts() {
         assert!(u.prompt_tokens <= PROMPT_TOKEN_TARGET, "{mode:?}: prompt of {} tokens", u.prompt_tokens);
         // The decision is one of the offered options.
         let allowed: Vec<Decision> =
-            offered.actions().iter().map(|a| vlnbound_llm::planner::to_decision(a, &input)).collect();
+            offered.actions().iter().map(|a| vlnbound_llm::planner::to_decision(a, &input, 3)).collect();
         assert!(allowed.contains(&out.decision), "{mode:?}: {:?} not offered", out.decision);
 
         // The same call again, from a new planner: served by the cache, identical, free.

@@ -26,6 +26,7 @@
 //!   the trajectory so far is kept. The loop never panics on module output.
 //! - Latencies live in [`EpisodeRecord::timing`] only, so records compare byte for byte without it.
 
+mod candidates;
 mod record;
 mod run;
 mod workspace;

@@ -3,9 +3,9 @@
 use std::time::Instant;
 
 use vlnbound_core::graph::NodeIdx;
-use vlnbound_core::modules::{Candidate, NavigatorOutput, PlanReason};
+use vlnbound_core::modules::{NavigatorOutput, PlanReason};
 use vlnbound_core::{
-    Decision, Detection, EpisodeContext, ModuleError, Navigator, Observation, Perception, Planner, TrajectoryPoint,
+    Decision, EpisodeContext, ModuleError, Navigator, Observation, Perception, Planner, TrajectoryPoint,
     VocabularyMapper, heading_of,
 };
 
@@ -14,7 +14,6 @@ use super::{
     EpisodeOutcome, EpisodeRecord, EpisodeTiming, LoopConfig, LoopWorkspace, ModuleRole, Modules, PlanRecord, StepAction,
     StepRecord, StepTiming, StopBy,
 };
-use crate::navigator::angle_between;
 use crate::scene::Scene;
 
 /// Runs one episode with a fresh workspace. For many episodes, keep a [`LoopWorkspace`] per
@@ -99,6 +98,8 @@ impl LoopWorkspace {
         }
         self.plan.visited.clear();
         self.plan.visited.push(ctx.start_viewpoint.clone());
+        self.visited_nodes.clear();
+        self.visited_nodes.push(start);
         let sector_rad = config.candidate_sector_deg.to_radians();
         let mut cur: NodeIdx = start;
         let mut heading = ctx.heading_rad;
@@ -209,6 +210,7 @@ impl LoopWorkspace {
                 let id = graph.id(w[1]);
                 rec.trajectory.push(TrajectoryPoint { viewpoint: id.to_string(), heading_rad: heading, elevation_rad: 0.0 });
                 self.plan.visited.push(id.to_string());
+                self.visited_nodes.push(w[1]);
             }
             if subgoal_done {
                 if self.nav.subgoal.as_ref().is_some_and(|s| s.stop_after) {
@@ -272,7 +274,7 @@ impl LoopWorkspace {
             self.plan.viewpoint.clone_from(&self.nav.viewpoint);
             self.plan.heading_rad = heading;
             self.plan.reason = reason;
-            fill_candidates(&mut self.plan.candidates, scene, cur, &self.nav.detections, &self.plan.visited, sector_rad, config.route_hops);
+            self.fill_candidates(scene, cur, sector_rad, config.route_hops);
             std::mem::swap(&mut self.nav.detections, &mut self.plan.detections);
             let ts = timer();
             let res = m.planner.plan(&self.plan);
@@ -290,125 +292,6 @@ impl LoopWorkspace {
                 Decision::Stop => return Decided::End(EpisodeOutcome::Stopped(StopBy::Planner)),
                 Decision::Go(sg) => self.nav.subgoal = Some(sg),
             }
-        }
-    }
-}
-
-/// The neighbours of `cur` as planner candidates, each with the labels of the detections whose
-/// heading from the agent is closest to that candidate's heading and within `sector_rad`, and
-/// the viewpoints further in its direction (see [`further_chain`]).
-fn fill_candidates(
-    out: &mut Vec<Candidate>,
-    scene: &Scene,
-    cur: NodeIdx,
-    detections: &[Detection],
-    visited: &[String],
-    sector_rad: f64,
-    route_hops: u32,
-) {
-    let graph = scene.graph();
-    let here = graph.position(cur);
-    let neighbors = graph.neighbors(cur);
-    // Reuse the previous call's strings and vectors.
-    out.truncate(neighbors.len());
-    for (k, &(v, dist)) in neighbors.iter().enumerate() {
-        let d = graph.position(v) - here;
-        if k == out.len() {
-            out.push(Candidate {
-                viewpoint: String::new(),
-                heading_rad: 0.0,
-                distance_m: 0.0,
-                rise_m: 0.0,
-                objects: Vec::new(),
-                further: Vec::new(),
-            });
-        }
-        let c = &mut out[k];
-        c.viewpoint.clear();
-        c.viewpoint.push_str(graph.id(v));
-        c.heading_rad = heading_of(d.x, d.y);
-        c.distance_m = dist;
-        c.rise_m = d.z;
-        c.objects.clear();
-        further_chain(&mut c.further, scene, cur, v, visited, sector_rad, route_hops);
-    }
-    for det in detections {
-        let c = det.bbox.center - here;
-        if c.x.hypot(c.y) < 1e-9 {
-            continue;
-        }
-        let h = heading_of(c.x, c.y);
-        let best = out
-            .iter()
-            .enumerate()
-            .map(|(k, cand)| (k, angle_between(h, cand.heading_rad)))
-            .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-        if let Some((k, angle)) = best
-            && angle <= sector_rad
-            && !out[k].objects.contains(&det.label)
-        {
-            out[k].objects.push(det.label.clone());
-        }
-    }
-}
-
-/// A rise above this is a floor change (stairs), metres.
-const FLOOR_CHANGE_M: f64 = 0.5;
-
-/// Fills `out` with the viewpoints beyond neighbour `first` of `cur` "that way": from `first`,
-/// repeatedly the neighbour whose heading is closest to the heading from `cur` to `first`
-/// (within `sector_rad`; lowest index on ties), skipping `cur`, the other neighbours of `cur`
-/// (one hop away already), visited viewpoints and the chain itself, and changing floor only
-/// when the first hop does, in the same direction; at most `route_hops - 1` viewpoints.
-fn further_chain(out: &mut Vec<String>, scene: &Scene, cur: NodeIdx, first: NodeIdx, visited: &[String], sector_rad: f64, route_hops: u32) {
-    let graph = scene.graph();
-    let d0 = graph.position(first) - graph.position(cur);
-    let heading0 = heading_of(d0.x, d0.y);
-    let climb = if d0.z > FLOOR_CHANGE_M { 1.0 } else if d0.z < -FLOOR_CHANGE_M { -1.0 } else { 0.0 };
-    let mut len = 0usize;
-    let mut at = first;
-    let mut chain = [first; 8];
-    let max_len = (route_hops.saturating_sub(1) as usize).min(chain.len() - 1);
-    if d0.x.hypot(d0.y) < 1e-9 {
-        out.clear();
-        return;
-    }
-    while len < max_len {
-        let here = graph.position(at);
-        let mut best: Option<(NodeIdx, f64)> = None;
-        for &(w, _) in graph.neighbors(at) {
-            if w == cur || chain[..=len].contains(&w) || graph.has_edge(cur, w) {
-                continue;
-            }
-            let d = graph.position(w) - here;
-            let flat = d.x.hypot(d.y);
-            let climbs = if d.z > FLOOR_CHANGE_M { 1.0 } else if d.z < -FLOOR_CHANGE_M { -1.0 } else { 0.0 };
-            if flat < 1e-9 || (climbs != 0.0 && climbs != climb) {
-                continue;
-            }
-            let angle = angle_between(heading_of(d.x, d.y), heading0);
-            if angle > sector_rad || best.is_some_and(|(_, a)| angle >= a) {
-                continue;
-            }
-            let id = graph.id(w);
-            if visited.iter().any(|v| v == id) {
-                continue;
-            }
-            best = Some((w, angle));
-        }
-        let Some((w, _)) = best else { break };
-        len += 1;
-        chain[len] = w;
-        at = w;
-    }
-    out.truncate(len);
-    for (k, &v) in chain[1..=len].iter().enumerate() {
-        let id = graph.id(v);
-        if k < out.len() {
-            out[k].clear();
-            out[k].push_str(id);
-        } else {
-            out.push(id.to_string());
         }
     }
 }

@@ -218,10 +218,11 @@ fn candidates_offer_the_viewpoints_further_that_way() {
     c.scan = "grid".into();
     let mut planner = FarthestAhead { seen: Vec::new(), calls: 1 };
     let rec = run_episode(&c, &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut planner, &mut SkillNavigator::default(), &LoopConfig::default());
-    // From g10 (heading +y): ahead g11 then g12, g13 straight on; sideways g00 and g20 have no
-    // continuation within 45 degrees of their heading (west, east) on a 3-wide grid.
+    // From g10 (heading +y): ahead g11 then g12, g13 straight on. West, g00 then g01, which lies
+    // exactly 45 degrees off west as seen from g10 (inside the sector) and two hops away; g02
+    // would be three hops but 63 degrees off. East likewise.
     let first: Vec<(&str, Vec<&str>)> = planner.seen[0].iter().map(|(v, f)| (v.as_str(), f.iter().map(String::as_str).collect())).collect();
-    let expect: Vec<(&str, Vec<&str>)> = vec![("g00", vec![]), ("g20", vec![]), ("g11", vec!["g12", "g13"])];
+    let expect: Vec<(&str, Vec<&str>)> = vec![("g00", vec!["g01"]), ("g20", vec!["g21"]), ("g11", vec!["g12", "g13"])];
     let mut sorted = first.clone();
     sorted.sort();
     let mut expect_sorted = expect;
@@ -229,10 +230,13 @@ fn candidates_offer_the_viewpoints_further_that_way() {
     assert_eq!(sorted, expect_sorted);
     assert_eq!(visited(&rec), ["g10", "g11", "g12", "g13"]);
     assert_eq!(rec.planner_calls, 2);
-    // At g13 (visited g10..g12), behind leads to visited viewpoints: no chain; the sides' chains
-    // skip the other neighbours of g13.
+    // At g13 (visited g10..g12): going back south through the visited g12 retraces the way
+    // (straight south is farthest along); the sides, unvisited, avoid visited viewpoints and
+    // g13's neighbours: g03 then g02 (45 degrees off west, two hops).
     let last: Vec<(&str, Vec<&str>)> = planner.seen[1].iter().map(|(v, f)| (v.as_str(), f.iter().map(String::as_str).collect())).collect();
-    assert!(last.contains(&("g12", vec![])), "{last:?}");
+    let mut last_sorted = last.clone();
+    last_sorted.sort();
+    assert_eq!(last_sorted, [("g03", vec!["g02"]), ("g12", vec!["g11", "g10"]), ("g23", vec!["g22"])]);
     // Without routes the chains are empty.
     let mut planner = FarthestAhead { seen: Vec::new(), calls: 1 };
     let one = LoopConfig { route_hops: 1, ..LoopConfig::default() };

@@ -6,10 +6,9 @@ use std::collections::VecDeque;
 use nalgebra::Point3;
 use vlnbound_core::graph::NodeIdx;
 use vlnbound_core::modules::{NavigableViewpoint, PlanReason};
-use vlnbound_core::{
-    Navigator, NavigatorInput, Perception, PerceptionInput, Planner, PlannerInput, SceneObject, Skill, TemporalObjectGraph, VocabularyMapper,
-};
+use vlnbound_core::{Navigator, NavigatorInput, Perception, PerceptionInput, Planner, PlannerInput, SceneObject, TemporalObjectGraph, VocabularyMapper};
 
+use super::candidates::FurtherCache;
 use crate::mapper::LabelCache;
 use crate::scene::Scene;
 
@@ -42,12 +41,26 @@ pub struct LoopWorkspace {
     /// Node index of each entry of `nav.navigable`.
     pub(crate) nav_nodes: Vec<NodeIdx>,
     pub(crate) plan: PlannerInput,
-    bfs_mark: Vec<u32>,
-    bfs_stamp: u32,
-    bfs_queue: VecDeque<(NodeIdx, u32)>,
-    /// Breadth-first parents of the route search (valid where `bfs_mark` holds the stamp).
-    bfs_parent: Vec<NodeIdx>,
+    pub(super) bfs_mark: Vec<u32>,
+    pub(super) bfs_stamp: u32,
+    pub(super) bfs_queue: VecDeque<(NodeIdx, u32)>,
+    /// Nodes in the order the last breadth-first search reached them, with their hops.
+    pub(super) bfs_order: Vec<(NodeIdx, u32)>,
+    /// Breadth-first parents (valid where `bfs_mark` holds the current stamp).
+    pub(super) bfs_parent: Vec<NodeIdx>,
+    /// Breadth-first hop counts (valid where `bfs_mark` holds the current stamp).
+    pub(super) bfs_hops: Vec<u32>,
+    /// Viewpoints visited so far, as node indices (`plan.visited` in the graph's terms).
+    pub(super) visited_nodes: Vec<NodeIdx>,
+    /// The candidates' paths further that way, per viewpoint of the current scan.
+    pub(super) further: FurtherCache,
+    /// Those of the scenes seen before (most recent last), kept across scene switches: a worker
+    /// alternates between scans (one chunk per scan and arm), and the paths depend on the scan only.
+    further_parked: Vec<((String, usize), FurtherCache)>,
 }
+
+/// Scenes whose candidate paths a workspace keeps besides the current one.
+const PARKED_SCENES: usize = 16;
 
 impl Default for LoopWorkspace {
     fn default() -> Self {
@@ -88,13 +101,20 @@ impl LoopWorkspace {
             bfs_mark: Vec::new(),
             bfs_stamp: 0,
             bfs_queue: VecDeque::new(),
+            bfs_order: Vec::new(),
             bfs_parent: Vec::new(),
+            bfs_hops: Vec::new(),
+            visited_nodes: Vec::new(),
+            further: FurtherCache::default(),
+            further_parked: Vec::new(),
         }
     }
 
     /// Forgets every cache.
     pub fn clear(&mut self) {
         self.scene_key = (String::new(), 0);
+        self.further = FurtherCache::default();
+        self.further_parked.clear();
         self.inputs.clear();
         self.ideal_names.clear();
         self.labels.clear();
@@ -104,8 +124,20 @@ impl LoopWorkspace {
     pub(crate) fn prepare(&mut self, scene: &Scene, mapper: &dyn VocabularyMapper) {
         let key_addr = scene as *const Scene as usize;
         if self.scene_key.0 != scene.scan() || self.scene_key.1 != key_addr {
-            self.scene_key = (scene.scan().to_string(), key_addr);
+            let new_key = (scene.scan().to_string(), key_addr);
+            let old_key = std::mem::replace(&mut self.scene_key, new_key);
             let n = scene.graph().len();
+            let parked = match self.further_parked.iter().position(|(k, _)| *k == self.scene_key) {
+                Some(i) => self.further_parked.remove(i).1,
+                None => FurtherCache::fresh(n),
+            };
+            let old = std::mem::replace(&mut self.further, parked);
+            if !old_key.0.is_empty() {
+                if self.further_parked.len() == PARKED_SCENES {
+                    self.further_parked.remove(0);
+                }
+                self.further_parked.push((old_key, old));
+            }
             self.inputs.clear();
             self.inputs.resize_with(n, || None);
             self.ideal_names.clear();
@@ -114,6 +146,8 @@ impl LoopWorkspace {
             self.bfs_mark.resize(n, 0);
             self.bfs_parent.clear();
             self.bfs_parent.resize(n, 0);
+            self.bfs_hops.clear();
+            self.bfs_hops.resize(n, 0);
             self.bfs_stamp = 0;
         }
         self.labels.bind(mapper);
@@ -156,6 +190,9 @@ impl LoopWorkspace {
     /// `hops` graph hops in breadth-first order (neighbours by index).
     pub(crate) fn fill_navigable(&mut self, scene: &Scene, node: NodeIdx, hops: u32) {
         let graph = scene.graph();
+        if hops > 1 {
+            self.bfs_from(scene, node, hops);
+        }
         let nav = &mut self.nav.navigable;
         let nodes = &mut self.nav_nodes;
         nodes.clear();
@@ -179,75 +216,16 @@ impl LoopWorkspace {
                 put(v, 1);
             }
         } else {
-            let stamp = next_stamp(&mut self.bfs_stamp, &mut self.bfs_mark);
-            self.bfs_mark[node as usize] = stamp;
-            self.bfs_queue.clear();
-            self.bfs_queue.push_back((node, 0));
-            while let Some((u, h)) = self.bfs_queue.pop_front() {
-                if h == hops {
-                    continue;
-                }
-                for &(v, _) in graph.neighbors(u) {
-                    if self.bfs_mark[v as usize] != stamp {
-                        self.bfs_mark[v as usize] = stamp;
-                        put(v, h + 1);
-                        self.bfs_queue.push_back((v, h + 1));
-                    }
-                }
+            for &(v, h) in &self.bfs_order[1..] {
+                put(v, h);
             }
         }
         nav.truncate(len);
     }
-
-    /// Fills `self.nav.route`: when the subgoal is a MoveTo whose target is a viewpoint of the
-    /// scan outside `V_nav` (already filled) and within `max_hops` graph hops of `node`, a
-    /// fewest-hop path to it (neighbours by index on ties), `node` excluded; empty otherwise.
-    pub(crate) fn fill_route(&mut self, scene: &Scene, node: NodeIdx, max_hops: u32) {
-        self.nav.route.clear();
-        let target = match &self.nav.subgoal {
-            Some(sg) if sg.skill == Skill::MoveTo => match sg.target_viewpoint.as_deref() {
-                Some(t) if !self.nav.navigable.iter().any(|v| v.viewpoint == t) => t,
-                _ => return,
-            },
-            _ => return,
-        };
-        let graph = scene.graph();
-        let Some(target) = graph.index_of(target) else { return };
-        let stamp = next_stamp(&mut self.bfs_stamp, &mut self.bfs_mark);
-        self.bfs_mark[node as usize] = stamp;
-        self.bfs_queue.clear();
-        self.bfs_queue.push_back((node, 0));
-        let mut found = false;
-        while let Some((u, h)) = self.bfs_queue.pop_front() {
-            if u == target {
-                found = true;
-                break;
-            }
-            if h == max_hops {
-                continue;
-            }
-            for &(v, _) in graph.neighbors(u) {
-                if self.bfs_mark[v as usize] != stamp {
-                    self.bfs_mark[v as usize] = stamp;
-                    self.bfs_parent[v as usize] = u;
-                    self.bfs_queue.push_back((v, h + 1));
-                }
-            }
-        }
-        if !found {
-            return;
-        }
-        let mut at = target;
-        while at != node {
-            self.nav.route.push(graph.id(at).to_string());
-            at = self.bfs_parent[at as usize];
-        }
-        self.nav.route.reverse();
-    }
 }
 
 /// A fresh breadth-first stamp (marks from earlier searches no longer match).
-fn next_stamp(stamp: &mut u32, marks: &mut [u32]) -> u32 {
+pub(super) fn next_stamp(stamp: &mut u32, marks: &mut [u32]) -> u32 {
     *stamp = stamp.wrapping_add(1);
     if *stamp == 0 {
         marks.iter_mut().for_each(|m| *m = 0);
