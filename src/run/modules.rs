@@ -94,11 +94,11 @@ impl Runtime {
                 NavigatorKind::Plugin(lib, params)
             }
         };
-        let default_planner = planner_kind(exp, &exp.planner, &mapper, &mut find)?;
+        let default_planner = planner_kind(exp, &exp.planner, &mapper, &options, &mut find)?;
         let mut arms = Vec::with_capacity(exp.arms.len());
         for arm in &exp.arms {
             let planner = match &arm.planner {
-                Some(spec) => planner_kind(exp, spec, &mapper, &mut find)?,
+                Some(spec) => planner_kind(exp, spec, &mapper, &options, &mut find)?,
                 None => default_planner.clone(),
             };
             let mut stages = Vec::new();
@@ -169,6 +169,7 @@ fn planner_kind(
     exp: &Experiment,
     spec: &ModuleSpec,
     mapper: &Arc<dyn VocabularyMapper>,
+    options: &InstanceOptions,
     find: &mut impl FnMut(&str, &str) -> Result<PluginLibrary, HarnessError>,
 ) -> Result<PlannerKind, HarnessError> {
     Ok(match &spec.source {
@@ -192,7 +193,10 @@ fn planner_kind(
         },
         ModuleSource::Plugin(name) => {
             let lib = find(name, &spec.key_path)?;
-            PlannerKind::Plugin(lib, expanded(exp, spec)?)
+            let params = expanded(exp, spec)?;
+            // Like every other plugin: bad parameters fail here, with their place in the file.
+            PluginPlanner::new(&lib, &params, options).map_err(|e| module_error(exp, spec, &e.to_string()))?;
+            PlannerKind::Plugin(lib, params)
         }
     })
 }

@@ -5,7 +5,12 @@
 //!
 //! Missing pieces make [`LlamaServer::start`] print a notice and return `None`, unless
 //! `VLNBOUND_REQUIRE_LLM=1`, in which case it panics (CI runs setup.sh first and sets it).
+//!
+//! Standard library only, so that other crates' tests and benches can include this file with
+//! `#[path]` (the root package's `tests/harness_llm.rs` does).
 
+use std::io::{Read, Write};
+use std::net::TcpStream;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -34,9 +39,8 @@ fn path_from(var: &str, default: PathBuf) -> PathBuf {
 impl LlamaServer {
     pub fn start(test: &str) -> Option<Self> {
         if let Ok(url) = std::env::var("VLNBOUND_LLM_BASE_URL") {
-            let health = format!("{}/health", url.trim_end_matches('/').trim_end_matches("/v1"));
-            let ok = reqwest::blocking::get(&health).is_ok_and(|r| r.status().is_success());
-            assert!(ok, "VLNBOUND_LLM_BASE_URL={url} is set but {health} does not answer");
+            let host = url.trim_start_matches("http://").split('/').next().unwrap_or_default().to_string();
+            assert!(healthy(&host), "VLNBOUND_LLM_BASE_URL={url} is set but http://{host}/health does not answer");
             eprintln!("{test}: using the server at {url}");
             return Some(Self { child: None, base_url: url, log: PathBuf::new() });
         }
@@ -53,6 +57,7 @@ impl LlamaServer {
             }
         }
         let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+        // Unique per process and test: several test binaries may start servers at once.
         let log = std::env::temp_dir().join(format!("vlnbound-llm-{test}-{}.log", std::process::id()));
         let threads = std::env::var("VLNBOUND_LLM_THREADS").unwrap_or_else(|_| "1".into());
         let child = Command::new(&bin)
@@ -69,13 +74,12 @@ impl LlamaServer {
     }
 
     fn wait_healthy(&mut self, port: u16, limit: Duration) {
-        let http = reqwest::blocking::Client::builder().timeout(Duration::from_secs(2)).build().unwrap();
         let start = Instant::now();
         loop {
             if let Some(Ok(Some(status))) = self.child.as_mut().map(Child::try_wait) {
                 panic!("llama-server exited with {status} during start-up; log: {}", self.log.display());
             }
-            if http.get(format!("http://127.0.0.1:{port}/health")).send().is_ok_and(|r| r.status().is_success()) {
+            if healthy(&format!("127.0.0.1:{port}")) {
                 eprintln!("llama-server healthy on port {port} after {:.1} s", start.elapsed().as_secs_f64());
                 return;
             }
@@ -96,4 +100,23 @@ impl Drop for LlamaServer {
             }
         }
     }
+}
+
+/// Whether `GET http://<host>/health` answers 200 within two seconds.
+fn healthy(host: &str) -> bool {
+    let Ok(addr) = host.parse::<std::net::SocketAddr>().or_else(|_| {
+        std::net::ToSocketAddrs::to_socket_addrs(host).map_err(|_| ()).and_then(|mut a| a.next().ok_or(()))
+    }) else {
+        return false;
+    };
+    let Ok(mut s) = TcpStream::connect_timeout(&addr, Duration::from_secs(2)) else { return false };
+    let _ = s.set_read_timeout(Some(Duration::from_secs(2)));
+    if s.write_all(format!("GET /health HTTP/1.0\r\nHost: {host}\r\n\r\n").as_bytes()).is_err() {
+        return false;
+    }
+    let mut head = Vec::new();
+    let _ = s.read_to_end(&mut head);
+    let text = String::from_utf8_lossy(&head);
+    let mut status = text.lines().next().unwrap_or_default().split_whitespace();
+    status.next().is_some_and(|v| v.starts_with("HTTP/1.")) && status.next() == Some("200")
 }
