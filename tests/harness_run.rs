@@ -252,6 +252,8 @@ fn quickstart_runs_and_its_report_has_every_figure_and_table() {
     }
     let md = String::from_utf8(read(&report.join("README.md"))).unwrap();
     assert!(md.contains("| slow-retention[retention=0.2] |") && md.contains("saturation at retention"), "{md}");
+    // Drift moves boxes, never names: S_match stays 1 and is reported as constant, not fitted.
+    assert!(md.contains("`fast-drift` (Bound)") && md.contains("S_match constant at 1.000"), "{md}");
     let csv = String::from_utf8(read(&report.join("arms.csv"))).unwrap();
     assert_eq!(csv.lines().count(), 1 + 12, "a header and one row per arm");
     let curves = String::from_utf8(read(&report.join("curves.csv"))).unwrap();

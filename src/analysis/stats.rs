@@ -17,6 +17,10 @@ pub struct LinearFit {
     pub r2: f64,
     /// Number of points.
     pub n: usize,
+    /// Whether every y is the same (the line is flat and R^2 says nothing; drift arms, whose
+    /// names never change, give a constant S_match).
+    #[serde(default)]
+    pub y_constant: bool,
 }
 
 /// Fits a line to `(x, y)` points; `None` with fewer than two distinct x.
@@ -38,7 +42,7 @@ pub fn linear_fit(points: &[(f64, f64)]) -> Option<LinearFit> {
     let ss_tot: f64 = points.iter().map(|p| (p.1 - my).powi(2)).sum();
     let ss_res: f64 = points.iter().map(|p| (p.1 - (slope * p.0 + intercept)).powi(2)).sum();
     let r2 = if ss_tot <= 0.0 { 1.0 } else { 1.0 - ss_res / ss_tot };
-    Some(LinearFit { slope, intercept, r2, n })
+    Some(LinearFit { slope, intercept, r2, n, y_constant: ss_tot <= 0.0 })
 }
 
 /// A rate with its Wilson 95% interval.
@@ -87,6 +91,14 @@ mod tests {
     fn exact_line_has_r2_one() {
         let f = linear_fit(&[(0.0, 1.0), (1.0, 3.0), (2.0, 5.0)]).unwrap();
         assert!((f.slope - 2.0).abs() < 1e-12 && (f.intercept - 1.0).abs() < 1e-12 && (f.r2 - 1.0).abs() < 1e-12);
+        assert!(!f.y_constant);
+    }
+
+    #[test]
+    fn constant_y_is_flagged_not_a_perfect_fit() {
+        // Drift arms keep every name: S_match is 1 at every target IoU, and R^2 = 1 means nothing.
+        let f = linear_fit(&[(0.05, 1.0), (0.4, 1.0), (0.8, 1.0)]).unwrap();
+        assert!(f.y_constant && f.slope == 0.0 && f.intercept == 1.0, "{f:?}");
     }
 
     #[test]

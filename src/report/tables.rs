@@ -70,7 +70,9 @@ pub fn markdown(a: &Analysis, m: &RunManifest, figures: &[&str]) -> String {
         for c in curves.iter() {
             let sat = c.saturation.map_or("-".to_string(), |v| format!("{v}"));
             let _ = write!(s, "- `{}` ({:?}): saturation at {} = {sat}", c.base, c.role, c.control);
-            if let Some(f) = c.smatch_fit_means {
+            if let Some(f) = c.smatch_fit_means.filter(|f| f.y_constant) {
+                let _ = write!(s, "; S_match constant at {:.3} (no fit)", f.intercept);
+            } else if let Some(f) = c.smatch_fit_means {
                 let _ = write!(s, "; S_match = {:.3} x {:+.3} (R^2 {:.3} over arm means", f.slope, f.intercept, f.r2);
                 if let Some(g) = c.smatch_fit_episodes {
                     let _ = write!(s, ", {:.3} over {} episode runs", g.r2, g.n);

@@ -13,7 +13,7 @@
 //! - **past**: `past`, `pass`, `passing`, `passed`;
 //! - **approach**: `to`, `towards`, `toward`, `reach`, `at`, `near`, `next to`, `by`, `beside`,
 //!   `in front of` followed by a landmark;
-//! - **turn**: `left`, `right`, `around` (also `180`, `u turn`), `straight`/`forward`/`ahead`;
+//! - **turn**: `left`, `right`, `around` (also `180`, `u turn`, `turn back`), `straight`/`forward`/`ahead`;
 //!   explicit when `turn`/`take`/`make`/`veer`/`bear` or `go`/`walk` + direction (not
 //!   "on your left", which only says where a landmark is);
 //! - **vertical**: `up`/`upstairs`/`climb`/`ascend` or `down`/`downstairs`/`descend` with a stairs
@@ -272,6 +272,8 @@ fn turn_of(words: &[&str], classes: &[u16]) -> (Option<Turn>, bool) {
             "right" => Turn::Right,
             "around" | "180" => Turn::Around,
             "u" if words.get(i + 1) == Some(&"turn") => Turn::Around,
+            // "turn back", "turn yourself back" (not "go back to the ..." nor "back door").
+            "back" if i > 0 && (words[i - 1] == "turn" || (i > 1 && words[i - 2] == "turn" && words[i - 1] == "yourself")) => Turn::Around,
             "straight" | "forward" | "forwards" | "ahead" => Turn::Straight,
             _ => continue,
         };

@@ -138,7 +138,9 @@ fn main() {
     let resp = encode(&expected).expect("encode");
     let copy = input.ideal.clone();
     let steps = measure(&mut [
-        &mut || drop(black_box(black_box(&copy) == black_box(&input.ideal))),
+        &mut || {
+            black_box(black_box(&copy) == black_box(&input.ideal));
+        },
         &mut || drop(black_box(encode(black_box(&input)))),
         &mut || drop(black_box(decode::<PerceptionInput>(black_box(&req)))),
         &mut || drop(black_box(encode(black_box(&expected)))),

@@ -98,3 +98,19 @@ fn empty_text_has_no_clauses() {
     assert!(parse("").clauses.is_empty());
     assert!(parse(" . , ;").clauses.is_empty());
 }
+
+#[test]
+fn turn_back_is_a_u_turn() {
+    // Regression: "turn back" (half of the synthetic grammar's about-turns, and R2R's "turn
+    // yourself back") parsed as no turn, so the first move went ahead instead of behind.
+    let p = parse("Turn back and walk past the coffee table.");
+    assert_eq!((p.clauses[0].turn, p.clauses[0].turn_explicit), (Some(Turn::Around), true), "{p:#?}");
+    assert!(p.clauses.iter().any(|c| c.landmarks.iter().any(|l| l == "coffee table")), "{p:#?}");
+    let p = parse("Turn yourself back towards the stairs.");
+    assert_eq!(p.clauses[0].turn, Some(Turn::Around), "{p:#?}");
+    // Going back somewhere, or a back door, is no about-turn.
+    for text in ["Go back to the kitchen.", "Walk through the back door."] {
+        let p = parse(text);
+        assert!(p.clauses.iter().all(|c| c.turn.is_none()), "{text}: {p:#?}");
+    }
+}
