@@ -13,8 +13,11 @@ use crate::paths::{self, HouseView, SynthPath};
 use crate::rng::{Purpose, SynthRng, hex_id, q, shuffle, stream, uniform};
 use crate::{SynthConfig, SynthError, layout, sizes};
 
-/// Layout attempts per house before giving up.
-const LAYOUT_ATTEMPTS: u32 = 12;
+/// Layout attempts per house before giving up. About half of all drawn plans are rejected
+/// (a mid-depth hallway leaves no room for the living/kitchen split), and 12 attempts left about
+/// one house in 300 without a plan; every attempt has its own stream, so raising the limit
+/// changes no house that an earlier limit could build.
+const LAYOUT_ATTEMPTS: u32 = 256;
 /// Furnishing attempts per layout.
 const FURNISH_ATTEMPTS: u32 = 4;
 /// Nominal camera height above the floor, metres (Matterport's `height`).

@@ -213,6 +213,17 @@ fn invariants_hold_over_50_seeds() {
 }
 
 #[test]
+fn houses_that_ran_out_of_layout_attempts_are_built() {
+    // Regression: these houses failed with "no layout gave a connected graph reaching every
+    // room in 12 attempts" (11 to 12 rejected plans in a row).
+    for (seed, k) in [(11u64, 25u32), (1, 57), (4, 54)] {
+        let cfg = SynthConfig { seed, paths_per_house: 6, ..SynthConfig::default() };
+        let h = World::generate_house(&cfg, k).unwrap_or_else(|e| panic!("seed {seed} house {k}: {e}"));
+        check_house(&h);
+    }
+}
+
+#[test]
 fn houses_are_varied() {
     let w = World::generate(&SynthConfig { seed: 3, houses: 12, paths_per_house: 4, ..SynthConfig::default() }).unwrap();
     let kinds: BTreeSet<_> = w.houses().iter().flat_map(|h| h.geometry().rooms.iter().map(|r| r.kind)).collect();
