@@ -92,6 +92,42 @@ pub(super) fn curves(arms: &[ArmSummary], control: &str) -> Vec<Curve> {
         .collect()
 }
 
+/// One curve per base name of the real arms that are not on a `control` curve of their own but
+/// were audited: each arm at its measured value (measured retention for `retention`, measured
+/// IoU for `target_iou`), as the paper places its ESAM variants. No fits.
+pub(super) fn measured(arms: &[ArmSummary], control: &str) -> Vec<Curve> {
+    let mut bases: Vec<&str> = Vec::new();
+    for a in arms {
+        if a.role == Role::Real && !is_pure(a, control) && a.perception.is_some() && !bases.contains(&a.base.as_str()) {
+            bases.push(&a.base);
+        }
+    }
+    bases
+        .into_iter()
+        .map(|base| {
+            let mut points: Vec<CurvePoint> = arms
+                .iter()
+                .filter(|a| a.base == base && a.role == Role::Real && !is_pure(a, control))
+                .filter_map(|a| {
+                    let m = a.perception?;
+                    let x = if control == "retention" { m.retention } else { m.iou };
+                    Some(CurvePoint { arm: a.name.clone(), x, sr: a.sr, s_match: a.s_match, spl: a.summary.spl, osr: a.osr })
+                })
+                .collect();
+            points.sort_by(|p, q| p.x.total_cmp(&q.x).then(p.arm.cmp(&q.arm)));
+            Curve {
+                base: base.to_string(),
+                control: control.to_string(),
+                role: Role::Real,
+                smatch_fit_means: None,
+                smatch_fit_episodes: None,
+                saturation: None,
+                points,
+            }
+        })
+        .collect()
+}
+
 /// Adds the per-episode S_match fit to each curve.
 pub(super) fn fit_episodes(curves: &mut [Curve], records: &[&ResultRecord]) {
     for c in curves {

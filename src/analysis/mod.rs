@@ -90,6 +90,41 @@ pub struct ArmSummary {
     pub planner: PlannerStats,
     /// Per-scan breakdown.
     pub by_scene: BTreeMap<String, SceneSummary>,
+    /// Perception measured against the ideal observation, when the arm was audited.
+    #[serde(default)]
+    pub perception: Option<MeasuredPerception>,
+}
+
+/// An arm's perception audit ([`vlnbound_agent::episode::audit`]) over its finished runs: where a
+/// real detector sits on the simulated studies' axes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MeasuredPerception {
+    /// Measured retention: ideal objects matched at IoU >= 0.25 over ideal objects.
+    pub retention: f64,
+    /// Matched detections over detections (what retention does not model: false positives).
+    pub precision: f64,
+    /// Measured IoU: the instance IoU (best same-label IoU per ideal object) averaged.
+    pub iou: f64,
+    /// Ideal objects summed over time nodes.
+    pub ideal: u64,
+    /// Mapped detections summed over time nodes.
+    pub detections: u64,
+}
+
+impl MeasuredPerception {
+    /// The audit of `recs` that carry one (failed runs left out), `None` when none does.
+    fn of(recs: &[&ResultRecord]) -> Option<Self> {
+        let audits: Vec<_> = recs.iter().filter(|r| !r.failed()).filter_map(|r| r.perception).collect();
+        if audits.is_empty() {
+            return None;
+        }
+        let ideal: u64 = audits.iter().map(|a| a.ideal as u64).sum();
+        let detections: u64 = audits.iter().map(|a| a.detections as u64).sum();
+        let matched: u64 = audits.iter().map(|a| a.matched_25 as u64).sum();
+        let iou_sum: f64 = audits.iter().map(|a| a.iou_sum).sum();
+        let ratio = |a: f64, b: u64| if b == 0 { 0.0 } else { a / b as f64 };
+        Some(Self { retention: ratio(matched as f64, ideal), precision: ratio(matched as f64, detections), iou: ratio(iou_sum, ideal), ideal, detections })
+    }
 }
 
 /// The analyses of a run.
@@ -136,7 +171,9 @@ pub fn analyse(exp: &Experiment, records: &[&ResultRecord], episodes: usize, epi
         .collect();
     let mut retention = curves::curves(&arms, "retention");
     curves::fit_episodes(&mut retention, records);
-    let drift = curves::curves(&arms, "target_iou");
+    retention.extend(curves::measured(&arms, "retention"));
+    let mut drift = curves::curves(&arms, "target_iou");
+    drift.extend(curves::measured(&arms, "target_iou"));
     let pooled: Vec<&ResultRecord> = records
         .iter()
         .copied()
@@ -209,6 +246,7 @@ fn arm_summary(name: &str, base: &str, role: Role, controls: BTreeMap<String, f6
         failure_examples,
         planner,
         by_scene,
+        perception: MeasuredPerception::of(recs),
     }
 }
 

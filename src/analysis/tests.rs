@@ -61,6 +61,7 @@ fn record(arm: &str, i: usize, scan: &str, success: bool, s_match: f64) -> Resul
         planner_calls: 1,
         usage: PlanUsage::default(),
         fallbacks: 0,
+        perception: None,
     }
 }
 
@@ -115,4 +116,33 @@ fn smatch_buckets_pool_bound_arms_only() {
     assert_eq!((b[2].sr.k, b[2].sr.n), (6, 10));
     assert_eq!((b[4].sr.k, b[4].sr.n), (7, 10));
     assert_eq!(b[1].sr.n + b[3].sr.n, 0);
+}
+
+#[test]
+fn measured_perception_pools_counts_and_places_undeclared_real_arms() {
+    use vlnbound_agent::episode::audit::PerceptionAudit;
+    let exp = config::parse(Path::new("t.toml"), &format!("{TOML}[[arms]]\nname = \"det\"\nrole = \"real\"\n[[arms.perception]]\nplugin = \"nearest-k\"\n")).unwrap();
+    let mut recs = records();
+    // Two runs of `det`: 3 of 10 and 5 of 10 ideal objects matched, 12 detections in all,
+    // IoU sums 2.5 and 4.5; a third run failed and is left out.
+    for (i, (matched, dets, iou_sum), failed) in [((3, 5, 2.5), false), ((5, 7, 4.5), false), ((9, 9, 9.0), true)].into_iter().enumerate().map(|(i, (a, f))| (i, a, f)) {
+        let mut r = record("det", i, "s1", i == 0, 0.3);
+        r.perception = Some(PerceptionAudit { ideal: 10, detections: dets, matched_25: matched, iou_sum });
+        if failed {
+            r.outcome = "failed".into();
+        }
+        recs.push(r);
+    }
+    let refs: Vec<&ResultRecord> = recs.iter().collect();
+    let a = analyse(&exp, &refs, 10, "h");
+    let m = a.arms.iter().find(|x| x.name == "det").unwrap().perception.unwrap();
+    assert_eq!((m.ideal, m.detections), (20, 12));
+    assert!((m.retention - 8.0 / 20.0).abs() < 1e-12 && (m.precision - 8.0 / 12.0).abs() < 1e-12 && (m.iou - 7.0 / 20.0).abs() < 1e-12, "{m:?}");
+    // Placed at its measured values on both axes; the declared `esam` keeps its own curve.
+    let on = |curves: &[Curve]| curves.iter().find(|c| c.base == "det").map(|c| (c.role, c.points[0].x));
+    assert_eq!(on(&a.retention), Some((Role::Real, 0.4)));
+    assert_eq!(on(&a.drift), Some((Role::Real, 0.35)));
+    assert_eq!(a.retention.iter().find(|c| c.base == "esam").unwrap().points[0].x, 0.4);
+    // Arms without an audit have none.
+    assert!(a.arms[0].perception.is_none());
 }

@@ -75,6 +75,9 @@ pub struct RawMeta {
     /// Record every step of every episode in `steps.jsonl` (default false).
     #[serde(default)]
     pub record_steps: bool,
+    /// Audit every arm's perception against the ideal observation (default: real arms only).
+    #[serde(default)]
+    pub audit_perception: bool,
 }
 
 /// `[dataset]`: a real R2R split (`kind = "r2r"`) or the synthetic world

@@ -37,6 +37,8 @@ pub struct Experiment {
     pub max_concurrent_llm: usize,
     /// Whether per-step records are written.
     pub record_steps: bool,
+    /// Whether bound arms are audited too (real arms always are).
+    pub audit_perception: bool,
     /// The episodes.
     pub dataset: DatasetSpec,
     /// Default planner.

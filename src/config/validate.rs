@@ -141,6 +141,7 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
         workers,
         max_concurrent_llm,
         record_steps: meta.record_steps,
+        audit_perception: meta.audit_perception,
         dataset,
         planner,
         navigator,

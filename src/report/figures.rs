@@ -78,7 +78,7 @@ pub fn figures(a: &Analysis) -> Vec<(&'static str, Chart)> {
         let real: Vec<Pt> = a
             .arms
             .iter()
-            .filter(|arm| arm.role == Role::Real && arm.controls.contains_key("retention"))
+            .filter(|arm| arm.role == Role::Real)
             .map(|arm| Pt { x: arm.s_match, ..pct(&arm.sr) })
             .collect();
         if !real.is_empty() {

@@ -3,6 +3,7 @@
 use std::fmt::Write;
 
 use crate::analysis::Analysis;
+use crate::config::Role;
 use crate::run::RunManifest;
 
 /// The per-arm table printed after a run (rates x100, distances in metres).
@@ -68,6 +69,11 @@ pub fn markdown(a: &Analysis, m: &RunManifest, figures: &[&str]) -> String {
         }
         let _ = writeln!(s, "\n## {title}\n");
         for c in curves.iter() {
+            if c.role == Role::Real && c.saturation.is_none() {
+                let at: Vec<String> = c.points.iter().map(|p| format!("`{}` at {:.3} (SR {:.1})", p.arm, p.x, 100.0 * p.sr.value)).collect();
+                let _ = writeln!(s, "- `{}` (real, measured {}): {}", c.base, if c.control == "retention" { "retention" } else { "IoU" }, at.join(", "));
+                continue;
+            }
             let sat = c.saturation.map_or("-".to_string(), |v| format!("{v}"));
             let _ = write!(s, "- `{}` ({:?}): saturation at {} = {sat}", c.base, c.role, c.control);
             if let Some(f) = c.smatch_fit_means.filter(|f| f.y_constant) {
@@ -80,6 +86,23 @@ pub fn markdown(a: &Analysis, m: &RunManifest, figures: &[&str]) -> String {
                 let _ = write!(s, ")");
             }
             let _ = writeln!(s);
+        }
+    }
+    let audited: Vec<_> = a.arms.iter().filter_map(|x| x.perception.map(|m| (x, m))).collect();
+    if !audited.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n## Perception measured against the ideal observation\n\nRetention: ideal objects matched by a same-label detection at IoU >= 0.25 (one to one); \
+             precision: matched detections over detections; IoU: the best same-label IoU per ideal object, averaged. \
+             Real arms sit on the retention and drift curves at these values.\n\n\
+             | arm | runs | SR [95% CI] | measured retention | precision | measured IoU | S_match | detections / ideal |\n|---|---:|---:|---:|---:|---:|---:|---:|"
+        );
+        for (x, m) in audited {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {:.1} [{:.1}, {:.1}] | {:.3} | {:.3} | {:.3} | {:.3} | {} / {} |",
+                x.name, x.runs, 100.0 * x.sr.value, 100.0 * x.sr.lo, 100.0 * x.sr.hi, m.retention, m.precision, m.iou, x.s_match, m.detections, m.ideal
+            );
         }
     }
     if a.smatch_buckets.iter().any(|b| b.sr.n > 0) {

@@ -10,7 +10,7 @@ use vlnbound_core::{EpisodeContext, MatchScores, TrajectoryPoint};
 
 use super::modules::{ArmModules, Runtime};
 use super::{ResultRecord, TimingRecord, World};
-use crate::config::Experiment;
+use crate::config::{Experiment, Role};
 
 /// One unit of work: episode `episode` of arm `arm` under seed `seed`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -98,11 +98,12 @@ impl JobContext {
         };
         let scene = self.world.scene_of(ep);
         let mapper = self.runtime.mapper().as_ref();
+        let loop_config = LoopConfig { audit_perception: arm.role == Role::Real || self.exp.audit_perception, ..self.loop_config };
         let rec = state.workspace.run_episode(
             &ctx,
             scene,
             Modules { perception: &mut modules.perception, mapper, planner: modules.planner.as_mut(), navigator: modules.navigator.as_mut() },
-            &self.loop_config,
+            &loop_config,
         );
         if rec.failed() {
             // A module that failed may hold a broken state: rebuild it for the next episode.
@@ -146,6 +147,7 @@ impl JobContext {
             planner_calls: 0,
             usage: PlanUsage::default(),
             fallbacks: 0,
+            perception: None,
         };
         let timing = TimingRecord { arm: arm.name.clone(), seed: item.seed, instr_id: ep.instr_id.clone(), wall_ms: 0.0, perception_ms: 0.0, planner_ms: 0.0, navigator_ms: 0.0 };
         JobOutput { result, timing, steps: None }

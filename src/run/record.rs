@@ -5,6 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 use vlnbound_agent::episode::StopBy;
+use vlnbound_agent::episode::audit::PerceptionAudit;
 use vlnbound_agent::{EpisodeOutcome, EpisodeRecord};
 use vlnbound_core::metrics::EpisodeMetrics;
 use vlnbound_core::modules::PlanUsage;
@@ -54,6 +55,10 @@ pub struct ResultRecord {
     pub usage: PlanUsage,
     /// Planner calls that were logged fallbacks.
     pub fallbacks: u32,
+    /// The perception audit summed over the time nodes (real-perception arms, or every arm
+    /// with `audit_perception`); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perception: Option<PerceptionAudit>,
 }
 
 /// One line of `timing.jsonl`.
@@ -117,6 +122,7 @@ impl ResultRecord {
             planner_calls: rec.planner_calls,
             usage: rec.usage,
             fallbacks: rec.steps.iter().flat_map(|s| &s.plans).filter(|p| p.usage.fallback).count() as u32,
+            perception: rec.audit,
         }
     }
 

@@ -1,4 +1,4 @@
-//! Shared by `harness_llm` and `harness_planner_plugin`: run the real `vlnbound` binary on a
+//! Shared by `harness_llm`, `harness_planner_plugin` and `harness_audit`: run the real `vlnbound` binary on a
 //! synthetic experiment, read its results back, and check every trajectory against the world.
 #![allow(dead_code)]
 

@@ -24,8 +24,11 @@
 //!   as [`EpisodeOutcome::Stuck`].
 //! - A module error ends the episode as [`EpisodeOutcome::Failed`] with the module and reason;
 //!   the trajectory so far is kept. The loop never panics on module output.
+//! - With `audit_perception`, each time node also compares the mapped detections with the
+//!   viewpoint's ideal objects ([`audit`]), summed in [`EpisodeRecord::audit`].
 //! - Latencies live in [`EpisodeRecord::timing`] only, so records compare byte for byte without it.
 
+pub mod audit;
 mod candidates;
 mod record;
 mod run;
@@ -60,11 +63,14 @@ pub struct LoopConfig {
     pub candidate_sector_deg: f64,
     /// Whether to measure latencies (`Instant::now` around each module call).
     pub measure_latency: bool,
+    /// Whether to audit perception against the ideal observation at every time node
+    /// ([`audit::PerceptionAudit`]; the harness turns it on for real-perception arms).
+    pub audit_perception: bool,
 }
 
 impl Default for LoopConfig {
     fn default() -> Self {
-        Self { max_steps: 15, navigable_hops: 1, route_hops: 3, max_plans_per_step: 4, candidate_sector_deg: 45.0, measure_latency: true }
+        Self { max_steps: 15, navigable_hops: 1, route_hops: 3, max_plans_per_step: 4, candidate_sector_deg: 45.0, measure_latency: true, audit_perception: false }
     }
 }
 

@@ -102,6 +102,9 @@ pub struct StepRecord {
     pub subgoal: Option<Subgoal>,
     /// What the step did.
     pub action: StepAction,
+    /// The perception audit of this time node, when the loop audits.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub audit: Option<super::audit::PerceptionAudit>,
 }
 
 /// Latencies of one step, nanoseconds.
@@ -147,6 +150,8 @@ pub struct EpisodeRecord {
     pub planner_calls: u32,
     /// Planner usage summed over the episode (`fallback` set if any call fell back).
     pub usage: PlanUsage,
+    /// The perception audit summed over the time nodes, when the loop audits.
+    pub audit: Option<super::audit::PerceptionAudit>,
     /// Latencies; the only non-deterministic field.
     pub timing: EpisodeTiming,
 }

@@ -56,6 +56,7 @@ impl LoopWorkspace {
             outcome: EpisodeOutcome::MaxSteps,
             planner_calls: 0,
             usage: Default::default(),
+            audit: None,
             timing: EpisodeTiming::default(),
         };
         self.run_inner(ctx, scene, m, config, &mut rec);
@@ -153,7 +154,13 @@ impl LoopWorkspace {
                 plans: Vec::new(),
                 subgoal: None,
                 action: StepAction::End,
+                audit: None,
             };
+            if config.audit_perception {
+                let audit = self.audit_step(scene, m.mapper, cur, &detections);
+                rec.audit.get_or_insert_with(Default::default).add(&audit);
+                step.audit = Some(audit);
+            }
             self.nav.detections = detections;
             let decided = if let Some(by) = pending_stop {
                 Decided::End(EpisodeOutcome::Stopped(by))

@@ -6,8 +6,12 @@ use std::collections::VecDeque;
 use nalgebra::Point3;
 use vlnbound_core::graph::NodeIdx;
 use vlnbound_core::modules::{NavigableViewpoint, PlanReason};
-use vlnbound_core::{Navigator, NavigatorInput, Perception, PerceptionInput, Planner, PlannerInput, SceneObject, TemporalObjectGraph, VocabularyMapper};
+use vlnbound_core::{
+    Detection, Navigator, NavigatorInput, OrientedBox, Perception, PerceptionInput, Planner, PlannerInput, SceneObject, TemporalObjectGraph,
+    VocabularyMapper,
+};
 
+use super::audit::PerceptionAudit;
 use super::candidates::FurtherCache;
 use crate::mapper::LabelCache;
 use crate::scene::Scene;
@@ -184,6 +188,16 @@ impl LoopWorkspace {
             names.dedup();
             names
         })
+    }
+
+    /// The perception audit of `detections` (labels mapped) against the ideal objects of `node`,
+    /// their labels mapped the same way (objects the mapper drops are left out, as in `G_ideal`).
+    pub(crate) fn audit_step(&mut self, scene: &Scene, mapper: &dyn VocabularyMapper, node: NodeIdx, detections: &[Detection]) -> PerceptionAudit {
+        let labels = &mut self.labels;
+        let mapped: Vec<(String, &OrientedBox)> =
+            scene.visible(node).filter_map(|o| labels.map(mapper, scene.ideal_vocabulary(), &o.raw_name).map(|l| (l.to_string(), &o.bbox))).collect();
+        let ideal: Vec<(&str, &OrientedBox)> = mapped.iter().map(|(l, b)| (l.as_str(), *b)).collect();
+        PerceptionAudit::of(&ideal, detections)
     }
 
     /// Fills `self.nav.navigable` with `V_nav`: `node` first, then every viewpoint within
