@@ -126,7 +126,7 @@ impl Figure for Chart {
                         .draw_series(s.points.iter().map(|p| ErrorBar::new_vertical(p.x, p.lo, p.y, p.hi, color.stroke_width(2), 10)))
                         .map_err(de)?;
                     chart
-                        .draw_series(s.points.iter().map(|p| TriangleMarker::new((p.x, p.y), 8, color.filled())))
+                        .draw_series(s.points.iter().map(|p| TriangleMarker::new((p.x, p.y), 11, color.filled())))
                         .map_err(de)?
                         .label(s.label.as_str())
                         .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, color.filled()));
