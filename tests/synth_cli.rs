@@ -1,27 +1,11 @@
 //! `vlnbound synth` end to end: the written world is scored by `vlnbound eval` (reference
 //! paths succeed), and `--draw` writes a floor plan as SVG and PNG.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 use serde_json::{Value, json};
-
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> Self {
-        let p = std::env::temp_dir().join(format!("vlnbound-synth-cli-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).unwrap();
-        TempDir(p)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+use vlnbound_testkit::TempDir;
 
 fn vlnbound(args: &[&str]) -> String {
     let out = Command::new(env!("CARGO_BIN_EXE_vlnbound")).args(args).output().unwrap();
@@ -36,7 +20,7 @@ fn s(p: &Path) -> &str {
 
 #[test]
 fn written_world_scores_through_vlnbound_eval() {
-    let dir = TempDir::new("eval");
+    let dir = TempDir::new("synth-cli", "eval");
     let world = dir.0.join("world");
     let printed = vlnbound(&["synth", "--seed", "11", "--houses", "4", "--paths-per-house", "5", "--unseen-every", "2", "--out", s(&world)]);
     assert!(printed.contains("val_unseen"), "{printed}");
@@ -71,7 +55,7 @@ fn written_world_scores_through_vlnbound_eval() {
 
 #[test]
 fn draw_writes_a_floor_plan_with_text() {
-    let dir = TempDir::new("draw");
+    let dir = TempDir::new("synth-cli", "draw");
     let printed = vlnbound(&["synth", "--draw", "--seed", "11", "--episode", "2003_1", "--out", s(&dir.0)]);
     let stem = dir.0.join("synth-s11-h002_2003_1");
     let (svg, png) = (stem.with_extension("svg"), stem.with_extension("png"));

@@ -88,6 +88,18 @@ impl Episode {
     pub fn goal(&self) -> &str {
         &self.path[self.path.len() - 1]
     }
+
+    /// What every module is reset with for this episode under `seed`.
+    pub fn context(&self, seed: u64) -> crate::EpisodeContext {
+        crate::EpisodeContext {
+            instr_id: self.instr_id.clone(),
+            scan: self.scan.clone(),
+            instruction: self.instruction.clone(),
+            start_viewpoint: self.start().to_string(),
+            heading_rad: self.heading_rad,
+            seed,
+        }
+    }
 }
 
 /// One point of a trajectory: the viewpoint and the agent's heading and elevation there.

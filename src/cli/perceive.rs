@@ -79,14 +79,7 @@ pub fn run(a: PerceiveArgs) -> anyhow::Result<()> {
     let start_heading = episode.as_ref().filter(|e| e.start() == a.viewpoint).map(|e| e.heading_rad);
     let heading_rad = a.heading_rad.or(start_heading).unwrap_or(0.0);
     let ctx = match &episode {
-        Some(e) => EpisodeContext {
-            instr_id: e.instr_id.clone(),
-            scan: e.scan.clone(),
-            instruction: e.instruction.clone(),
-            start_viewpoint: e.start().to_string(),
-            heading_rad: e.heading_rad,
-            seed: a.seed,
-        },
+        Some(e) => e.context(a.seed),
         None => EpisodeContext {
             instr_id: "perceive".into(),
             scan: a.scan.clone(),

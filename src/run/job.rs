@@ -6,7 +6,7 @@ use vlnbound_agent::episode::StepRecord;
 use vlnbound_agent::{LoopConfig, LoopWorkspace, Modules};
 use vlnbound_core::metrics::{score_episode, validate_trajectory};
 use vlnbound_core::modules::PlanUsage;
-use vlnbound_core::{EpisodeContext, MatchScores, TrajectoryPoint};
+use vlnbound_core::{MatchScores, TrajectoryPoint};
 
 use super::modules::{ArmModules, Runtime};
 use super::{ResultRecord, TimingRecord, World};
@@ -88,14 +88,7 @@ impl JobContext {
                 Err(e) => return self.failed(item, &format!("cannot build the planner: {e}")),
             }
         }
-        let ctx = EpisodeContext {
-            instr_id: ep.instr_id.clone(),
-            scan: ep.scan.clone(),
-            instruction: ep.instruction.clone(),
-            start_viewpoint: ep.path[0].clone(),
-            heading_rad: ep.heading_rad,
-            seed: item.seed,
-        };
+        let ctx = ep.context(item.seed);
         let scene = self.world.scene_of(ep);
         let mapper = self.runtime.mapper().as_ref();
         let loop_config = LoopConfig { audit_perception: arm.role == Role::Real || self.exp.audit_perception, ..self.loop_config };

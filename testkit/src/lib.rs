@@ -28,3 +28,20 @@ pub fn scratch_dir(prefix: &str, name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).unwrap_or_else(|e| panic!("cannot create {}: {e}", d.display()));
     d
 }
+
+/// A [`scratch_dir`] that is removed when dropped (for tests whose output is large).
+#[derive(Debug)]
+pub struct TempDir(pub PathBuf);
+
+impl TempDir {
+    /// A fresh empty `vlnbound-<prefix>-<name>-<pid>` under the system temp dir.
+    pub fn new(prefix: &str, name: &str) -> Self {
+        TempDir(scratch_dir(prefix, name))
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}

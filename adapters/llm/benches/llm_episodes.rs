@@ -53,14 +53,7 @@ fn load(dir: &std::path::Path, n: usize) -> Sample {
         .iter()
         .step_by(stride)
         .take(n)
-        .map(|e| EpisodeContext {
-            instr_id: e.instr_id.clone(),
-            scan: e.scan.clone(),
-            instruction: e.instruction.clone(),
-            start_viewpoint: e.start().to_string(),
-            heading_rad: e.heading_rad,
-            seed: 0,
-        })
+        .map(|e| e.context(0))
         .collect();
     let sources = ObjectSources::load(dir).expect("label tables load");
     let mut scenes = BTreeMap::new();

@@ -11,23 +11,7 @@ use vlnbound_r2r::dataset::Dataset;
 use vlnbound_r2r::objects::load_table;
 use vlnbound_synth::{SynthConfig, WRITTEN_SPLITS, World};
 
-/// A fresh directory under the system temp dir, removed on drop.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> Self {
-        let p = std::env::temp_dir().join(format!("vlnbound-synth-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).unwrap();
-        TempDir(p)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+use vlnbound_testkit::TempDir;
 
 fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     let mut out = Vec::new();
@@ -52,7 +36,7 @@ fn config() -> SynthConfig {
 
 #[test]
 fn two_runs_write_byte_identical_files() {
-    let (a, b) = (TempDir::new("det-a"), TempDir::new("det-b"));
+    let (a, b) = (TempDir::new("synth", "det-a"), TempDir::new("synth", "det-b"));
     let written = World::generate(&config()).unwrap().write(&a.0).unwrap();
     World::generate(&config()).unwrap().write(&b.0).unwrap();
     let (fa, fb) = (files(&a.0), files(&b.0));
@@ -62,7 +46,7 @@ fn two_runs_write_byte_identical_files() {
         assert_eq!(pa, pb);
         assert!(ba == bb, "{} differs between runs", pa.display());
     }
-    let c = TempDir::new("det-c");
+    let c = TempDir::new("synth", "det-c");
     World::generate(&SynthConfig { seed: 43, ..config() }).unwrap().write(&c.0).unwrap();
     let fc = files(&c.0);
     let r2r = |f: &[(PathBuf, Vec<u8>)]| f.iter().find(|x| x.0.ends_with("R2R_val_unseen.json")).unwrap().1.clone();
@@ -71,7 +55,7 @@ fn two_runs_write_byte_identical_files() {
 
 #[test]
 fn written_world_loads_back_and_reference_paths_succeed() {
-    let dir = TempDir::new("load");
+    let dir = TempDir::new("synth", "load");
     let world = World::generate(&config()).unwrap();
     world.write(&dir.0).unwrap();
     let scans = std::fs::read_to_string(dir.0.join("mp3d/connectivity/scans.txt")).unwrap();

@@ -39,18 +39,7 @@ impl World {
     }
 
     pub fn contexts(&self, seed: u64) -> Vec<EpisodeContext> {
-        self.dataset
-            .episodes()
-            .iter()
-            .map(|e| EpisodeContext {
-                instr_id: e.instr_id.clone(),
-                scan: e.scan.clone(),
-                instruction: e.instruction.clone(),
-                start_viewpoint: e.start().to_string(),
-                heading_rad: e.heading_rad,
-                seed,
-            })
-            .collect()
+        self.dataset.episodes().iter().map(|e| e.context(seed)).collect()
     }
 }
 

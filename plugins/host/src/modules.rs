@@ -26,6 +26,26 @@ use vlnbound_plugin_sdk::wire::{MapRequest, ObserveRequestRef};
 use crate::instance::{InstanceOptions, RawInstance};
 use crate::{HostError, PluginLibrary};
 
+/// The accessors every wrapper has over its `inner: RawInstance`.
+macro_rules! instance_accessors {
+    () => {
+        /// The plugin's name.
+        pub fn name(&self) -> &str {
+            self.inner.plugin()
+        }
+
+        /// The library the instance lives in.
+        pub fn library(&self) -> &PluginLibrary {
+            self.inner.library()
+        }
+
+        /// Starts an episode.
+        pub fn try_reset(&mut self, ctx: &EpisodeContext) -> Result<(), HostError> {
+            self.inner.call(Method::Reset, ctx)
+        }
+    };
+}
+
 /// Defines a wrapper for a stateful kind whose requests are sent whole: `reset` plus one `&mut self` method.
 macro_rules! stateful_wrapper {
     (
@@ -45,20 +65,7 @@ macro_rules! stateful_wrapper {
                 Ok(Self { inner: RawInstance::create(library, params, options)? })
             }
 
-            /// The plugin's name.
-            pub fn name(&self) -> &str {
-                self.inner.plugin()
-            }
-
-            /// The library the instance lives in.
-            pub fn library(&self) -> &PluginLibrary {
-                self.inner.library()
-            }
-
-            /// Starts an episode.
-            pub fn try_reset(&mut self, ctx: &EpisodeContext) -> Result<(), HostError> {
-                self.inner.call(Method::Reset, ctx)
-            }
+            instance_accessors!();
 
             #[doc = concat!("Calls `", stringify!($fn), "`.")]
             pub fn $try_fn(&mut self, input: &$input) -> Result<$output, HostError> {
@@ -147,20 +154,7 @@ impl PluginPerception {
         Ok(Self { inner: RawInstance::create(library, params, options)?, cache: InputCache::default() })
     }
 
-    /// The plugin's name.
-    pub fn name(&self) -> &str {
-        self.inner.plugin()
-    }
-
-    /// The library the instance lives in.
-    pub fn library(&self) -> &PluginLibrary {
-        self.inner.library()
-    }
-
-    /// Starts an episode.
-    pub fn try_reset(&mut self, ctx: &EpisodeContext) -> Result<(), HostError> {
-        self.inner.call(Method::Reset, ctx)
-    }
+    instance_accessors!();
 
     /// Observes the scene at one viewpoint.
     pub fn try_observe(&mut self, input: &PerceptionInput) -> Result<Observation, HostError> {
