@@ -30,7 +30,11 @@ fn main() {
         .iter()
         .map(|e| Prediction {
             instr_id: e.instr_id.clone(),
-            trajectory: e.path.iter().map(|vp| TrajectoryPoint { viewpoint: vp.clone(), heading_rad: 0.5, elevation_rad: 0.0 }).collect(),
+            trajectory: e
+                .path
+                .iter()
+                .map(|vp| TrajectoryPoint { viewpoint: vp.clone(), heading_rad: 0.5, elevation_rad: 0.0 })
+                .collect(),
         })
         .collect();
     let dir = std::env::temp_dir().join(format!("vlnbound-bench-eval-{}", std::process::id()));
@@ -46,7 +50,11 @@ fn main() {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference/r2r_eval.py");
     let python = || {
         let mut c = Command::new("python3");
-        c.arg(&script).args(["--split", "val_unseen", "--summary-only", "--preds"]).arg(&preds).arg("--data").arg(&data_dir);
+        c.arg(&script)
+            .args(["--split", "val_unseen", "--summary-only", "--preds"])
+            .arg(&preds)
+            .arg("--data")
+            .arg(&data_dir);
         c
     };
 
@@ -57,7 +65,9 @@ fn main() {
         "vlnbound eval, val_unseen ({} trajectories), end to end: median {rust_ms:.1} ms of {RUNS} runs (mean CPU {rust_cpu_ms:.1} ms)",
         predictions.len()
     );
-    println!("python reference evaluator, same input: median {python_ms:.1} ms of {PYTHON_RUNS} runs (mean CPU {python_cpu_ms:.1} ms)");
+    println!(
+        "python reference evaluator, same input: median {python_ms:.1} ms of {PYTHON_RUNS} runs (mean CPU {python_cpu_ms:.1} ms)"
+    );
     println!(
         "speed-up: {:.1}x wall, {:.1}x CPU; target median <= {TARGET_MS} ms: {}",
         python_ms / rust_ms,
@@ -98,5 +108,8 @@ fn children_cpu_ms() -> f64 {
 }
 
 fn load_average() -> String {
-    std::fs::read_to_string("/proc/loadavg").ok().and_then(|s| s.split_whitespace().next().map(str::to_string)).unwrap_or_default()
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().map(str::to_string))
+        .unwrap_or_default()
 }

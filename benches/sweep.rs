@@ -48,12 +48,22 @@ fn main() {
     let mut all: Vec<f64> = (0..RUNS).map(|_| run("0", &out, false)).collect();
     let mut one: Vec<f64> = (0..RUNS).map(|_| run("1", &dir.join("one"), false)).collect();
     let mut resume: Vec<f64> = (0..RUNS).map(|_| run("0", &out, true)).collect();
-    let records = std::fs::read(out.join("results.jsonl")).map(|b| b.iter().filter(|&&c| c == b'\n').count()).unwrap_or(0);
+    let records =
+        std::fs::read(out.join("results.jsonl")).map(|b| b.iter().filter(|&&c| c == b'\n').count()).unwrap_or(0);
     let (m_all, m_one, m_res) = (median(&mut all), median(&mut one), median(&mut resume));
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    println!("sweep ({records} episode runs, {cores} cores), end to end, median of {RUNS}: {m_all:.2} s ({:.0} episode runs/s)", records as f64 / m_all);
-    println!("baseline, same sweep on 1 worker, median of {RUNS}: {m_one:.2} s; parallel speed-up {:.2}x", m_one / m_all);
-    println!("resume of the finished run (reopen {records} records, rewrite outputs), median of {RUNS}: {m_res:.3} s ({:.1}% of the sweep)", 100.0 * m_res / m_all);
+    println!(
+        "sweep ({records} episode runs, {cores} cores), end to end, median of {RUNS}: {m_all:.2} s ({:.0} episode runs/s)",
+        records as f64 / m_all
+    );
+    println!(
+        "baseline, same sweep on 1 worker, median of {RUNS}: {m_one:.2} s; parallel speed-up {:.2}x",
+        m_one / m_all
+    );
+    println!(
+        "resume of the finished run (reopen {records} records, rewrite outputs), median of {RUNS}: {m_res:.3} s ({:.1}% of the sweep)",
+        100.0 * m_res / m_all
+    );
     println!("target <= {TARGET_S} s: {}", if m_all <= TARGET_S { "met" } else { "NOT met" });
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -10,7 +10,9 @@ fn fixtures(prefix: &str) -> Vec<PathBuf> {
     let mut out: Vec<PathBuf> = std::fs::read_dir(&dir)
         .expect("tests/config exists")
         .map(|e| e.expect("dir entry").path())
-        .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with(prefix) && n.ends_with(".toml")))
+        .filter(|p| {
+            p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with(prefix) && n.ends_with(".toml"))
+        })
         .collect();
     out.sort();
     out
@@ -41,7 +43,15 @@ fn valid_sweeps_expand_in_order() {
     assert_eq!(names[0], "masking[retention=0.0]");
     assert_eq!(names[5], "masking[retention=1.0]");
     assert_eq!(names[6], "drift[target_iou=0.05]");
-    assert_eq!(&names[11..], ["stacked[retention=0.4,target_iou=0.2]", "stacked[retention=0.4,target_iou=0.6]", "stacked[retention=0.8,target_iou=0.2]", "stacked[retention=0.8,target_iou=0.6]"]);
+    assert_eq!(
+        &names[11..],
+        [
+            "stacked[retention=0.4,target_iou=0.2]",
+            "stacked[retention=0.4,target_iou=0.6]",
+            "stacked[retention=0.8,target_iou=0.2]",
+            "stacked[retention=0.8,target_iou=0.6]"
+        ]
+    );
     let stacked = &exp.arms[12];
     assert_eq!(stacked.stages[0].params["retention"], 0.4);
     assert_eq!(stacked.stages[1].params["target_iou"], 0.6);
@@ -75,7 +85,10 @@ fn json_schema_is_committed_and_current() {
     for key in ["experiment", "dataset", "arms"] {
         assert!(schema["properties"].get(key).is_some(), "schema lacks `{key}`");
     }
-    assert_eq!(committed, generated, "configs/experiment.schema.json is stale: run `vlnbound config schema > configs/experiment.schema.json`");
+    assert_eq!(
+        committed, generated,
+        "configs/experiment.schema.json is stale: run `vlnbound config schema > configs/experiment.schema.json`"
+    );
 }
 
 #[test]

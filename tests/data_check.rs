@@ -14,7 +14,8 @@ fn passes_on_the_real_data_and_prints_counts() {
     assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     println!("{stdout}");
     let value = |label: &str| -> u64 {
-        let line = stdout.lines().find(|l| l.trim_start().starts_with(label)).unwrap_or_else(|| panic!("{label} in {stdout}"));
+        let line =
+            stdout.lines().find(|l| l.trim_start().starts_with(label)).unwrap_or_else(|| panic!("{label} in {stdout}"));
         line[line.find(label).unwrap() + label.len()..].split_whitespace().next().unwrap().parse().unwrap()
     };
     assert_eq!(value("scans"), 90);

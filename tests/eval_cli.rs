@@ -13,7 +13,10 @@ fn without_a_data_directory_the_error_says_how_to_get_one() {
     let out = vlnbound(&["eval", "--preds"]).arg(&preds).output().unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("--data") && err.contains("VLNBOUND_DATA") && err.contains("synthetic world needs no data"), "{err}");
+    assert!(
+        err.contains("--data") && err.contains("VLNBOUND_DATA") && err.contains("synthetic world needs no data"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -23,7 +26,13 @@ fn the_data_directory_comes_from_the_environment_or_the_flag() {
     let out = vlnbound(&["eval", "--preds"]).arg(&preds).env("VLNBOUND_DATA", &dir).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     // --data wins over the environment.
-    let out = vlnbound(&["eval", "--preds"]).arg(&preds).arg("--data").arg(&dir).env("VLNBOUND_DATA", "/nonexistent").output().unwrap();
+    let out = vlnbound(&["eval", "--preds"])
+        .arg(&preds)
+        .arg("--data")
+        .arg(&dir)
+        .env("VLNBOUND_DATA", "/nonexistent")
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
@@ -37,10 +46,24 @@ fn prints_the_table_and_writes_json_atomically() {
     let out = run_eval(&dir, "val_unseen", &preds, Some(&json_out));
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let table = String::from_utf8_lossy(&out.stdout);
-    for row in ["SR (%)", "OSR (%)", "SPL (%)", "NE (m)", "oracle error (m)", "TL (m)", "nDTW (%)", "SDTW (%)", "CLS (%)", "steps", "episodes"] {
+    for row in [
+        "SR (%)",
+        "OSR (%)",
+        "SPL (%)",
+        "NE (m)",
+        "oracle error (m)",
+        "TL (m)",
+        "nDTW (%)",
+        "SDTW (%)",
+        "CLS (%)",
+        "steps",
+        "episodes",
+    ] {
         assert!(table.contains(row), "{row} missing from\n{table}");
     }
-    let row = |name: &str| table.lines().find(|l| l.trim_start().starts_with(name)).unwrap().split_whitespace().last().unwrap().to_string();
+    let row = |name: &str| {
+        table.lines().find(|l| l.trim_start().starts_with(name)).unwrap().split_whitespace().last().unwrap().to_string()
+    };
     assert_eq!(row("SR (%)"), "100.00");
     assert_eq!(row("SPL (%)"), "50.00");
     assert_eq!(row("TL (m)"), "8.000");

@@ -69,7 +69,8 @@ fn compare(data: &Path, split: &str, preds: &Path, lazy: bool) -> Value {
 }
 
 fn submissions(dataset: &Dataset) -> Vec<(&'static str, Vec<Value>)> {
-    let kinds = [Kind::Reference, Kind::Shortest, Kind::StopAtStart, Kind::RandomWalk(12), Kind::Overshoot, Kind::LoopBack];
+    let kinds =
+        [Kind::Reference, Kind::Shortest, Kind::StopAtStart, Kind::RandomWalk(12), Kind::Overshoot, Kind::LoopBack];
     vec![
         ("reference", submission(dataset, 1, |_| Kind::Reference)),
         ("stop", submission(dataset, 2, |_| Kind::StopAtStart)),
@@ -115,11 +116,19 @@ fn ignores_the_same_entries_as_the_reference() {
     let Some(data) = data_dir() else { return };
     let dataset = Dataset::load(&data, Split::ValUnseen).unwrap();
     let dir = scratch_dir("reference-ignored");
-    let mut entries = submission(&dataset, 7, |rng: &mut ChaCha8Rng| if rng.random_bool(0.5) { Kind::RandomWalk(6) } else { Kind::Reference });
+    let mut entries = submission(
+        &dataset,
+        7,
+        |rng: &mut ChaCha8Rng| if rng.random_bool(0.5) { Kind::RandomWalk(6) } else { Kind::Reference },
+    );
     let mut rng = ChaCha8Rng::seed_from_u64(8);
     entries.shuffle(&mut rng);
     // Repeats after the first (scored once, with the first trajectory) and unknown ids.
-    let repeats: Vec<Value> = entries.iter().take(40).map(|e| json!({"instr_id": e["instr_id"], "trajectory": [["nowhere", 0, 0]]})).collect();
+    let repeats: Vec<Value> = entries
+        .iter()
+        .take(40)
+        .map(|e| json!({"instr_id": e["instr_id"], "trajectory": [["nowhere", 0, 0]]}))
+        .collect();
     entries.extend(repeats);
     entries.push(json!({"instr_id": "999999_0", "trajectory": [["nowhere", 0, 0]]}));
     entries.push(json!({"instr_id": "4332_7", "trajectory": []}));
@@ -139,16 +148,39 @@ fn rejects_what_the_reference_rejects() {
     let good = submission(&dataset, 9, |_| Kind::Reference);
     let ep = &dataset.episodes()[5];
     let g = dataset.graph(&ep.scan).unwrap();
-    let far = (0..g.len() as u32).find(|&v| !g.has_edge(dataset.reference(5)[0], v) && v != dataset.reference(5)[0]).unwrap();
+    let far =
+        (0..g.len() as u32).find(|&v| !g.has_edge(dataset.reference(5)[0], v) && v != dataset.reference(5)[0]).unwrap();
     type Mutation<'a> = Box<dyn Fn(&mut Vec<Value>) + 'a>;
     let cases: Vec<(&str, Mutation<'_>, String)> = vec![
-        ("missing", Box::new(|e: &mut Vec<Value>| { e.remove(5); }), "1 of 2349".to_string()),
-        ("wrong-start", Box::new(|e: &mut Vec<Value>| { e[5]["trajectory"].as_array_mut().unwrap().remove(0); }), ep.instr_id.clone()),
-        ("no-edge", Box::new(move |e: &mut Vec<Value>| {
-            let t = e[5]["trajectory"].as_array_mut().unwrap();
-            t.insert(1, json!([g.id(far), 0.0, 0.0]));
-        }), g.id(far).to_string()),
-        ("unknown-vp", Box::new(|e: &mut Vec<Value>| { e[5]["trajectory"].as_array_mut().unwrap().push(json!(["nowhere", 0.0, 0.0])); }), "nowhere".into()),
+        (
+            "missing",
+            Box::new(|e: &mut Vec<Value>| {
+                e.remove(5);
+            }),
+            "1 of 2349".to_string(),
+        ),
+        (
+            "wrong-start",
+            Box::new(|e: &mut Vec<Value>| {
+                e[5]["trajectory"].as_array_mut().unwrap().remove(0);
+            }),
+            ep.instr_id.clone(),
+        ),
+        (
+            "no-edge",
+            Box::new(move |e: &mut Vec<Value>| {
+                let t = e[5]["trajectory"].as_array_mut().unwrap();
+                t.insert(1, json!([g.id(far), 0.0, 0.0]));
+            }),
+            g.id(far).to_string(),
+        ),
+        (
+            "unknown-vp",
+            Box::new(|e: &mut Vec<Value>| {
+                e[5]["trajectory"].as_array_mut().unwrap().push(json!(["nowhere", 0.0, 0.0]));
+            }),
+            "nowhere".into(),
+        ),
     ];
     for (name, mutate, expected) in cases {
         let mut entries = good.clone();

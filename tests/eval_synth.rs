@@ -46,7 +46,11 @@ fn eval_scores_reference_paths_perfectly_and_matches_the_reference_on_walks() {
     assert_eq!((s["sr"].as_f64(), s["spl"].as_f64(), s["ne_m"].as_f64()), (Some(1.0), Some(1.0), Some(0.0)));
     assert_eq!(s["episodes"].as_u64(), Some(dataset.episodes().len() as u64));
 
-    let walks = submission(&dataset, 22, |rng: &mut ChaCha8Rng| if rng.random_bool(0.3) { Kind::Overshoot } else { Kind::RandomWalk(10) });
+    let walks = submission(
+        &dataset,
+        22,
+        |rng: &mut ChaCha8Rng| if rng.random_bool(0.3) { Kind::Overshoot } else { Kind::RandomWalk(10) },
+    );
     let preds = write_submission(&dir, "walks.json", &walks);
     let out = run_eval(&dir, "val_unseen", &preds, Some(&json_out));
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -54,7 +58,15 @@ fn eval_scores_reference_paths_perfectly_and_matches_the_reference_on_walks() {
     let py = run_reference(&dir, "val_unseen", &preds, false);
     assert!(py.status.success(), "{}", String::from_utf8_lossy(&py.stderr));
     let theirs: Value = serde_json::from_slice(&py.stdout).unwrap();
-    for (mine, official) in [("sr", "success_rate"), ("osr", "oracle_rate"), ("spl", "spl"), ("ne_m", "nav_error"), ("tl_m", "lengths"), ("ndtw", "ndtw"), ("cls", "cls")] {
+    for (mine, official) in [
+        ("sr", "success_rate"),
+        ("osr", "oracle_rate"),
+        ("spl", "spl"),
+        ("ne_m", "nav_error"),
+        ("tl_m", "lengths"),
+        ("ndtw", "ndtw"),
+        ("cls", "cls"),
+    ] {
         let (a, b) = (ours["summary"][mine].as_f64().unwrap(), theirs["summary"][official].as_f64().unwrap());
         assert!((a - b).abs() <= 1e-9, "{mine}: {a} vs {b}");
     }

@@ -13,7 +13,12 @@ use serde_json::Value;
 fn require_plugins() {
     let dir = bin().parent().unwrap().to_path_buf();
     for lib in ["libvlnbound_ideal_masking.so", "libvlnbound_ideal_drift.so", "libvlnbound_nearest_k.so"] {
-        assert!(dir.join(lib).exists(), "{} missing in {}: run `cargo build --workspace` before the tests", lib, dir.display());
+        assert!(
+            dir.join(lib).exists(),
+            "{} missing in {}: run `cargo build --workspace` before the tests",
+            lib,
+            dir.display()
+        );
     }
 }
 
@@ -60,7 +65,10 @@ fn run_and_report(name: &str, audit_all: bool) -> (PathBuf, Value) {
     let out = d.join("run");
     harness_common::run(&exp, &out);
     let report = d.join("report");
-    let o = Command::new(bin()).args(["report", &out.to_string_lossy(), "--out", &report.to_string_lossy()]).output().unwrap();
+    let o = Command::new(bin())
+        .args(["report", &out.to_string_lossy(), "--out", &report.to_string_lossy()])
+        .output()
+        .unwrap();
     assert!(o.status.success(), "vlnbound report failed:\n{}", String::from_utf8_lossy(&o.stderr));
     let json: Value = serde_json::from_slice(&std::fs::read(report.join("report.json")).unwrap()).unwrap();
     (d, json)
@@ -85,22 +93,40 @@ fn real_arms_are_measured_and_placed_on_the_curves() {
     let (k1, k4) = (&arm(&json, "nearest[k=1]")["perception"], &arm(&json, "nearest[k=4]")["perception"]);
     assert_eq!(k1["precision"].as_f64().unwrap(), 1.0, "{k1}");
     assert!(k1["retention"].as_f64().unwrap() < k4["retention"].as_f64().unwrap(), "{k1} {k4}");
-    assert!((k4["iou"].as_f64().unwrap() - k4["retention"].as_f64().unwrap()).abs() < 1e-9, "exact boxes: IoU 1 or 0 per object");
+    assert!(
+        (k4["iou"].as_f64().unwrap() - k4["retention"].as_f64().unwrap()).abs() < 1e-9,
+        "exact boxes: IoU 1 or 0 per object"
+    );
     // Bound arms are not audited unless asked.
     assert!(arm(&json, "mask[retention=0.3]")["perception"].is_null());
     let lines = results(&d.join("run"));
-    assert!(lines.iter().filter(|r| r["arm"].as_str().unwrap().starts_with("mask[")).all(|r| r.get("perception").is_none()));
-    assert!(lines.iter().filter(|r| r["arm"].as_str().unwrap().starts_with("nearest[")).all(|r| r["perception"]["ideal"].as_u64().is_some()));
+    assert!(
+        lines.iter().filter(|r| r["arm"].as_str().unwrap().starts_with("mask[")).all(|r| r.get("perception").is_none())
+    );
+    assert!(
+        lines
+            .iter()
+            .filter(|r| r["arm"].as_str().unwrap().starts_with("nearest["))
+            .all(|r| r["perception"]["ideal"].as_u64().is_some())
+    );
     // nearest-k sits on the retention and drift axes at its measured values, as real points.
     for (section, key) in [("retention", "retention"), ("drift", "iou")] {
-        let curve = json[section].as_array().unwrap().iter().find(|c| c["base"] == "nearest").unwrap_or_else(|| panic!("nearest not in {section}"));
+        let curve = json[section]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["base"] == "nearest")
+            .unwrap_or_else(|| panic!("nearest not in {section}"));
         assert_eq!(curve["role"], "real");
         let xs: Vec<f64> = curve["points"].as_array().unwrap().iter().map(|p| p["x"].as_f64().unwrap()).collect();
         let want = [k1[key].as_f64().unwrap(), k4[key].as_f64().unwrap()];
         assert_eq!(xs, want, "{section}");
     }
     let md = std::fs::read_to_string(d.join("report/README.md")).unwrap();
-    assert!(md.contains("## Perception measured against the ideal observation") && md.contains("| nearest[k=4] |"), "{md}");
+    assert!(
+        md.contains("## Perception measured against the ideal observation") && md.contains("| nearest[k=4] |"),
+        "{md}"
+    );
 }
 
 #[test]

@@ -8,10 +8,10 @@
 //! `VLNBOUND_REQUIRE_LLM=1` (CI), which makes that a failure. Needs the cdylibs (`cargo build
 //! --workspace`) for the perception plugin.
 
+mod harness_common;
 #[path = "../adapters/llm/tests/support/llama.rs"]
 #[allow(dead_code)]
 mod llama;
-mod harness_common;
 
 use harness_common::{assert_valid_trajectories, bin, results, run, summary_arm};
 use vlnbound_core::Split;
@@ -98,7 +98,11 @@ fn the_llm_planner_runs_through_the_harness_and_a_cached_rerun_is_free_and_ident
     let second = results(&b);
     for (x, y) in first.iter().zip(&second) {
         let u = &y["usage"];
-        assert_eq!((u["llm_calls"].as_u64(), u["prompt_tokens"].as_u64(), u["completion_tokens"].as_u64()), (Some(0), Some(0), Some(0)), "{u}");
+        assert_eq!(
+            (u["llm_calls"].as_u64(), u["prompt_tokens"].as_u64(), u["completion_tokens"].as_u64()),
+            (Some(0), Some(0), Some(0)),
+            "{u}"
+        );
         assert_eq!(u["cache_hits"], x["usage"]["llm_calls"], "every request of the first run is a hit");
     }
     let arm_b = summary_arm(&b, "ideal");

@@ -88,7 +88,10 @@ fn bad_plugin_parameters_are_reported_before_any_episode() {
     require_plugin();
     let d = vlnbound_testkit::scratch_dir("harness", "planner-plugin-bad");
     let exp = experiment(&d, "max_hop = 3");
-    let o = std::process::Command::new(bin()).args(["run", &exp.to_string_lossy(), "--out", &d.join("out").to_string_lossy(), "-q"]).output().unwrap();
+    let o = std::process::Command::new(bin())
+        .args(["run", &exp.to_string_lossy(), "--out", &d.join("out").to_string_lossy(), "-q"])
+        .output()
+        .unwrap();
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("exp.toml:") && err.contains("follow-directions") && err.contains("max_hop"), "{err}");

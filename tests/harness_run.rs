@@ -12,7 +12,12 @@ fn bin() -> PathBuf {
 fn require_plugins() {
     let dir = bin().parent().unwrap().to_path_buf();
     for lib in ["libvlnbound_ideal_masking.so", "libvlnbound_ideal_drift.so", "libvlnbound_fixture_misbehaving.so"] {
-        assert!(dir.join(lib).exists(), "{} missing in {}: run `cargo build --workspace` before the tests", lib, dir.display());
+        assert!(
+            dir.join(lib).exists(),
+            "{} missing in {}: run `cargo build --workspace` before the tests",
+            lib,
+            dir.display()
+        );
     }
 }
 
@@ -68,7 +73,8 @@ fn same_file(a: &Path, b: &Path) {
     let (x, y) = (read(a), read(b));
     if x != y {
         let (xs, ys) = (String::from_utf8_lossy(&x), String::from_utf8_lossy(&y));
-        let (n, (l, r)) = xs.lines().zip(ys.lines()).enumerate().find(|(_, (l, r))| l != r).unwrap_or((0, ("<length>", "<length>")));
+        let (n, (l, r)) =
+            xs.lines().zip(ys.lines()).enumerate().find(|(_, (l, r))| l != r).unwrap_or((0, ("<length>", "<length>")));
         panic!("{} and {} differ at line {}:\n{l}\n{r}", a.display(), b.display(), n + 1);
     }
 }
@@ -84,20 +90,33 @@ fn same_config_and_seed_give_byte_identical_results() {
     let lines = String::from_utf8(read(&a.join("results.jsonl"))).unwrap().lines().count();
     assert_eq!(lines, 40 * 5 * 2, "40 episodes x 5 arms x 2 seeds");
     let text = String::from_utf8(read(&a.join("results.jsonl"))).unwrap();
-    assert!(!text.contains("\"outcome\":\"failed\""), "no episode may fail: {}", text.lines().find(|l| l.contains("\"failed\"")).unwrap_or(""));
+    assert!(
+        !text.contains("\"outcome\":\"failed\""),
+        "no episode may fail: {}",
+        text.lines().find(|l| l.contains("\"failed\"")).unwrap_or("")
+    );
     let summary: serde_json::Value = serde_json::from_slice(&read(&a.join("summary.json"))).unwrap();
-    let sr = |name: &str| summary["arms"].as_array().unwrap().iter().find(|x| x["name"] == name).unwrap()["sr"]["value"].as_f64().unwrap();
-    let s_match = |name: &str| summary["arms"].as_array().unwrap().iter().find(|x| x["name"] == name).unwrap()["s_match"].as_f64().unwrap();
+    let sr = |name: &str| {
+        summary["arms"].as_array().unwrap().iter().find(|x| x["name"] == name).unwrap()["sr"]["value"].as_f64().unwrap()
+    };
+    let s_match = |name: &str| {
+        summary["arms"].as_array().unwrap().iter().find(|x| x["name"] == name).unwrap()["s_match"].as_f64().unwrap()
+    };
     // Masking shows in the graph scores, drift does not; the oracle-free sweep still navigates.
     assert_eq!(s_match("mask[retention=1.0]"), 1.0);
-    assert!(s_match("mask[retention=0.5]") < 0.9 && s_match("mask[retention=0.0]") < 0.1, "{}", s_match("mask[retention=0.5]"));
+    assert!(
+        s_match("mask[retention=0.5]") < 0.9 && s_match("mask[retention=0.0]") < 0.1,
+        "{}",
+        s_match("mask[retention=0.5]")
+    );
     assert_eq!(s_match("drift[target_iou=0.2]"), 1.0);
     assert!(sr("mask[retention=1.0]") > 0.0);
     same_file(&a.join("results.jsonl"), &b.join("results.jsonl"));
     same_file(&a.join("summary.json"), &b.join("summary.json"));
     same_file(&a.join("preds/mask_retention_0.5_.seed1.json"), &b.join("preds/mask_retention_0.5_.seed1.json"));
     // A second run into the same directory refuses to overwrite it.
-    let out = Command::new(bin()).args(["run", exp.to_str().unwrap(), "--out", a.to_str().unwrap(), "-q"]).output().unwrap();
+    let out =
+        Command::new(bin()).args(["run", exp.to_str().unwrap(), "--out", a.to_str().unwrap(), "-q"]).output().unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--resume"));
 }
@@ -153,9 +172,16 @@ fn shards_merge_to_the_unsharded_run() {
     }
     let merged = d.join("merged");
     // A missing shard is refused.
-    let out = Command::new(bin()).args(["merge", dirs[0].to_str().unwrap(), dirs[1].to_str().unwrap(), "--out", merged.to_str().unwrap()]).output().unwrap();
+    let out = Command::new(bin())
+        .args(["merge", dirs[0].to_str().unwrap(), dirs[1].to_str().unwrap(), "--out", merged.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("missing shard(s) 2/3"), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("missing shard(s) 2/3"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let mut args = vec!["merge".to_string()];
     args.extend(dirs.iter().map(|p| p.to_string_lossy().into_owned()));
     args.extend(["--out".into(), merged.to_string_lossy().into_owned()]);
@@ -181,7 +207,10 @@ plugin = "misbehaving"
 params = { observe_sleep_ms = 600000 }
 "#;
     let exp = experiment(&d, arms);
-    let text = std::fs::read_to_string(&exp).unwrap().replace("sample = 40", "sample = 3").replace("seeds = [0, 1]", "seeds = [0]\ncall_timeout_s = 2.0");
+    let text = std::fs::read_to_string(&exp)
+        .unwrap()
+        .replace("sample = 40", "sample = 3")
+        .replace("seeds = [0, 1]", "seeds = [0]\ncall_timeout_s = 2.0");
     std::fs::write(&exp, text).unwrap();
     let out_dir = d.join("out");
     let t0 = Instant::now();
@@ -225,12 +254,18 @@ params = { retension = 0.5 }
 "#;
     let exp = experiment(&d, arms);
     let out_dir = d.join("out");
-    let out = Command::new(bin()).args(["run", exp.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "-q"]).output().unwrap();
+    let out = Command::new(bin())
+        .args(["run", exp.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "-q"])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     let line = std::fs::read_to_string(&exp).unwrap().lines().position(|l| l.contains("retension")).unwrap() + 1;
     assert!(err.contains(&format!("exp.toml:{line}:")), "{err}");
-    assert!(err.contains("arms[2].perception[0].params") && err.contains("ideal-masking") && err.contains("retension"), "{err}");
+    assert!(
+        err.contains("arms[2].perception[0].params") && err.contains("ideal-masking") && err.contains("retension"),
+        "{err}"
+    );
     assert!(!out_dir.exists(), "nothing may be written before the parameters are checked");
 }
 
@@ -262,6 +297,10 @@ fn quickstart_runs_and_its_report_has_every_figure_and_table() {
     let json: serde_json::Value = serde_json::from_slice(&read(&report.join("report.json"))).unwrap();
     assert_eq!(json["arms"].as_array().unwrap().len(), 12);
     // No temporary file is left behind by the atomic writes.
-    let leftovers: Vec<_> = std::fs::read_dir(&report).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().contains(".tmp")).collect();
+    let leftovers: Vec<_> = std::fs::read_dir(&report)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+        .collect();
     assert!(leftovers.is_empty());
 }

@@ -13,7 +13,11 @@ use vlnbound_testkit::data_dir;
 
 /// The viewpoint that sees the most objects (ties broken by id) and the ids it sees, sorted.
 fn busiest_viewpoint(table: &ObjectTable) -> (String, Vec<String>) {
-    let vp = table.viewpoints().max_by_key(|v| (table.visible_indices(v).len(), std::cmp::Reverse(v.to_string()))).expect("a viewpoint").to_string();
+    let vp = table
+        .viewpoints()
+        .max_by_key(|v| (table.visible_indices(v).len(), std::cmp::Reverse(v.to_string())))
+        .expect("a viewpoint")
+        .to_string();
     let mut ids: Vec<String> = table.visible_from(&vp).map(|o| o.id.clone()).collect();
     ids.sort();
     (vp, ids)
@@ -21,9 +25,22 @@ fn busiest_viewpoint(table: &ObjectTable) -> (String, Vec<String>) {
 
 /// Runs `perceive` with ideal masking at retention 1 and returns the sorted object ids seen.
 fn perceived_ids(data: &Path, scan: &str, viewpoint: &str) -> Vec<String> {
-    let args = ["perceive", "--plugin", "ideal-masking", "--params", "retention = 1.0", "--scan", scan, "--viewpoint", viewpoint, "--data", data.to_str().unwrap()];
+    let args = [
+        "perceive",
+        "--plugin",
+        "ideal-masking",
+        "--params",
+        "retention = 1.0",
+        "--scan",
+        scan,
+        "--viewpoint",
+        viewpoint,
+        "--data",
+        data.to_str().unwrap(),
+    ];
     let v: Value = serde_json::from_str(&ok_stdout(&args)).unwrap();
-    let mut ids: Vec<String> = v["detections"].as_array().unwrap().iter().map(|d| d["object_id"].as_str().unwrap().to_string()).collect();
+    let mut ids: Vec<String> =
+        v["detections"].as_array().unwrap().iter().map(|d| d["object_id"].as_str().unwrap().to_string()).collect();
     ids.sort();
     ids
 }
@@ -36,7 +53,11 @@ fn exe_dir() -> PathBuf {
 fn require_cdylib(lib_name: &str) {
     let file = format!("{}{lib_name}{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX);
     let path = exe_dir().join(file);
-    assert!(path.is_file(), "{} is missing: `cargo test` does not build plugin libraries; run `cargo build --workspace` first", path.display());
+    assert!(
+        path.is_file(),
+        "{} is missing: `cargo test` does not build plugin libraries; run `cargo build --workspace` first",
+        path.display()
+    );
 }
 
 fn vlnbound(args: &[&str]) -> Output {
@@ -107,7 +128,14 @@ fn tiny_data_dir(test: &str) -> PathBuf {
         provenance: BoxProvenance::Annotated,
         visible_from: seen_by.iter().map(|s| s.to_string()).collect(),
     };
-    let table = ObjectTable::new("tiny", vec![object("1", "chair", 0.5, &["v1"]), object("2", "table", 2.0, &["v1", "v2"]), object("3", "door", 3.5, &["v2"])]);
+    let table = ObjectTable::new(
+        "tiny",
+        vec![
+            object("1", "chair", 0.5, &["v1"]),
+            object("2", "table", 2.0, &["v1", "v2"]),
+            object("3", "door", 3.5, &["v2"]),
+        ],
+    );
     std::fs::create_dir_all(dir.join("objects")).unwrap();
     std::fs::write(dir.join("objects/tiny.json"), serde_json::to_string(&table).unwrap()).unwrap();
     std::fs::create_dir_all(dir.join("r2r")).unwrap();
@@ -121,13 +149,34 @@ fn perceive_prints_the_observation_of_a_viewpoint() {
     require_cdylib("vlnbound_nearest_k");
     let data = tiny_data_dir("perceive");
     let d = data.to_str().unwrap();
-    let out = ok_stdout(&["perceive", "--plugin", "nearest-k", "--params", "k = 1", "--scan", "tiny", "--viewpoint", "v1", "--episode", "7_0", "--data", d]);
+    let out = ok_stdout(&[
+        "perceive",
+        "--plugin",
+        "nearest-k",
+        "--params",
+        "k = 1",
+        "--scan",
+        "tiny",
+        "--viewpoint",
+        "v1",
+        "--episode",
+        "7_0",
+        "--data",
+        d,
+    ]);
     let v: Value = serde_json::from_str(&out).unwrap();
-    assert_eq!((v["plugin"].as_str(), v["viewpoint"].as_str(), v["ideal_objects"].as_u64()), (Some("nearest-k"), Some("v1"), Some(2)));
+    assert_eq!(
+        (v["plugin"].as_str(), v["viewpoint"].as_str(), v["ideal_objects"].as_u64()),
+        (Some("nearest-k"), Some("v1"), Some(2))
+    );
     assert_eq!(v["heading_rad"], json!(1.25), "the episode's start heading at its start viewpoint");
     let dets = v["detections"].as_array().unwrap();
     assert_eq!(dets.len(), 1);
-    assert_eq!((dets[0]["object_id"].as_str(), dets[0]["label"].as_str()), (Some("1"), Some("chair")), "the nearer of the two objects v1 sees");
+    assert_eq!(
+        (dets[0]["object_id"].as_str(), dets[0]["label"].as_str()),
+        (Some("1"), Some("chair")),
+        "the nearer of the two objects v1 sees"
+    );
     assert_eq!(dets[0]["bbox"]["center"], json!([0.5, 1.0, 0.5]));
 }
 
@@ -135,7 +184,19 @@ fn perceive_prints_the_observation_of_a_viewpoint() {
 fn perceive_with_ideal_drift_reports_the_achieved_iou() {
     require_cdylib("vlnbound_ideal_drift");
     let data = tiny_data_dir("perceive-drift");
-    let out = ok_stdout(&["perceive", "--plugin", "ideal-drift", "--params", "target_iou = 0.5", "--scan", "tiny", "--viewpoint", "v2", "--data", data.to_str().unwrap()]);
+    let out = ok_stdout(&[
+        "perceive",
+        "--plugin",
+        "ideal-drift",
+        "--params",
+        "target_iou = 0.5",
+        "--scan",
+        "tiny",
+        "--viewpoint",
+        "v2",
+        "--data",
+        data.to_str().unwrap(),
+    ]);
     let v: Value = serde_json::from_str(&out).unwrap();
     let dets = v["detections"].as_array().unwrap();
     assert_eq!(dets.len(), 2);
@@ -194,7 +255,19 @@ fn perceive_on_the_synthetic_world_sees_the_object_table_of_the_viewpoint() {
 fn plugins_check_runs_on_a_real_scan() {
     let Some(data) = data_dir() else { return };
     require_cdylib("vlnbound_ideal_drift");
-    let args = ["plugins", "check", "ideal-drift", "--params", "target_iou = 0.3", "--calls", "20", "--scan", "5q7pvUzZiYa", "--data", data.to_str().unwrap()];
+    let args = [
+        "plugins",
+        "check",
+        "ideal-drift",
+        "--params",
+        "target_iou = 0.3",
+        "--calls",
+        "20",
+        "--scan",
+        "5q7pvUzZiYa",
+        "--data",
+        data.to_str().unwrap(),
+    ];
     let out = ok_stdout(&args);
     assert!(out.contains("passed: 7/7 checks"), "{out}");
 }
@@ -206,8 +279,23 @@ fn plugins_check_runs_on_the_synthetic_world() {
     ok_stdout(&["synth", "--out", world.to_str().unwrap(), "--houses", "1", "--paths-per-house", "1"]);
     let scans = std::fs::read_to_string(world.join("mp3d/connectivity/scans.txt")).unwrap();
     let scan = scans.lines().next().expect("one scan").trim().to_string();
-    let out = ok_stdout(&["plugins", "check", "nearest-k", "--calls", "20", "--scan", &scan, "--data", world.to_str().unwrap()]);
+    let out = ok_stdout(&[
+        "plugins",
+        "check",
+        "nearest-k",
+        "--calls",
+        "20",
+        "--scan",
+        &scan,
+        "--data",
+        world.to_str().unwrap(),
+    ]);
     assert!(out.contains("passed: 7/7 checks"), "{out}");
-    let detections: usize = out.lines().find(|l| l.contains("inside-scene")).and_then(|l| l.split_whitespace().nth(2)).and_then(|n| n.parse().ok()).unwrap_or(0);
+    let detections: usize = out
+        .lines()
+        .find(|l| l.contains("inside-scene"))
+        .and_then(|l| l.split_whitespace().nth(2))
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0);
     assert!(detections > 0, "{out}");
 }

@@ -22,7 +22,19 @@ fn s(p: &Path) -> &str {
 fn written_world_scores_through_vlnbound_eval() {
     let dir = TempDir::new("synth-cli", "eval");
     let world = dir.0.join("world");
-    let printed = vlnbound(&["synth", "--seed", "11", "--houses", "4", "--paths-per-house", "5", "--unseen-every", "2", "--out", s(&world)]);
+    let printed = vlnbound(&[
+        "synth",
+        "--seed",
+        "11",
+        "--houses",
+        "4",
+        "--paths-per-house",
+        "5",
+        "--unseen-every",
+        "2",
+        "--out",
+        s(&world),
+    ]);
     assert!(printed.contains("val_unseen"), "{printed}");
     for f in ["mp3d/connectivity/scans.txt", "r2r/R2R_train.json", "r2r/R2R_val_seen.json", "r2r/R2R_val_unseen.json"] {
         assert!(world.join(f).is_file(), "{f} missing");
@@ -34,7 +46,8 @@ fn written_world_scores_through_vlnbound_eval() {
         assert!(world.join(format!("objects/{scan}.json")).is_file());
     }
     // The reference paths as a submission.
-    let paths: Vec<Value> = serde_json::from_slice(&std::fs::read(world.join("r2r/R2R_val_unseen.json")).unwrap()).unwrap();
+    let paths: Vec<Value> =
+        serde_json::from_slice(&std::fs::read(world.join("r2r/R2R_val_unseen.json")).unwrap()).unwrap();
     assert!(paths.len() >= 2 * 4, "houses 0 and 2 are val_unseen: {} paths", paths.len());
     let mut preds = Vec::new();
     for p in &paths {
@@ -46,7 +59,17 @@ fn written_world_scores_through_vlnbound_eval() {
     let preds_path = dir.0.join("preds.json");
     std::fs::write(&preds_path, serde_json::to_vec(&preds).unwrap()).unwrap();
     let out_json = dir.0.join("eval.json");
-    vlnbound(&["eval", "--data", s(&world), "--split", "val_unseen", "--preds", s(&preds_path), "--json", s(&out_json)]);
+    vlnbound(&[
+        "eval",
+        "--data",
+        s(&world),
+        "--split",
+        "val_unseen",
+        "--preds",
+        s(&preds_path),
+        "--json",
+        s(&out_json),
+    ]);
     let eval: Value = serde_json::from_slice(&std::fs::read(&out_json).unwrap()).unwrap();
     assert_eq!(eval["summary"]["episodes"].as_u64().unwrap() as usize, preds.len());
     assert_eq!(eval["summary"]["sr"].as_f64().unwrap(), 1.0);
@@ -70,7 +93,10 @@ fn draw_writes_a_floor_plan_with_text() {
     assert_eq!(&png_bytes[..8], b"\x89PNG\r\n\x1a\n");
     assert!(png_bytes.len() > 20_000, "a plan with walls, rooms and labels: {} bytes", png_bytes.len());
     // An unknown episode is an error that lists real ones.
-    let out = Command::new(env!("CARGO_BIN_EXE_vlnbound")).args(["synth", "--draw", "--seed", "11", "--episode", "2999_0", "--out", s(&dir.0)]).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_vlnbound"))
+        .args(["synth", "--draw", "--seed", "11", "--episode", "2999_0", "--out", s(&dir.0)])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("2001_0"), "{}", String::from_utf8_lossy(&out.stderr));
 }

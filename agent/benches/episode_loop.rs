@@ -25,7 +25,13 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// One pass over `contexts`; returns (steps, seconds).
-fn pass(world: &support::World, contexts: &[EpisodeContext], planner: &mut dyn Planner, ws: &mut LoopWorkspace, config: &LoopConfig) -> (usize, f64) {
+fn pass(
+    world: &support::World,
+    contexts: &[EpisodeContext],
+    planner: &mut dyn Planner,
+    ws: &mut LoopWorkspace,
+    config: &LoopConfig,
+) -> (usize, f64) {
     let mut perception = IdealPerception::default();
     let mut navigator = SkillNavigator::default();
     let t = Instant::now();
@@ -35,7 +41,12 @@ fn pass(world: &support::World, contexts: &[EpisodeContext], planner: &mut dyn P
         let rec = ws.run_episode(
             ctx,
             scene,
-            Modules { perception: &mut perception, mapper: &NormalizingMapper, planner: &mut *planner, navigator: &mut navigator },
+            Modules {
+                perception: &mut perception,
+                mapper: &NormalizingMapper,
+                planner: &mut *planner,
+                navigator: &mut navigator,
+            },
             config,
         );
         steps += rec.steps.len();
@@ -48,7 +59,10 @@ fn main() {
     let Some(dir) = support::data_dir() else { return };
     let world = support::World::load(&dir, Split::ValUnseen);
     let contexts = world.contexts(0);
-    println!("episode_loop: R2R val_unseen, {} episodes, ideal perception, one core, median of {RUNS} runs", contexts.len());
+    println!(
+        "episode_loop: R2R val_unseen, {} episodes, ideal perception, one core, median of {RUNS} runs",
+        contexts.len()
+    );
     for (label, measure_latency) in [("latency on", true), ("latency off", false)] {
         let config = LoopConfig { measure_latency, ..LoopConfig::default() };
         let mut results = Vec::new();
@@ -89,6 +103,9 @@ fn main() {
         // 23,490 episodes = 10 arms of val_unseen. The harness builds one planner per arm, so
         // every episode parses its instruction once: the cold rate; ideal scaling over 2 cores.
         let per_episode_s = steps / lc;
-        println!("  [{label}] projected 23,490-episode sweep, landmark, 2 cores: {:.2} s (budget 2 s)", 23_490.0 * per_episode_s / 2.0);
+        println!(
+            "  [{label}] projected 23,490-episode sweep, landmark, 2 cores: {:.2} s (budget 2 s)",
+            23_490.0 * per_episode_s / 2.0
+        );
     }
 }

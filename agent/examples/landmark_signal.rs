@@ -27,8 +27,15 @@ fn main() {
     let split: Split = std::env::args().nth(1).as_deref().unwrap_or("val_seen").parse().expect("split");
     let world = support::World::load(&dir, split);
     let mut vocab = Vocabulary::new(Arc::new(NormalizingMapper));
-    let (mut all, mut toward, mut away, mut goal, mut toward_first, mut goal_at_goal, mut goal_elsewhere) =
-        (Count::default(), Count::default(), Count::default(), Count::default(), Count::default(), Count::default(), Count::default());
+    let (mut all, mut toward, mut away, mut goal, mut toward_first, mut goal_at_goal, mut goal_elsewhere) = (
+        Count::default(),
+        Count::default(),
+        Count::default(),
+        Count::default(),
+        Count::default(),
+        Count::default(),
+        Count::default(),
+    );
     let sector = 45f64.to_radians();
     for (i, ep) in world.dataset.episodes().iter().enumerate() {
         let scene = &world.scenes[&ep.scan];
@@ -41,7 +48,10 @@ fn main() {
                 .visible(v)
                 .map(|o| {
                     let c = o.bbox.center - here;
-                    (vocab.labels.id(&vlnbound_agent::mapper::NormalizingMapper.map_label(&o.raw_name)), heading_of(c.x, c.y))
+                    (
+                        vocab.labels.id(&vlnbound_agent::mapper::NormalizingMapper.map_label(&o.raw_name)),
+                        heading_of(c.x, c.y),
+                    )
                 })
                 .collect();
             if let Some(gc) = plan.goal_clause {
@@ -54,13 +64,23 @@ fn main() {
                 continue;
             }
             let nbrs = g.neighbors(v);
-            let headings: Vec<f64> = nbrs.iter().map(|&(n, _)| { let d = g.position(n) - here; heading_of(d.x, d.y) }).collect();
+            let headings: Vec<f64> = nbrs
+                .iter()
+                .map(|&(n, _)| {
+                    let d = g.position(n) - here;
+                    heading_of(d.x, d.y)
+                })
+                .collect();
             for (j, &(n, _)) in nbrs.iter().enumerate() {
                 let on = n == path[k + 1];
                 let mine: Vec<u32> = labels
                     .iter()
                     .filter(|(_, h)| {
-                        let best = headings.iter().enumerate().min_by(|a, b| angle_between(*h, *a.1).total_cmp(&angle_between(*h, *b.1))).map(|x| x.0);
+                        let best = headings
+                            .iter()
+                            .enumerate()
+                            .min_by(|a, b| angle_between(*h, *a.1).total_cmp(&angle_between(*h, *b.1)))
+                            .map(|x| x.0);
                         best == Some(j) && angle_between(*h, headings[j]) <= sector
                     })
                     .map(|x| x.0)
@@ -71,7 +91,9 @@ fn main() {
                     c.on_path += on as usize;
                 };
                 add(&mut all);
-                if any(&|l| plan.clauses.iter().any(|c| c.toward.matches(l, &vocab.labels) && !vocab.labels.is_ubiquitous(l))) {
+                if any(&|l| {
+                    plan.clauses.iter().any(|c| c.toward.matches(l, &vocab.labels) && !vocab.labels.is_ubiquitous(l))
+                }) {
                     add(&mut toward);
                 }
                 if k == 0 && any(&|l| plan.clauses.first().is_some_and(|c| c.toward.matches(l, &vocab.labels))) {
@@ -86,12 +108,20 @@ fn main() {
             }
         }
     }
-    let rate = |c: &Count| format!("{:>6} candidates, {:>5.1}% on the path", c.cands, 100.0 * c.on_path as f64 / c.cands.max(1) as f64);
+    let rate = |c: &Count| {
+        format!("{:>6} candidates, {:>5.1}% on the path", c.cands, 100.0 * c.on_path as f64 / c.cands.max(1) as f64)
+    };
     println!("all neighbours:                          {}", rate(&all));
     println!("with a distinctive instruction landmark: {}", rate(&toward));
     println!("with a first-clause landmark, at start:  {}", rate(&toward_first));
     println!("with a landmark the instruction leaves:  {}", rate(&away));
     println!("with a goal-clause landmark:             {}", rate(&goal));
-    println!("goal landmark seen at the goal:          {}", rate(&goal_at_goal).replace("candidates", "goals").replace("on the path", "seen"));
-    println!("goal landmark seen before the goal:      {}", rate(&goal_elsewhere).replace("candidates", "viewpoints").replace("on the path", "seen"));
+    println!(
+        "goal landmark seen at the goal:          {}",
+        rate(&goal_at_goal).replace("candidates", "goals").replace("on the path", "seen")
+    );
+    println!(
+        "goal landmark seen before the goal:      {}",
+        rate(&goal_elsewhere).replace("candidates", "viewpoints").replace("on the path", "seen")
+    );
 }

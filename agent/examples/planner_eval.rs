@@ -12,14 +12,14 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::time::Instant;
 
-use vlnbound_agent::{IdealPerception, LoopConfig, NormalizingMapper};
-use vlnbound_core::VocabularyMapper;
-use vlnbound_r2r::objects::TableOptions;
-use vlnbound_vocab_mapper::{Params, VocabMapper};
 use vlnbound_agent::episode::StepAction;
 use vlnbound_agent::planner::LandmarkConfig;
+use vlnbound_agent::{IdealPerception, LoopConfig, NormalizingMapper};
 use vlnbound_core::Split;
+use vlnbound_core::VocabularyMapper;
 use vlnbound_core::metrics::Summary;
+use vlnbound_r2r::objects::TableOptions;
+use vlnbound_vocab_mapper::{Params, VocabMapper};
 
 fn main() {
     let Some(dir) = support::data_dir() else { return };
@@ -32,9 +32,17 @@ fn main() {
     let t0 = Instant::now();
     // TABLES=unlisted: add the annotated objects REVERIE does not list (doors on 5q7pvUzZiYa);
     // SCAN=<id>: only that scan's episodes.
-    let options = TableOptions { unlisted_annotated: std::env::var("TABLES").as_deref() == Ok("unlisted"), ..TableOptions::default() };
+    let options = TableOptions {
+        unlisted_annotated: std::env::var("TABLES").as_deref() == Ok("unlisted"),
+        ..TableOptions::default()
+    };
     let world = support::World::load_with(&dir, split, &options);
-    eprintln!("loaded {split}: {} episodes, {} scans in {:.1?}", world.dataset.episodes().len(), world.scenes.len(), t0.elapsed());
+    eprintln!(
+        "loaded {split}: {} episodes, {} scans in {:.1?}",
+        world.dataset.episodes().len(),
+        world.scenes.len(),
+        t0.elapsed()
+    );
     let scan = std::env::var("SCAN").unwrap_or_default();
     let contexts: Vec<_> = world.contexts(0).into_iter().filter(|c| scan.is_empty() || c.scan == scan).collect();
     let config = LoopConfig { measure_latency: false, ..LoopConfig::default() };
@@ -51,7 +59,14 @@ fn main() {
         }
         let mut planner = kind.build_with(&world, landmark, Arc::clone(&mapper));
         let t = Instant::now();
-        let records = support::run_all_with(&world, &contexts, planner.as_mut(), &mut IdealPerception::default(), mapper.as_ref(), &config);
+        let records = support::run_all_with(
+            &world,
+            &contexts,
+            planner.as_mut(),
+            &mut IdealPerception::default(),
+            mapper.as_ref(),
+            &config,
+        );
         let elapsed = t.elapsed();
         let failed = records.iter().filter(|r| r.failed()).count();
         let metrics = support::score_all(&world, &records);
@@ -67,9 +82,13 @@ fn main() {
             continue;
         }
         let mut blind = kind.build_with(&world, landmark, Arc::clone(&mapper));
-        let blind_records = support::run_all_with(&world, &contexts, blind.as_mut(), &mut support::Blind, mapper.as_ref(), &config);
+        let blind_records =
+            support::run_all_with(&world, &contexts, blind.as_mut(), &mut support::Blind, mapper.as_ref(), &config);
         let blind_summary = Summary::of(&support::score_all(&world, &blind_records));
-        println!("{}  (no detections: direction words and exploration only)", support::summary_line("  blind", &blind_summary));
+        println!(
+            "{}  (no detections: direction words and exploration only)",
+            support::summary_line("  blind", &blind_summary)
+        );
         // DUMP=<file>: one JSON line per episode (instr_id, success, skills of the moves).
         if let Ok(path) = std::env::var("DUMP") {
             let lines: Vec<String> = records

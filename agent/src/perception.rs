@@ -27,7 +27,10 @@ impl Default for IdealPerception {
 
 impl Perception for IdealPerception {
     fn observe(&mut self, input: &PerceptionInput) -> Result<Observation, ModuleError> {
-        Ok(Observation { vocabulary: self.vocabulary.clone(), detections: input.ideal.iter().map(Detection::ideal).collect() })
+        Ok(Observation {
+            vocabulary: self.vocabulary.clone(),
+            detections: input.ideal.iter().map(Detection::ideal).collect(),
+        })
     }
 }
 
@@ -89,7 +92,8 @@ impl Perception for PerceptionChain {
     }
 
     fn observe(&mut self, input: &PerceptionInput) -> Result<Observation, ModuleError> {
-        let (first, rest) = self.stages.split_first_mut().ok_or_else(|| ModuleError::failed("perception chain has no stages"))?;
+        let (first, rest) =
+            self.stages.split_first_mut().ok_or_else(|| ModuleError::failed("perception chain has no stages"))?;
         let mut obs = first.observe(input).map_err(|e| stage_error(0, e))?;
         if rest.is_empty() {
             return Ok(obs);
@@ -185,7 +189,8 @@ mod tests {
 
     #[test]
     fn drift_stacks_on_the_masked_subset() {
-        let mut chain = PerceptionChain::new(vec![Box::new(KeepFirst(2)), Box::new(Shift), Box::new(KeepFirst(10))]).unwrap();
+        let mut chain =
+            PerceptionChain::new(vec![Box::new(KeepFirst(2)), Box::new(Shift), Box::new(KeepFirst(10))]).unwrap();
         let obs = chain.observe(&input()).unwrap();
         let ids: Vec<_> = obs.detections.iter().map(|d| d.object_id.clone().unwrap()).collect();
         assert_eq!(ids, ["1", "2"]);

@@ -30,8 +30,7 @@ impl Scene {
                 objects_scan: objects.scan().to_string(),
             });
         }
-        let visible_by_node =
-            graph.ids().iter().map(|id| objects.visible_indices(id).to_vec()).collect();
+        let visible_by_node = graph.ids().iter().map(|id| objects.visible_indices(id).to_vec()).collect();
         Ok(Self { graph, objects, ideal_vocabulary: MATTERPORT_RAW.to_string(), visible_by_node })
     }
 

@@ -112,9 +112,7 @@ impl TemporalObjectGraph {
             let kept: usize = ideal
                 .nodes
                 .iter()
-                .map(|node| {
-                    self.nodes.get(node.t as usize).map_or(0, |d| d.names.intersection(&node.names).count())
-                })
+                .map(|node| self.nodes.get(node.t as usize).map_or(0, |d| d.names.intersection(&node.names).count()))
                 .sum();
             kept as f64 / ideal_edges as f64
         };

@@ -124,7 +124,8 @@ impl NavGraph {
 
     /// Index of viewpoint `id`, or an error naming the scan and the viewpoint.
     pub fn require(&self, id: &str) -> Result<NodeIdx, CoreError> {
-        self.index_of(id).ok_or_else(|| CoreError::UnknownViewpoint { scan: self.scan.clone(), viewpoint: id.to_string() })
+        self.index_of(id)
+            .ok_or_else(|| CoreError::UnknownViewpoint { scan: self.scan.clone(), viewpoint: id.to_string() })
     }
 
     /// The id of viewpoint `i`.

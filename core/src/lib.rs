@@ -38,8 +38,8 @@ pub use error::CoreError;
 pub use geometry::{Aabb, OrientedBox};
 pub use graph::NavGraph;
 pub use modules::{
-    Candidate, Decision, EpisodeContext, ModuleError, Navigator, NavigatorInput, NavigatorOutput,
-    Perception, Planner, PlannerInput, Skill, Subgoal, VocabularyMapper,
+    Candidate, Decision, EpisodeContext, ModuleError, Navigator, NavigatorInput, NavigatorOutput, Perception, Planner,
+    PlannerInput, Skill, Subgoal, VocabularyMapper,
 };
 pub use objects::{BoxProvenance, ObjectTable, SceneObject};
 pub use perception::{Detection, Observation, PerceptionInput, SensorFrame};

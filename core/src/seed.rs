@@ -26,7 +26,9 @@ mod tests {
     #[test]
     fn matches_fnv1a_reference_vectors() {
         // Published FNV-1a 64 vectors, for the plain (separator-free) byte loop used above.
-        let plain = |s: &[u8]| s.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3));
+        let plain = |s: &[u8]| {
+            s.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
+        };
         assert_eq!(plain(b""), 0xcbf2_9ce4_8422_2325);
         assert_eq!(plain(b"a"), 0xaf63_dc4c_8601_ec8c);
         assert_eq!(plain(b"foobar"), 0x8594_4171_f739_67e8);

@@ -102,10 +102,29 @@ mod tests {
 
     #[test]
     fn plurals_become_singular() {
-        for (p, s) in [("chairs", "chair"), ("shelves", "shelf"), ("benches", "bench"), ("stairs", "stairs"), ("bodies", "body"), ("glass", "glass"), ("boxes", "box"), ("knives", "knife")] {
+        for (p, s) in [
+            ("chairs", "chair"),
+            ("shelves", "shelf"),
+            ("benches", "bench"),
+            ("stairs", "stairs"),
+            ("bodies", "body"),
+            ("glass", "glass"),
+            ("boxes", "box"),
+            ("knives", "knife"),
+        ] {
             assert_eq!(singular(p), s, "{p}");
         }
-        for (p, s) in [("bookshelves", "bookshelf"), ("stoves", "stove"), ("gloves", "glove"), ("alcoves", "alcove"), ("olives", "olive"), ("leaves", "leaf"), ("halves", "half"), ("lives", "life"), ("valves", "valve")] {
+        for (p, s) in [
+            ("bookshelves", "bookshelf"),
+            ("stoves", "stove"),
+            ("gloves", "glove"),
+            ("alcoves", "alcove"),
+            ("olives", "olive"),
+            ("leaves", "leaf"),
+            ("halves", "half"),
+            ("lives", "life"),
+            ("valves", "valve"),
+        ] {
             assert_eq!(singular(p), s, "{p}");
         }
     }

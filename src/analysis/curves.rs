@@ -2,8 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::stats::{LinearFit, Rate, linear_fit};
 use super::ArmSummary;
+use super::stats::{LinearFit, Rate, linear_fit};
 use crate::config::Role;
 use crate::run::ResultRecord;
 
@@ -75,7 +75,14 @@ pub(super) fn curves(arms: &[ArmSummary], control: &str) -> Vec<Curve> {
             let members: Vec<&ArmSummary> = arms.iter().filter(|a| a.base == base && is_pure(a, control)).collect();
             let mut points: Vec<CurvePoint> = members
                 .iter()
-                .map(|a| CurvePoint { arm: a.name.clone(), x: a.controls[control], sr: a.sr, s_match: a.s_match, spl: a.summary.spl, osr: a.osr })
+                .map(|a| CurvePoint {
+                    arm: a.name.clone(),
+                    x: a.controls[control],
+                    sr: a.sr,
+                    s_match: a.s_match,
+                    spl: a.summary.spl,
+                    osr: a.osr,
+                })
                 .collect();
             points.sort_by(|p, q| p.x.total_cmp(&q.x));
             let means: Vec<(f64, f64)> = points.iter().map(|p| (p.x, p.s_match)).collect();
@@ -111,7 +118,14 @@ pub(super) fn measured(arms: &[ArmSummary], control: &str) -> Vec<Curve> {
                 .filter_map(|a| {
                     let m = a.perception?;
                     let x = if control == "retention" { m.retention } else { m.iou };
-                    Some(CurvePoint { arm: a.name.clone(), x, sr: a.sr, s_match: a.s_match, spl: a.summary.spl, osr: a.osr })
+                    Some(CurvePoint {
+                        arm: a.name.clone(),
+                        x,
+                        sr: a.sr,
+                        s_match: a.s_match,
+                        spl: a.summary.spl,
+                        osr: a.osr,
+                    })
                 })
                 .collect();
             points.sort_by(|p, q| p.x.total_cmp(&q.x).then(p.arm.cmp(&q.arm)));
@@ -134,7 +148,9 @@ pub(super) fn fit_episodes(curves: &mut [Curve], records: &[&ResultRecord]) {
         let pts: Vec<(f64, f64)> = c
             .points
             .iter()
-            .flat_map(|p| records.iter().filter(move |r| r.arm == p.arm && !r.failed()).map(move |r| (p.x, r.scores.s_match)))
+            .flat_map(|p| {
+                records.iter().filter(move |r| r.arm == p.arm && !r.failed()).map(move |r| (p.x, r.scores.s_match))
+            })
             .collect();
         c.smatch_fit_episodes = linear_fit(&pts);
     }
@@ -159,7 +175,12 @@ pub(super) fn buckets(records: &[&ResultRecord], edges: &[f64]) -> Vec<Bucket> {
                 })
                 .collect();
             let k = inside.iter().filter(|r| r.metrics.success).count();
-            Bucket { lo, hi, sr: Rate::new(k, inside.len()), mean_s_match: super::stats::mean(inside.iter().map(|r| r.scores.s_match)) }
+            Bucket {
+                lo,
+                hi,
+                sr: Rate::new(k, inside.len()),
+                mean_s_match: super::stats::mean(inside.iter().map(|r| r.scores.s_match)),
+            }
         })
         .collect()
 }

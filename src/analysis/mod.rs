@@ -123,7 +123,13 @@ impl MeasuredPerception {
         let matched: u64 = audits.iter().map(|a| a.matched_25 as u64).sum();
         let iou_sum: f64 = audits.iter().map(|a| a.iou_sum).sum();
         let ratio = |a: f64, b: u64| if b == 0 { 0.0 } else { a / b as f64 };
-        Some(Self { retention: ratio(matched as f64, ideal), precision: ratio(matched as f64, detections), iou: ratio(iou_sum, ideal), ideal, detections })
+        Some(Self {
+            retention: ratio(matched as f64, ideal),
+            precision: ratio(matched as f64, detections),
+            iou: ratio(iou_sum, ideal),
+            ideal,
+            detections,
+        })
     }
 }
 
@@ -177,13 +183,32 @@ pub fn analyse(exp: &Experiment, records: &[&ResultRecord], episodes: usize, epi
     let pooled: Vec<&ResultRecord> = records
         .iter()
         .copied()
-        .filter(|r| !r.failed() && arms.iter().any(|a| a.name == r.arm && a.role == Role::Bound && curves::is_pure(a, "retention")))
+        .filter(|r| {
+            !r.failed()
+                && arms.iter().any(|a| a.name == r.arm && a.role == Role::Bound && curves::is_pure(a, "retention"))
+        })
         .collect();
     let smatch_buckets = curves::buckets(&pooled, &exp.smatch_buckets);
-    Analysis { experiment: exp.name.clone(), episodes, episode_hash: episode_hash.to_string(), seeds: exp.seeds.clone(), arms, retention, drift, smatch_buckets }
+    Analysis {
+        experiment: exp.name.clone(),
+        episodes,
+        episode_hash: episode_hash.to_string(),
+        seeds: exp.seeds.clone(),
+        arms,
+        retention,
+        drift,
+        smatch_buckets,
+    }
 }
 
-fn arm_summary(name: &str, base: &str, role: Role, controls: BTreeMap<String, f64>, recs: &[&ResultRecord], seeds: &[u64]) -> ArmSummary {
+fn arm_summary(
+    name: &str,
+    base: &str,
+    role: Role,
+    controls: BTreeMap<String, f64>,
+    recs: &[&ResultRecord],
+    seeds: &[u64],
+) -> ArmSummary {
     let summary = Summary::of(recs.iter().map(|r| &r.metrics));
     let k = recs.iter().filter(|r| r.metrics.success).count();
     let ko = recs.iter().filter(|r| r.metrics.oracle_success).count();
@@ -225,7 +250,11 @@ fn arm_summary(name: &str, base: &str, role: Role, controls: BTreeMap<String, f6
         .into_iter()
         .map(|(scan, rs)| {
             let k = rs.iter().filter(|r| r.metrics.success).count();
-            let s = SceneSummary { episodes: rs.len(), sr: Rate::new(k, rs.len()), spl: mean(rs.iter().map(|r| r.metrics.spl)) };
+            let s = SceneSummary {
+                episodes: rs.len(),
+                sr: Rate::new(k, rs.len()),
+                spl: mean(rs.iter().map(|r| r.metrics.spl)),
+            };
             (scan, s)
         })
         .collect();

@@ -68,7 +68,12 @@ fn record(arm: &str, i: usize, scan: &str, success: bool, s_match: f64) -> Resul
 /// 10 episodes per arm: mask[0.0] succeeds on 0, mask[0.5] on 6, mask[1.0] on 7, esam on 5.
 fn records() -> Vec<ResultRecord> {
     let mut out = Vec::new();
-    for (arm, wins, sm) in [("mask[retention=0.0]", 0, 0.0), ("mask[retention=0.5]", 6, 0.5), ("mask[retention=1.0]", 7, 1.0), ("esam", 5, 0.45)] {
+    for (arm, wins, sm) in [
+        ("mask[retention=0.0]", 0, 0.0),
+        ("mask[retention=0.5]", 6, 0.5),
+        ("mask[retention=1.0]", 7, 1.0),
+        ("esam", 5, 0.45),
+    ] {
         for i in 0..10 {
             out.push(record(arm, i, if i < 5 { "s1" } else { "s2" }, i < wins, sm));
         }
@@ -121,11 +126,19 @@ fn smatch_buckets_pool_bound_arms_only() {
 #[test]
 fn measured_perception_pools_counts_and_places_undeclared_real_arms() {
     use vlnbound_agent::episode::audit::PerceptionAudit;
-    let exp = config::parse(Path::new("t.toml"), &format!("{TOML}[[arms]]\nname = \"det\"\nrole = \"real\"\n[[arms.perception]]\nplugin = \"nearest-k\"\n")).unwrap();
+    let exp = config::parse(
+        Path::new("t.toml"),
+        &format!("{TOML}[[arms]]\nname = \"det\"\nrole = \"real\"\n[[arms.perception]]\nplugin = \"nearest-k\"\n"),
+    )
+    .unwrap();
     let mut recs = records();
     // Two runs of `det`: 3 of 10 and 5 of 10 ideal objects matched, 12 detections in all,
     // IoU sums 2.5 and 4.5; a third run failed and is left out.
-    for (i, (matched, dets, iou_sum), failed) in [((3, 5, 2.5), false), ((5, 7, 4.5), false), ((9, 9, 9.0), true)].into_iter().enumerate().map(|(i, (a, f))| (i, a, f)) {
+    for (i, (matched, dets, iou_sum), failed) in [((3, 5, 2.5), false), ((5, 7, 4.5), false), ((9, 9, 9.0), true)]
+        .into_iter()
+        .enumerate()
+        .map(|(i, (a, f))| (i, a, f))
+    {
         let mut r = record("det", i, "s1", i == 0, 0.3);
         r.perception = Some(PerceptionAudit { ideal: 10, detections: dets, matched_25: matched, iou_sum });
         if failed {
@@ -137,7 +150,12 @@ fn measured_perception_pools_counts_and_places_undeclared_real_arms() {
     let a = analyse(&exp, &refs, 10, "h");
     let m = a.arms.iter().find(|x| x.name == "det").unwrap().perception.unwrap();
     assert_eq!((m.ideal, m.detections), (20, 12));
-    assert!((m.retention - 8.0 / 20.0).abs() < 1e-12 && (m.precision - 8.0 / 12.0).abs() < 1e-12 && (m.iou - 7.0 / 20.0).abs() < 1e-12, "{m:?}");
+    assert!(
+        (m.retention - 8.0 / 20.0).abs() < 1e-12
+            && (m.precision - 8.0 / 12.0).abs() < 1e-12
+            && (m.iou - 7.0 / 20.0).abs() < 1e-12,
+        "{m:?}"
+    );
     // Placed at its measured values on both axes; the declared `esam` keeps its own curve.
     let on = |curves: &[Curve]| curves.iter().find(|c| c.base == "det").map(|c| (c.role, c.points[0].x));
     assert_eq!(on(&a.retention), Some((Role::Real, 0.4)));

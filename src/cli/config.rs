@@ -26,7 +26,13 @@ pub fn run(cmd: ConfigCommand) -> anyhow::Result<()> {
                 // Loads every plugin and instantiates every module once, as a run would.
                 vlnbound::run::modules::Runtime::new(&exp)?;
             }
-            println!("{}: ok — experiment `{}`, {} arm(s) x {} seed(s)", file.display(), exp.name, exp.arms.len(), exp.seeds.len());
+            println!(
+                "{}: ok — experiment `{}`, {} arm(s) x {} seed(s)",
+                file.display(),
+                exp.name,
+                exp.arms.len(),
+                exp.seeds.len()
+            );
             for a in &exp.arms {
                 let stages: Vec<&str> = a.stages.iter().map(|s| s.plugin.as_str()).collect();
                 println!("  {:<40} {}", a.name, stages.join(" -> "));

@@ -6,7 +6,9 @@ use std::time::Duration;
 use anyhow::Context as _;
 use serde::Serialize;
 use vlnbound_core::{Detection, Episode, EpisodeContext, PerceptionInput, Split};
-use vlnbound_plugin_host::{ExecOptions, Executor, InstanceOptions, PluginPerception, SearchPath, params_from_toml_str};
+use vlnbound_plugin_host::{
+    ExecOptions, Executor, InstanceOptions, PluginPerception, SearchPath, params_from_toml_str,
+};
 use vlnbound_r2r::episodes::{read_split, split_path};
 use vlnbound_r2r::resolve_data_dir;
 
@@ -66,7 +68,11 @@ struct Printed<'a> {
 
 /// Runs `vlnbound perceive`.
 pub fn run(a: PerceiveArgs) -> anyhow::Result<()> {
-    anyhow::ensure!(a.timeout_s.is_finite() && a.timeout_s > 0.0, "--timeout-s must be a positive number of seconds, got {}", a.timeout_s);
+    anyhow::ensure!(
+        a.timeout_s.is_finite() && a.timeout_s > 0.0,
+        "--timeout-s must be a positive number of seconds, got {}",
+        a.timeout_s
+    );
     let data_dir = resolve_data_dir(a.data.as_deref())?;
     let params = params_from_toml_str(&a.plugin, &a.params)?;
     let graph = vlnbound_r2r::connectivity::load_graph(&data_dir, &a.scan)?;
@@ -134,9 +140,17 @@ fn find_episode(data_dir: &Path, instr_id: &str, scan: &str) -> anyhow::Result<E
         }
         searched.push(path.display().to_string());
         if let Some(e) = read_split(&path)?.into_iter().find(|e| e.instr_id == instr_id) {
-            anyhow::ensure!(e.scan == scan, "episode `{instr_id}` is in scan `{}`, not `{scan}` ({})", e.scan, path.display());
+            anyhow::ensure!(
+                e.scan == scan,
+                "episode `{instr_id}` is in scan `{}`, not `{scan}` ({})",
+                e.scan,
+                path.display()
+            );
             return Ok(e);
         }
     }
-    anyhow::bail!("episode `{instr_id}` not found in {}", if searched.is_empty() { "any split file (none found)".to_string() } else { searched.join(", ") })
+    anyhow::bail!(
+        "episode `{instr_id}` not found in {}",
+        if searched.is_empty() { "any split file (none found)".to_string() } else { searched.join(", ") }
+    )
 }

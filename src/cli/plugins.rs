@@ -78,7 +78,14 @@ fn list(search: &SearchPath, verbose: bool) -> anyhow::Result<()> {
         // The first plugin of a name wins, as on PATH; later ones are shadowed.
         let shadowed = if seen.insert(lib.name().to_string()) { "" } else { "  (shadowed)" };
         let h = lib.hello();
-        println!("{:<22} {:<11} {:<9} {:<4} {}{shadowed}", lib.name(), lib.kind().name(), lib.manifest().version, h.abi_version, lib.path().display());
+        println!(
+            "{:<22} {:<11} {:<9} {:<4} {}{shadowed}",
+            lib.name(),
+            lib.kind().name(),
+            lib.manifest().version,
+            h.abi_version,
+            lib.path().display()
+        );
         if verbose {
             print_details(lib);
         }
@@ -114,12 +121,26 @@ fn scene_of(data: Option<&Path>, scan: &str) -> anyhow::Result<Scene> {
     let mut viewpoints: Vec<(String, Point3<f64>)> =
         table.viewpoints().filter_map(|v| graph.index_of(v).map(|i| (v.to_string(), graph.position(i)))).collect();
     viewpoints.sort_by_key(|(v, _)| (std::cmp::Reverse(table.visible_indices(v).len()), v.clone()));
-    anyhow::ensure!(!viewpoints.is_empty(), "scan `{scan}` has no viewpoint that sees an object ({})", data_dir.display());
+    anyhow::ensure!(
+        !viewpoints.is_empty(),
+        "scan `{scan}` has no viewpoint that sees an object ({})",
+        data_dir.display()
+    );
     Ok(Scene::from_table(table, viewpoints))
 }
 
-fn check(search: &SearchPath, plugin: &str, params: &str, scene: Scene, calls: usize, timeout_s: f64) -> anyhow::Result<()> {
-    anyhow::ensure!(timeout_s.is_finite() && timeout_s > 0.0, "--timeout-s must be a positive number of seconds, got {timeout_s}");
+fn check(
+    search: &SearchPath,
+    plugin: &str,
+    params: &str,
+    scene: Scene,
+    calls: usize,
+    timeout_s: f64,
+) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        timeout_s.is_finite() && timeout_s > 0.0,
+        "--timeout-s must be a positive number of seconds, got {timeout_s}"
+    );
     let params = params_from_toml_str(plugin, params)?;
     let lib = search.find(plugin)?;
     let options = CheckOptions {
@@ -129,7 +150,8 @@ fn check(search: &SearchPath, plugin: &str, params: &str, scene: Scene, calls: u
         call_timeout: Duration::from_secs_f64(timeout_s),
         ..CheckOptions::default()
     };
-    let report = check_perception(&lib, &options).with_context(|| format!("running the conformance suite on `{plugin}`"))?;
+    let report =
+        check_perception(&lib, &options).with_context(|| format!("running the conformance suite on `{plugin}`"))?;
     println!("{report}");
     anyhow::ensure!(report.passed(), "plugin `{}` failed the conformance suite ({})", lib.name(), lib.path().display());
     Ok(())

@@ -44,7 +44,14 @@ pub struct MergeArgs {
 /// Runs `vlnbound run`.
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let exp = vlnbound::config::load(&args.file)?;
-    let opts = RunOptions { resume: args.resume, shard: args.shard, data_dir: args.data, output_dir: args.out, workers: args.workers, quiet: args.quiet };
+    let opts = RunOptions {
+        resume: args.resume,
+        shard: args.shard,
+        data_dir: args.data,
+        output_dir: args.out,
+        workers: args.workers,
+        quiet: args.quiet,
+    };
     let report = vlnbound::run::run(&exp, &opts).with_context(|| format!("running {}", args.file.display()))?;
     print!("{}", vlnbound::report::table(&report.analysis));
     eprintln!(

@@ -39,7 +39,12 @@ pub struct SynthArgs {
 
 impl SynthArgs {
     fn config(&self) -> SynthConfig {
-        SynthConfig { seed: self.seed, houses: self.houses, paths_per_house: self.paths_per_house, unseen_every: self.unseen_every }
+        SynthConfig {
+            seed: self.seed,
+            houses: self.houses,
+            paths_per_house: self.paths_per_house,
+            unseen_every: self.unseen_every,
+        }
     }
 }
 
@@ -50,10 +55,14 @@ pub fn run(args: SynthArgs) -> anyhow::Result<()> {
     }
     let config = args.config();
     let world = World::generate(&config)?;
-    let files = world.write(&args.out).with_context(|| format!("writing the synthetic world to {}", args.out.display()))?;
+    let files =
+        world.write(&args.out).with_context(|| format!("writing the synthetic world to {}", args.out.display()))?;
     let viewpoints: usize = world.houses().iter().map(|h| h.graph().len()).sum();
     let objects: usize = world.houses().iter().map(|h| h.objects().objects().len()).sum();
-    println!("synthetic world seed {}: {} houses, {viewpoints} viewpoints, {objects} objects", config.seed, config.houses);
+    println!(
+        "synthetic world seed {}: {} houses, {viewpoints} viewpoints, {objects} objects",
+        config.seed, config.houses
+    );
     for split in WRITTEN_SPLITS {
         println!("  {split}: {} paths, {} episodes", world.paths(split).count(), world.episodes(split).len());
     }
@@ -65,7 +74,8 @@ fn draw(args: &SynthArgs) -> anyhow::Result<()> {
     let config = args.config();
     let (k, wanted) = match &args.episode {
         Some(id) => {
-            let Some((path_id, n)) = id.split_once('_').and_then(|(p, n)| Some((p.parse::<u64>().ok()?, n.parse::<usize>().ok()?)))
+            let Some((path_id, n)) =
+                id.split_once('_').and_then(|(p, n)| Some((p.parse::<u64>().ok()?, n.parse::<usize>().ok()?)))
             else {
                 bail!("--episode `{id}` is not an instr_id of the form <path_id>_<k>");
             };
@@ -80,7 +90,13 @@ fn draw(args: &SynthArgs) -> anyhow::Result<()> {
             let path = house.paths().iter().find(|p| p.path_id == path_id && n < p.instructions.len());
             let Some(path) = path else {
                 let known: Vec<String> = house.paths().iter().take(5).map(|p| format!("{}_0", p.path_id)).collect();
-                bail!("house {k} ({}) of seed {} has no episode `{}`; its episodes include {}", house.scan(), config.seed, args.episode.as_deref().unwrap_or(""), known.join(", "));
+                bail!(
+                    "house {k} ({}) of seed {} has no episode `{}`; its episodes include {}",
+                    house.scan(),
+                    config.seed,
+                    args.episode.as_deref().unwrap_or(""),
+                    known.join(", ")
+                );
             };
             Some((path, n))
         }

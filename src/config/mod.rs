@@ -14,8 +14,8 @@ mod validate;
 use std::path::Path;
 
 pub use error::{ConfigError, Location};
-pub use validate::{BUILTIN_NAVIGATORS, BUILTIN_PLANNERS, BUILTIN_VOCABULARIES, CONTROLS, toml_to_json};
 pub use spec::{ArmSpec, DatasetSpec, Experiment, ModuleSource, ModuleSpec, Role, StageSpec};
+pub use validate::{BUILTIN_NAVIGATORS, BUILTIN_PLANNERS, BUILTIN_VOCABULARIES, CONTROLS, toml_to_json};
 
 /// Reads, parses and validates an experiment file.
 pub fn load(path: &Path) -> Result<Experiment, ConfigError> {

@@ -35,7 +35,12 @@ impl Ctx<'_> {
     }
 
     fn plain(&self, key_path: impl Into<String>, message: impl Into<String>) -> ConfigError {
-        ConfigError { file: self.file.to_path_buf(), location: None, key_path: key_path.into(), message: message.into() }
+        ConfigError {
+            file: self.file.to_path_buf(),
+            location: None,
+            key_path: key_path.into(),
+            message: message.into(),
+        }
     }
 
     fn loc<T>(&self, spanned: &Spanned<T>) -> Option<Location> {
@@ -48,7 +53,11 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
     let meta = &raw.experiment;
     let name = meta.name.get_ref().clone();
     if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c)) {
-        return Err(cx.at(&meta.name, "experiment.name", "expected a non-empty name of letters, digits, `_`, `-` or `.`"));
+        return Err(cx.at(
+            &meta.name,
+            "experiment.name",
+            "expected a non-empty name of letters, digits, `_`, `-` or `.`",
+        ));
     }
     let seeds = match &meta.seeds {
         None => vec![0],
@@ -75,7 +84,9 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
         None => Some(Duration::from_secs(30)),
         Some(s) if *s.get_ref() == 0.0 => None,
         Some(s) if s.get_ref().is_finite() && *s.get_ref() > 0.0 => Some(Duration::from_secs_f64(*s.get_ref())),
-        Some(s) => return Err(cx.at(s, "experiment.call_timeout_s", "expected seconds > 0, or 0 to disable the timeout")),
+        Some(s) => {
+            return Err(cx.at(s, "experiment.call_timeout_s", "expected seconds > 0, or 0 to disable the timeout"));
+        }
     };
     let workers = match &meta.workers {
         None => 0,
@@ -107,7 +118,11 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
     let mut bases = BTreeSet::new();
     for (i, arm) in raw.arms.iter().enumerate() {
         if !bases.insert(arm.name.get_ref().clone()) {
-            return Err(cx.at(&arm.name, format!("arms[{i}].name"), format!("arm name `{}` is used twice", arm.name.get_ref())));
+            return Err(cx.at(
+                &arm.name,
+                format!("arms[{i}].name"),
+                format!("arm name `{}` is used twice", arm.name.get_ref()),
+            ));
         }
         arms.extend(expand_arm(&cx, i, arm)?);
     }
@@ -123,7 +138,11 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
             let v = b.get_ref().clone();
             let ok = v.len() >= 2 && v.windows(2).all(|w| w[0] < w[1]) && v.iter().all(|x| (0.0..=1.0).contains(x));
             if !ok {
-                return Err(cx.at(b, "analysis.smatch_buckets", "expected at least two strictly increasing edges in [0, 1]"));
+                return Err(cx.at(
+                    b,
+                    "analysis.smatch_buckets",
+                    "expected at least two strictly increasing edges in [0, 1]",
+                ));
             }
             v
         }
@@ -152,7 +171,10 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
 }
 
 fn split(cx: &Ctx<'_>, s: &Spanned<String>, key: &str) -> Result<Split, ConfigError> {
-    let split: Split = s.get_ref().parse().map_err(|_| cx.at(s, key, format!("expected one of train, val_seen, val_unseen; got `{}`", s.get_ref())))?;
+    let split: Split = s
+        .get_ref()
+        .parse()
+        .map_err(|_| cx.at(s, key, format!("expected one of train, val_seen, val_unseen; got `{}`", s.get_ref())))?;
     if split == Split::Test {
         return Err(cx.at(s, key, "the test split has no goals to score; expected train, val_seen or val_unseen"));
     }
@@ -173,13 +195,19 @@ fn dataset(cx: &Ctx<'_>, raw: &RawDataset) -> Result<DatasetSpec, ConfigError> {
         match (&raw.split, default) {
             (Some(s), _) => split(cx, s, "dataset.split"),
             (None, Some(d)) => Ok(d),
-            (None, None) => Err(cx.at(&raw.kind, "dataset.split", "expected `split = \"val_unseen\"` (or train, val_seen)")),
+            (None, None) => {
+                Err(cx.at(&raw.kind, "dataset.split", "expected `split = \"val_unseen\"` (or train, val_seen)"))
+            }
         }
     };
     match kind {
         "r2r" => {
             if let Some(s) = &raw.seed {
-                return Err(cx.at(s, "dataset.seed", "`seed` applies to `kind = \"synthetic\"`; for r2r use `sample_seed`"));
+                return Err(cx.at(
+                    s,
+                    "dataset.seed",
+                    "`seed` applies to `kind = \"synthetic\"`; for r2r use `sample_seed`",
+                ));
             }
             if let Some(h) = &raw.houses {
                 return Err(cx.at(h, "dataset.houses", "`houses` applies to `kind = \"synthetic\"`"));
@@ -195,7 +223,11 @@ fn dataset(cx: &Ctx<'_>, raw: &RawDataset) -> Result<DatasetSpec, ConfigError> {
         }
         "synthetic" => {
             if let Some(d) = &raw.data {
-                return Err(cx.at(d, "dataset.data", "`data` applies to `kind = \"r2r\"`; the synthetic world needs none"));
+                return Err(cx.at(
+                    d,
+                    "dataset.data",
+                    "`data` applies to `kind = \"r2r\"`; the synthetic world needs none",
+                ));
             }
             if let Some(s) = &raw.scans {
                 return Err(cx.at(s, "dataset.scans", "`scans` applies to `kind = \"r2r\"`"));
@@ -215,11 +247,21 @@ fn dataset(cx: &Ctx<'_>, raw: &RawDataset) -> Result<DatasetSpec, ConfigError> {
                 sample_seed: raw.sample_seed,
             })
         }
-        other => Err(cx.at(&raw.kind, "dataset.kind", format!("unknown dataset kind `{other}`; expected `r2r` or `synthetic`"))),
+        other => Err(cx.at(
+            &raw.kind,
+            "dataset.kind",
+            format!("unknown dataset kind `{other}`; expected `r2r` or `synthetic`"),
+        )),
     }
 }
 
-fn module(cx: &Ctx<'_>, raw: Option<&RawModule>, key: &str, default: &str, builtins: &[&str]) -> Result<ModuleSpec, ConfigError> {
+fn module(
+    cx: &Ctx<'_>,
+    raw: Option<&RawModule>,
+    key: &str,
+    default: &str,
+    builtins: &[&str],
+) -> Result<ModuleSpec, ConfigError> {
     let Some(m) = raw else {
         return Ok(ModuleSpec {
             source: ModuleSource::Builtin(default.to_string()),
@@ -231,7 +273,11 @@ fn module(cx: &Ctx<'_>, raw: Option<&RawModule>, key: &str, default: &str, built
     let source = match (&m.kind, &m.plugin) {
         (Some(k), None) => {
             if !builtins.contains(&k.get_ref().as_str()) {
-                return Err(cx.at(k, format!("{key}.kind"), format!("unknown built-in `{}`; expected one of {}", k.get_ref(), builtins.join(", "))));
+                return Err(cx.at(
+                    k,
+                    format!("{key}.kind"),
+                    format!("unknown built-in `{}`; expected one of {}", k.get_ref(), builtins.join(", ")),
+                ));
             }
             ModuleSource::Builtin(k.get_ref().clone())
         }
@@ -251,7 +297,11 @@ fn module(cx: &Ctx<'_>, raw: Option<&RawModule>, key: &str, default: &str, built
 fn expand_arm(cx: &Ctx<'_>, i: usize, arm: &RawArm) -> Result<Vec<ArmSpec>, ConfigError> {
     let base = arm.name.get_ref().clone();
     if base.is_empty() || base.contains(['[', ']', '/', '\\']) {
-        return Err(cx.at(&arm.name, format!("arms[{i}].name"), "expected a non-empty name without `[`, `]`, `/` or `\\`"));
+        return Err(cx.at(
+            &arm.name,
+            format!("arms[{i}].name"),
+            "expected a non-empty name without `[`, `]`, `/` or `\\`",
+        ));
     }
     let role = match arm.role.as_ref().map(|r| r.get_ref().as_str()) {
         None | Some("bound") => Role::Bound,
@@ -268,7 +318,10 @@ fn expand_arm(cx: &Ctx<'_>, i: usize, arm: &RawArm) -> Result<Vec<ArmSpec>, Conf
     };
     for key in arm.measured.keys() {
         if !CONTROLS.contains(&key.as_str()) {
-            return Err(cx.plain(format!("arms[{i}].measured.{key}"), format!("unknown proxy; expected one of {}", CONTROLS.join(", "))));
+            return Err(cx.plain(
+                format!("arms[{i}].measured.{key}"),
+                format!("unknown proxy; expected one of {}", CONTROLS.join(", ")),
+            ));
         }
     }
     let stages = arm.perception.get_ref();
@@ -324,7 +377,15 @@ fn expand_arm(cx: &Ctx<'_>, i: usize, arm: &RawArm) -> Result<Vec<ArmSpec>, Conf
             swept.insert(key.clone(), v);
         }
         let name = if label.is_empty() { base.clone() } else { format!("{base}[{}]", label.join(",")) };
-        out.push(ArmSpec { name, base: base.clone(), role, stages: specs, swept, measured: arm.measured.clone(), planner: planner.clone() });
+        out.push(ArmSpec {
+            name,
+            base: base.clone(),
+            role,
+            stages: specs,
+            swept,
+            measured: arm.measured.clone(),
+            planner: planner.clone(),
+        });
     }
     Ok(out)
 }
@@ -354,10 +415,14 @@ pub fn toml_to_json(v: &toml::Value) -> serde_json::Value {
     match v {
         toml::Value::String(s) => serde_json::Value::String(s.clone()),
         toml::Value::Integer(i) => serde_json::Value::from(*i),
-        toml::Value::Float(f) => serde_json::Number::from_f64(*f).map_or(serde_json::Value::Null, serde_json::Value::Number),
+        toml::Value::Float(f) => {
+            serde_json::Number::from_f64(*f).map_or(serde_json::Value::Null, serde_json::Value::Number)
+        }
         toml::Value::Boolean(b) => serde_json::Value::Bool(*b),
         toml::Value::Datetime(d) => serde_json::Value::String(d.to_string()),
         toml::Value::Array(a) => serde_json::Value::Array(a.iter().map(toml_to_json).collect()),
-        toml::Value::Table(t) => serde_json::Value::Object(t.iter().map(|(k, v)| (k.clone(), toml_to_json(v))).collect()),
+        toml::Value::Table(t) => {
+            serde_json::Value::Object(t.iter().map(|(k, v)| (k.clone(), toml_to_json(v))).collect())
+        }
     }
 }

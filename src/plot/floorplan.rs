@@ -163,14 +163,19 @@ impl Figure for FloorPlan<'_> {
                 })
                 .collect();
             root.draw(&PathElement::new(arc, DOOR.stroke_width(1))).map_err(de)?;
-            root.draw(&PathElement::new(vec![self.px(hinge.x, hinge.y), self.px(leaf_end.x, leaf_end.y)], DOOR.stroke_width(3))).map_err(de)?;
+            root.draw(&PathElement::new(
+                vec![self.px(hinge.x, hinge.y), self.px(leaf_end.x, leaf_end.y)],
+                DOOR.stroke_width(3),
+            ))
+            .map_err(de)?;
         }
         let g = h.graph();
         for a in 0..g.len() as u32 {
             for &(b, _) in g.neighbors(a) {
                 if b > a {
                     let (pa, pb) = (g.position(a), g.position(b));
-                    root.draw(&PathElement::new(vec![self.px(pa.x, pa.y), self.px(pb.x, pb.y)], EDGE.stroke_width(1))).map_err(de)?;
+                    root.draw(&PathElement::new(vec![self.px(pa.x, pa.y), self.px(pb.x, pb.y)], EDGE.stroke_width(1)))
+                        .map_err(de)?;
                 }
             }
         }
@@ -189,7 +194,8 @@ impl Figure for FloorPlan<'_> {
 impl FloorPlan<'_> {
     fn draw_path<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, path: &SynthPath) -> DrawResult {
         let g = self.house.graph();
-        let pts: Vec<nalgebra::Point3<f64>> = path.path.iter().filter_map(|id| g.index_of(id)).map(|i| g.position(i)).collect();
+        let pts: Vec<nalgebra::Point3<f64>> =
+            path.path.iter().filter_map(|id| g.index_of(id)).map(|i| g.position(i)).collect();
         let px: Vec<(i32, i32)> = pts.iter().map(|p| self.px(p.x, p.y)).collect();
         root.draw(&PathElement::new(px.clone(), PATH.stroke_width(5))).map_err(de)?;
         // An arrow head at the middle of every step.
@@ -206,7 +212,8 @@ impl FloorPlan<'_> {
             // The start heading (clockwise from +y) as a short ray.
             let (hx, hy) = (path.heading_rad.sin(), path.heading_rad.cos());
             let tip = self.px(s.x + hx * 0.6, s.y + hy * 0.6);
-            root.draw(&PathElement::new(vec![self.px(s.x, s.y), tip], RGBColor(30, 140, 60).stroke_width(3))).map_err(de)?;
+            root.draw(&PathElement::new(vec![self.px(s.x, s.y), tip], RGBColor(30, 140, 60).stroke_width(3)))
+                .map_err(de)?;
             root.draw(&Circle::new(self.px(s.x, s.y), 9, RGBColor(30, 140, 60).filled())).map_err(de)?;
             root.draw(&Circle::new(self.px(e.x, e.y), 9, RGBColor(200, 30, 30).filled())).map_err(de)?;
             let label = |p: &nalgebra::Point3<f64>, s: &str, c: RGBColor| {
@@ -244,7 +251,10 @@ impl FloorPlan<'_> {
             }
             let name = &objs[i].raw_name;
             // The first free spot of: centred, then stepped down and up by a line.
-            let spot = [0, 13, -13, 26, -26].into_iter().map(|dy| (x, y + dy)).find(|&(x, y)| placed.free(x, y, name, 11.5, true));
+            let spot = [0, 13, -13, 26, -26]
+                .into_iter()
+                .map(|dy| (x, y + dy))
+                .find(|&(x, y)| placed.free(x, y, name, 11.5, true));
             let (x, y) = spot.unwrap_or((x, y));
             placed.take(x, y, name, 11.5, true);
             root.draw(&Text::new(name.clone(), (x, y), centred(11.5, INK))).map_err(de)?;

@@ -16,6 +16,7 @@ static REGISTERED: OnceLock<bool> = OnceLock::new();
 
 /// Registers the bundled font with plotters (once per process; later calls are free).
 pub fn register_fonts() -> Result<(), PlotError> {
-    let ok = *REGISTERED.get_or_init(|| plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, DEJAVU_SANS).is_ok());
+    let ok =
+        *REGISTERED.get_or_init(|| plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, DEJAVU_SANS).is_ok());
     if ok { Ok(()) } else { Err(PlotError::Font("DejaVuSans.ttf")) }
 }

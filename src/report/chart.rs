@@ -119,11 +119,17 @@ impl Figure for Chart {
                         .map_err(de)?
                         .label(s.label.as_str())
                         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
-                    chart.draw_series(s.points.iter().map(|p| Circle::new((p.x, p.y), 4, color.filled()))).map_err(de)?;
+                    chart
+                        .draw_series(s.points.iter().map(|p| Circle::new((p.x, p.y), 4, color.filled())))
+                        .map_err(de)?;
                 }
                 Style::Points => {
                     chart
-                        .draw_series(s.points.iter().map(|p| ErrorBar::new_vertical(p.x, p.lo, p.y, p.hi, color.stroke_width(2), 10)))
+                        .draw_series(
+                            s.points
+                                .iter()
+                                .map(|p| ErrorBar::new_vertical(p.x, p.lo, p.y, p.hi, color.stroke_width(2), 10)),
+                        )
                         .map_err(de)?;
                     chart
                         .draw_series(s.points.iter().map(|p| TriangleMarker::new((p.x, p.y), 11, color.filled())))
@@ -133,7 +139,12 @@ impl Figure for Chart {
                 }
                 Style::Dashed => {
                     chart
-                        .draw_series(DashedLineSeries::new(s.points.iter().map(|p| (p.x, p.y)), 8, 6, color.stroke_width(2)))
+                        .draw_series(DashedLineSeries::new(
+                            s.points.iter().map(|p| (p.x, p.y)),
+                            8,
+                            6,
+                            color.stroke_width(2),
+                        ))
                         .map_err(de)?
                         .label(s.label.as_str())
                         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));

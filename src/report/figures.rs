@@ -4,8 +4,8 @@
 //! are points with error bars in another.
 
 use super::chart::{BOUND, Chart, FIT, Pt, REAL, Series, Style};
-use crate::analysis::{Analysis, Curve};
 use crate::analysis::stats::Rate;
+use crate::analysis::{Analysis, Curve};
 use crate::config::Role;
 
 fn pct(r: &Rate) -> Pt {
@@ -45,18 +45,34 @@ pub fn figures(a: &Analysis) -> Vec<(&'static str, Chart)> {
         let mut series = Vec::new();
         let mut note = None;
         for c in &a.retention {
-            let points: Vec<Pt> = c.points.iter().map(|p| Pt { x: p.x, y: p.s_match, lo: p.s_match, hi: p.s_match }).collect();
+            let points: Vec<Pt> =
+                c.points.iter().map(|p| Pt { x: p.x, y: p.s_match, lo: p.s_match, hi: p.s_match }).collect();
             match c.role {
                 Role::Bound => {
                     if let Some(f) = c.smatch_fit_means {
                         let (x0, x1) = (c.points[0].x, c.points[c.points.len() - 1].x);
                         let line = [x0, x1].map(|x| Pt { x, y: f.slope * x + f.intercept, lo: 0.0, hi: 0.0 }).to_vec();
-                        series.push(Series { label: format!("fit {:.2}x{:+.2}", f.slope, f.intercept), style: Style::Dashed, color: FIT, points: line });
+                        series.push(Series {
+                            label: format!("fit {:.2}x{:+.2}", f.slope, f.intercept),
+                            style: Style::Dashed,
+                            color: FIT,
+                            points: line,
+                        });
                         note = Some(format!("R^2 = {:.3}", f.r2));
                     }
-                    series.push(Series { label: format!("{} (bound)", c.base), style: Style::Line, color: BOUND, points });
+                    series.push(Series {
+                        label: format!("{} (bound)", c.base),
+                        style: Style::Line,
+                        color: BOUND,
+                        points,
+                    });
                 }
-                Role::Real => series.push(Series { label: format!("{} (real)", c.base), style: Style::Points, color: REAL, points }),
+                Role::Real => series.push(Series {
+                    label: format!("{} (real)", c.base),
+                    style: Style::Points,
+                    color: REAL,
+                    points,
+                }),
             }
         }
         out.push((
@@ -72,9 +88,15 @@ pub fn figures(a: &Analysis) -> Vec<(&'static str, Chart)> {
             },
         ));
     }
-    let filled: Vec<Pt> = a.smatch_buckets.iter().filter(|b| b.sr.n > 0).map(|b| Pt { x: 0.5 * (b.lo + b.hi), ..pct(&b.sr) }).collect();
+    let filled: Vec<Pt> =
+        a.smatch_buckets.iter().filter(|b| b.sr.n > 0).map(|b| Pt { x: 0.5 * (b.lo + b.hi), ..pct(&b.sr) }).collect();
     if !filled.is_empty() {
-        let mut series = vec![Series { label: "retention arms, by S_match bucket (bound)".into(), style: Style::Line, color: BOUND, points: filled }];
+        let mut series = vec![Series {
+            label: "retention arms, by S_match bucket (bound)".into(),
+            style: Style::Line,
+            color: BOUND,
+            points: filled,
+        }];
         let real: Vec<Pt> = a
             .arms
             .iter()

@@ -32,10 +32,12 @@ pub fn write_report(run: &Path, out: Option<&Path>) -> Result<ReportFiles, Harne
     let rd = RunDir { dir: run.to_path_buf() };
     let manifest = rd.read_manifest()?;
     let summary = rd.summary();
-    let bytes = std::fs::read(&summary).map_err(|e| {
-        HarnessError::RunDir { path: run.to_path_buf(), message: format!("no summary.json ({e}); is the run finished? (`vlnbound run --resume` finishes it)") }
+    let bytes = std::fs::read(&summary).map_err(|e| HarnessError::RunDir {
+        path: run.to_path_buf(),
+        message: format!("no summary.json ({e}); is the run finished? (`vlnbound run --resume` finishes it)"),
     })?;
-    let analysis: Analysis = serde_json::from_slice(&bytes).map_err(|e| HarnessError::RunDir { path: summary.clone(), message: e.to_string() })?;
+    let analysis: Analysis = serde_json::from_slice(&bytes)
+        .map_err(|e| HarnessError::RunDir { path: summary.clone(), message: e.to_string() })?;
     let dir = out.map_or_else(|| run.join("report"), Path::to_path_buf);
     std::fs::create_dir_all(&dir).map_err(|e| HarnessError::io(&dir, e))?;
     let mut files = Vec::new();
@@ -53,7 +55,8 @@ pub fn write_report(run: &Path, out: Option<&Path>) -> Result<ReportFiles, Harne
     ];
     for (name, body) in text {
         let p = dir.join(name);
-        write_atomic(&p, body.as_bytes()).map_err(|e| HarnessError::RunDir { path: p.clone(), message: e.to_string() })?;
+        write_atomic(&p, body.as_bytes())
+            .map_err(|e| HarnessError::RunDir { path: p.clone(), message: e.to_string() })?;
         files.push(p);
     }
     let p = dir.join("report.json");

@@ -48,19 +48,48 @@ pub fn markdown(a: &Analysis, m: &RunManifest, figures: &[&str]) -> String {
     if !e.description.is_empty() {
         let _ = writeln!(s, "{}\n", e.description);
     }
-    let _ = writeln!(s, "- Episodes: {} from {} (hash `{}`)", a.episodes, m.source, &a.episode_hash[..a.episode_hash.len().min(16)]);
+    let _ = writeln!(
+        s,
+        "- Episodes: {} from {} (hash `{}`)",
+        a.episodes,
+        m.source,
+        &a.episode_hash[..a.episode_hash.len().min(16)]
+    );
     let _ = writeln!(s, "- Seeds: {:?}; max steps {}; lambda {}", a.seeds, e.max_steps, e.lambda);
-    let _ = writeln!(s, "- Config hash `{}`; vlnbound {}\n", &m.config_hash[..m.config_hash.len().min(16)], m.vlnbound_version);
+    let _ = writeln!(
+        s,
+        "- Config hash `{}`; vlnbound {}\n",
+        &m.config_hash[..m.config_hash.len().min(16)],
+        m.vlnbound_version
+    );
     let _ = writeln!(s, "## Arms\n\nRates x100 with Wilson 95% intervals; NE and TL in metres.\n");
-    let _ = writeln!(s, "| arm | runs | SR [95% CI] | OSR | SPL | NE | TL | nDTW | SDTW | CLS | S_obj | S_edge | S_match | planner calls / step | failed |");
+    let _ = writeln!(
+        s,
+        "| arm | runs | SR [95% CI] | OSR | SPL | NE | TL | nDTW | SDTW | CLS | S_obj | S_edge | S_match | planner calls / step | failed |"
+    );
     let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for x in &a.arms {
         let q = &x.summary;
         let _ = writeln!(
             s,
             "| {} | {} | {:.1} [{:.1}, {:.1}] | {:.1} | {:.1} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.3} | {:.3} | {:.3} | {:.2} | {} |",
-            x.name, x.runs, 100.0 * x.sr.value, 100.0 * x.sr.lo, 100.0 * x.sr.hi, 100.0 * x.osr.value, 100.0 * q.spl, q.ne_m, q.tl_m,
-            100.0 * q.ndtw, 100.0 * q.sdtw, 100.0 * q.cls, x.s_obj, x.s_edge, x.s_match, x.planner.calls_per_step, x.failed
+            x.name,
+            x.runs,
+            100.0 * x.sr.value,
+            100.0 * x.sr.lo,
+            100.0 * x.sr.hi,
+            100.0 * x.osr.value,
+            100.0 * q.spl,
+            q.ne_m,
+            q.tl_m,
+            100.0 * q.ndtw,
+            100.0 * q.sdtw,
+            100.0 * q.cls,
+            x.s_obj,
+            x.s_edge,
+            x.s_match,
+            x.planner.calls_per_step,
+            x.failed
         );
     }
     for (title, curves) in [("Retention (slow planner)", &a.retention), ("Drift (fast navigator)", &a.drift)] {
@@ -70,8 +99,18 @@ pub fn markdown(a: &Analysis, m: &RunManifest, figures: &[&str]) -> String {
         let _ = writeln!(s, "\n## {title}\n");
         for c in curves.iter() {
             if c.role == Role::Real && c.saturation.is_none() {
-                let at: Vec<String> = c.points.iter().map(|p| format!("`{}` at {:.3} (SR {:.1})", p.arm, p.x, 100.0 * p.sr.value)).collect();
-                let _ = writeln!(s, "- `{}` (real, measured {}): {}", c.base, if c.control == "retention" { "retention" } else { "IoU" }, at.join(", "));
+                let at: Vec<String> = c
+                    .points
+                    .iter()
+                    .map(|p| format!("`{}` at {:.3} (SR {:.1})", p.arm, p.x, 100.0 * p.sr.value))
+                    .collect();
+                let _ = writeln!(
+                    s,
+                    "- `{}` (real, measured {}): {}",
+                    c.base,
+                    if c.control == "retention" { "retention" } else { "IoU" },
+                    at.join(", ")
+                );
                 continue;
             }
             let sat = c.saturation.map_or("-".to_string(), |v| format!("{v}"));
@@ -101,17 +140,41 @@ pub fn markdown(a: &Analysis, m: &RunManifest, figures: &[&str]) -> String {
             let _ = writeln!(
                 s,
                 "| {} | {} | {:.1} [{:.1}, {:.1}] | {:.3} | {:.3} | {:.3} | {:.3} | {} / {} |",
-                x.name, x.runs, 100.0 * x.sr.value, 100.0 * x.sr.lo, 100.0 * x.sr.hi, m.retention, m.precision, m.iou, x.s_match, m.detections, m.ideal
+                x.name,
+                x.runs,
+                100.0 * x.sr.value,
+                100.0 * x.sr.lo,
+                100.0 * x.sr.hi,
+                m.retention,
+                m.precision,
+                m.iou,
+                x.s_match,
+                m.detections,
+                m.ideal
             );
         }
     }
     if a.smatch_buckets.iter().any(|b| b.sr.n > 0) {
-        let _ = writeln!(s, "\n## SR by S_match bucket (bound retention arms pooled)\n\n| S_match | runs | SR [95% CI] |\n|---|---:|---:|");
+        let _ = writeln!(
+            s,
+            "\n## SR by S_match bucket (bound retention arms pooled)\n\n| S_match | runs | SR [95% CI] |\n|---|---:|---:|"
+        );
         for b in &a.smatch_buckets {
-            let _ = writeln!(s, "| [{:.2}, {:.2}{} | {} | {:.1} [{:.1}, {:.1}] |", b.lo, b.hi, if b.hi >= 1.0 { "]" } else { ")" }, b.sr.n, 100.0 * b.sr.value, 100.0 * b.sr.lo, 100.0 * b.sr.hi);
+            let _ = writeln!(
+                s,
+                "| [{:.2}, {:.2}{} | {} | {:.1} [{:.1}, {:.1}] |",
+                b.lo,
+                b.hi,
+                if b.hi >= 1.0 { "]" } else { ")" },
+                b.sr.n,
+                100.0 * b.sr.value,
+                100.0 * b.sr.lo,
+                100.0 * b.sr.hi
+            );
         }
     }
-    let failures: Vec<String> = a.arms.iter().flat_map(|x| x.failure_examples.iter().map(move |f| format!("- `{}`: {f}", x.name))).collect();
+    let failures: Vec<String> =
+        a.arms.iter().flat_map(|x| x.failure_examples.iter().map(move |f| format!("- `{}`: {f}", x.name))).collect();
     if !failures.is_empty() {
         let _ = writeln!(s, "\n## Failures\n\n{}", failures.join("\n"));
     }
@@ -130,16 +193,44 @@ fn csv_field(s: &str) -> String {
 
 /// One row per arm.
 pub fn arms_csv(a: &Analysis) -> String {
-    let mut s = String::from("arm,base,role,retention,target_iou,runs,sr,sr_lo,sr_hi,osr,spl,spl_ref,ne_m,oracle_error_m,tl_m,ndtw,sdtw,cls,steps,s_obj,s_edge,s_match,planner_calls_per_step,llm_calls,prompt_tokens,completion_tokens,cache_hits,fallbacks,failed\n");
+    let mut s = String::from(
+        "arm,base,role,retention,target_iou,runs,sr,sr_lo,sr_hi,osr,spl,spl_ref,ne_m,oracle_error_m,tl_m,ndtw,sdtw,cls,steps,s_obj,s_edge,s_match,planner_calls_per_step,llm_calls,prompt_tokens,completion_tokens,cache_hits,fallbacks,failed\n",
+    );
     for x in &a.arms {
         let q = &x.summary;
         let ctl = |k: &str| x.controls.get(k).map_or(String::new(), |v| v.to_string());
         let _ = writeln!(
             s,
             "{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            csv_field(&x.name), csv_field(&x.base), x.role, ctl("retention"), ctl("target_iou"), x.runs, x.sr.value, x.sr.lo, x.sr.hi, x.osr.value,
-            q.spl, q.spl_ref, q.ne_m, q.oracle_error_m, q.tl_m, q.ndtw, q.sdtw, q.cls, q.steps, x.s_obj, x.s_edge, x.s_match,
-            x.planner.calls_per_step, x.planner.llm_calls, x.planner.prompt_tokens, x.planner.completion_tokens, x.planner.cache_hits, x.planner.fallbacks, x.failed
+            csv_field(&x.name),
+            csv_field(&x.base),
+            x.role,
+            ctl("retention"),
+            ctl("target_iou"),
+            x.runs,
+            x.sr.value,
+            x.sr.lo,
+            x.sr.hi,
+            x.osr.value,
+            q.spl,
+            q.spl_ref,
+            q.ne_m,
+            q.oracle_error_m,
+            q.tl_m,
+            q.ndtw,
+            q.sdtw,
+            q.cls,
+            q.steps,
+            x.s_obj,
+            x.s_edge,
+            x.s_match,
+            x.planner.calls_per_step,
+            x.planner.llm_calls,
+            x.planner.prompt_tokens,
+            x.planner.completion_tokens,
+            x.planner.cache_hits,
+            x.planner.fallbacks,
+            x.failed
         );
     }
     s
@@ -150,7 +241,17 @@ pub fn scenes_csv(a: &Analysis) -> String {
     let mut s = String::from("arm,scan,episodes,sr,sr_lo,sr_hi,spl\n");
     for x in &a.arms {
         for (scan, v) in &x.by_scene {
-            let _ = writeln!(s, "{},{},{},{},{},{},{}", csv_field(&x.name), scan, v.episodes, v.sr.value, v.sr.lo, v.sr.hi, v.spl);
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{},{},{}",
+                csv_field(&x.name),
+                scan,
+                v.episodes,
+                v.sr.value,
+                v.sr.lo,
+                v.sr.hi,
+                v.spl
+            );
         }
     }
     s
@@ -161,7 +262,21 @@ pub fn curves_csv(a: &Analysis) -> String {
     let mut s = String::from("control,base,role,arm,x,sr,sr_lo,sr_hi,osr,spl,s_match\n");
     for c in a.retention.iter().chain(&a.drift) {
         for p in &c.points {
-            let _ = writeln!(s, "{},{},{:?},{},{},{},{},{},{},{},{}", c.control, csv_field(&c.base), c.role, csv_field(&p.arm), p.x, p.sr.value, p.sr.lo, p.sr.hi, p.osr.value, p.spl, p.s_match);
+            let _ = writeln!(
+                s,
+                "{},{},{:?},{},{},{},{},{},{},{},{}",
+                c.control,
+                csv_field(&c.base),
+                c.role,
+                csv_field(&p.arm),
+                p.x,
+                p.sr.value,
+                p.sr.lo,
+                p.sr.hi,
+                p.osr.value,
+                p.spl,
+                p.s_match
+            );
         }
     }
     s

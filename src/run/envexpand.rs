@@ -5,12 +5,16 @@
 /// Expands every string of `value`; errors name the variable and the key path.
 pub fn expand(value: &serde_json::Value, key_path: &str) -> Result<serde_json::Value, String> {
     Ok(match value {
-        serde_json::Value::String(s) => serde_json::Value::String(expand_str(s).map_err(|e| format!("`{key_path}`: {e}"))?),
-        serde_json::Value::Array(a) => {
-            serde_json::Value::Array(a.iter().enumerate().map(|(i, v)| expand(v, &format!("{key_path}[{i}]"))).collect::<Result<_, _>>()?)
+        serde_json::Value::String(s) => {
+            serde_json::Value::String(expand_str(s).map_err(|e| format!("`{key_path}`: {e}"))?)
         }
+        serde_json::Value::Array(a) => serde_json::Value::Array(
+            a.iter().enumerate().map(|(i, v)| expand(v, &format!("{key_path}[{i}]"))).collect::<Result<_, _>>()?,
+        ),
         serde_json::Value::Object(o) => serde_json::Value::Object(
-            o.iter().map(|(k, v)| Ok((k.clone(), expand(v, &format!("{key_path}.{k}"))?))).collect::<Result<_, String>>()?,
+            o.iter()
+                .map(|(k, v)| Ok((k.clone(), expand(v, &format!("{key_path}.{k}"))?)))
+                .collect::<Result<_, String>>()?,
         ),
         other => other.clone(),
     })
@@ -34,7 +38,9 @@ fn expand_str(s: &str) -> Result<String, String> {
         match (std::env::var(name), default) {
             (Ok(v), _) if !v.is_empty() => out.push_str(&v),
             (_, Some(d)) => out.push_str(d),
-            _ => return Err(format!("environment variable `{name}` is not set (and `${{{name}}}` has no `:-default`)")),
+            _ => {
+                return Err(format!("environment variable `{name}` is not set (and `${{{name}}}` has no `:-default`)"));
+            }
         }
         rest = &after[end + 1..];
     }

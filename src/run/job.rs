@@ -91,11 +91,17 @@ impl JobContext {
         let ctx = ep.context(item.seed);
         let scene = self.world.scene_of(ep);
         let mapper = self.runtime.mapper().as_ref();
-        let loop_config = LoopConfig { audit_perception: arm.role == Role::Real || self.exp.audit_perception, ..self.loop_config };
+        let loop_config =
+            LoopConfig { audit_perception: arm.role == Role::Real || self.exp.audit_perception, ..self.loop_config };
         let rec = state.workspace.run_episode(
             &ctx,
             scene,
-            Modules { perception: &mut modules.perception, mapper, planner: modules.planner.as_mut(), navigator: modules.navigator.as_mut() },
+            Modules {
+                perception: &mut modules.perception,
+                mapper,
+                planner: modules.planner.as_mut(),
+                navigator: modules.navigator.as_mut(),
+            },
             &loop_config,
         );
         if rec.failed() {
@@ -104,7 +110,9 @@ impl JobContext {
         }
         let graph = scene.graph();
         let reference = &self.world.references[item.episode];
-        let nodes = rec.trajectory_nodes(graph).and_then(|n| validate_trajectory(graph, &ep.instr_id, reference, &n).map(|()| n));
+        let nodes = rec
+            .trajectory_nodes(graph)
+            .and_then(|n| validate_trajectory(graph, &ep.instr_id, reference, &n).map(|()| n));
         let nodes = match nodes {
             Ok(n) => n,
             Err(e) => return self.failed(item, &format!("loop: invalid trajectory: {e}")),
@@ -131,7 +139,11 @@ impl JobContext {
             scan: ep.scan.clone(),
             outcome: "failed".into(),
             failure: Some(reason.to_string()),
-            trajectory: vec![TrajectoryPoint { viewpoint: ep.path[0].clone(), heading_rad: ep.heading_rad, elevation_rad: 0.0 }],
+            trajectory: vec![TrajectoryPoint {
+                viewpoint: ep.path[0].clone(),
+                heading_rad: ep.heading_rad,
+                elevation_rad: 0.0,
+            }],
             metrics,
             scores: MatchScores { s_obj: 0.0, s_edge: 0.0, s_match: 0.0 },
             time_nodes: 0,
@@ -142,7 +154,15 @@ impl JobContext {
             fallbacks: 0,
             perception: None,
         };
-        let timing = TimingRecord { arm: arm.name.clone(), seed: item.seed, instr_id: ep.instr_id.clone(), wall_ms: 0.0, perception_ms: 0.0, planner_ms: 0.0, navigator_ms: 0.0 };
+        let timing = TimingRecord {
+            arm: arm.name.clone(),
+            seed: item.seed,
+            instr_id: ep.instr_id.clone(),
+            wall_ms: 0.0,
+            perception_ms: 0.0,
+            planner_ms: 0.0,
+            navigator_ms: 0.0,
+        };
         JobOutput { result, timing, steps: None }
     }
 }

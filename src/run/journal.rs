@@ -51,7 +51,11 @@ impl Journal {
                 Err(e) => {
                     let is_last = start + nl + 1 >= bytes.len();
                     if !is_last {
-                        return Err(HarnessError::Journal { path: path.to_path_buf(), line: line_no, message: e.to_string() });
+                        return Err(HarnessError::Journal {
+                            path: path.to_path_buf(),
+                            line: line_no,
+                            message: e.to_string(),
+                        });
                     }
                     break;
                 }
@@ -59,7 +63,12 @@ impl Journal {
             start += nl + 1;
             good_len = start;
         }
-        let file = OpenOptions::new().create(true).write(true).truncate(false).open(path).map_err(|e| HarnessError::io(path, e))?;
+        let file = OpenOptions::new()
+            .create(true)
+            .write(true)
+            .truncate(false)
+            .open(path)
+            .map_err(|e| HarnessError::io(path, e))?;
         file.set_len(good_len as u64).map_err(|e| HarnessError::io(path, e))?;
         let mut j = Self { path: path.to_path_buf(), file, line: Vec::with_capacity(4096) };
         j.seek_end()?;
@@ -81,7 +90,8 @@ impl Journal {
     /// `write` (a group commit: a kill loses at most the unflushed lines, never half a line
     /// that a reader would keep).
     pub fn push<T: Serialize>(&mut self, record: &T) -> Result<(), HarnessError> {
-        serde_json::to_writer(&mut self.line, record).map_err(|e| HarnessError::io(&self.path, std::io::Error::other(e)))?;
+        serde_json::to_writer(&mut self.line, record)
+            .map_err(|e| HarnessError::io(&self.path, std::io::Error::other(e)))?;
         self.line.push(b'\n');
         Ok(())
     }

@@ -19,15 +19,24 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<Analysis, HarnessError> {
     for d in shards {
         let rd = RunDir { dir: d.clone() };
         let m = rd.read_manifest()?;
-        let Some(shard) = m.shard else { return Err(bad(d, "is not a shard (run.json has no shard); nothing to merge".into())) };
+        let Some(shard) = m.shard else {
+            return Err(bad(d, "is not a shard (run.json has no shard); nothing to merge".into()));
+        };
         manifests.push((rd, m, shard));
     }
-    let (_, first, first_shard) = manifests.first().ok_or_else(|| HarnessError::Other("no shard directory given".into()))?;
+    let (_, first, first_shard) =
+        manifests.first().ok_or_else(|| HarnessError::Other("no shard directory given".into()))?;
     let (first, count) = (first.clone(), first_shard.count);
     let mut seen = BTreeMap::new();
     for (rd, m, s) in &manifests {
         if m.config_hash != first.config_hash || m.episode_hash != first.episode_hash || s.count != count {
-            return Err(bad(&rd.dir, format!("belongs to another run than {} (config, episodes or shard count differ)", manifests[0].0.dir.display())));
+            return Err(bad(
+                &rd.dir,
+                format!(
+                    "belongs to another run than {} (config, episodes or shard count differ)",
+                    manifests[0].0.dir.display()
+                ),
+            ));
         }
         if let Some(other) = seen.insert(s.index, rd.dir.clone()) {
             return Err(bad(&rd.dir, format!("shard {}/{count} is also in {}", s.index, other.display())));
@@ -35,13 +44,22 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<Analysis, HarnessError> {
     }
     let missing: Vec<String> = (0..count).filter(|i| !seen.contains_key(i)).map(|i| format!("{i}/{count}")).collect();
     if !missing.is_empty() {
-        return Err(HarnessError::Other(format!("missing shard(s) {}: every shard of the run must be given", missing.join(", "))));
+        return Err(HarnessError::Other(format!(
+            "missing shard(s) {}: every shard of the run must be given",
+            missing.join(", ")
+        )));
     }
     let mut results = Vec::new();
     let mut timings = Vec::new();
     for (rd, _, s) in &manifests {
         if !rd.results().exists() {
-            return Err(bad(&rd.dir, format!("shard {}/{count} is not finished (no results.jsonl); finish it with `vlnbound run --resume --shard {}/{count}`", s.index, s.index)));
+            return Err(bad(
+                &rd.dir,
+                format!(
+                    "shard {}/{count} is not finished (no results.jsonl); finish it with `vlnbound run --resume --shard {}/{count}`",
+                    s.index, s.index
+                ),
+            ));
         }
         results.extend(Journal::reopen::<ResultRecord>(&rd.results())?.1);
         timings.extend(Journal::reopen::<TimingRecord>(&rd.timing())?.1);
@@ -52,12 +70,19 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<Analysis, HarnessError> {
         let bytes = std::fs::read(&p).map_err(|e| HarnessError::io(&p, e))?;
         serde_json::from_slice(&bytes).map_err(|e| bad(&p, e.to_string()))?
     };
-    let ids: Vec<String> = ids_doc["instr_ids"].as_array().map(|a| a.iter().filter_map(|v| v.as_str().map(String::from)).collect()).unwrap_or_default();
+    let ids: Vec<String> = ids_doc["instr_ids"]
+        .as_array()
+        .map(|a| a.iter().filter_map(|v| v.as_str().map(String::from)).collect())
+        .unwrap_or_default();
     let results: BTreeMap<RunKey, ResultRecord> = dedup_by_key(results, ResultRecord::key);
-    let timings: BTreeMap<RunKey, TimingRecord> = dedup_by_key(timings, |t| RunKey { arm: t.arm.clone(), seed: t.seed, instr_id: t.instr_id.clone() });
+    let timings: BTreeMap<RunKey, TimingRecord> =
+        dedup_by_key(timings, |t| RunKey { arm: t.arm.clone(), seed: t.seed, instr_id: t.instr_id.clone() });
     let expected = ids.len() * exp.arms.len() * exp.seeds.len();
     if results.len() != expected {
-        return Err(HarnessError::Other(format!("the shards hold {} episode runs, the run has {expected}", results.len())));
+        return Err(HarnessError::Other(format!(
+            "the shards hold {} episode runs, the run has {expected}",
+            results.len()
+        )));
     }
     let out_dir = RunDir { dir: out.to_path_buf() };
     std::fs::create_dir_all(out.join("preds")).map_err(|e| HarnessError::io(out, e))?;

@@ -1,8 +1,8 @@
 //! Running experiments: the world (episodes and scenes), module construction, the parallel
 //! runner on the plugin host's executor, the crash-safe journal, resume, shards and merge.
 
-mod job;
 mod envexpand;
+mod job;
 pub mod journal;
 mod merge;
 pub mod modules;
@@ -14,8 +14,8 @@ mod schedule;
 pub mod synthetic;
 pub mod world;
 
+pub use merge::merge;
 pub use output::{RunDir, RunManifest, Shard};
 pub use record::{ResultRecord, RunKey, TimingRecord};
-pub use merge::merge;
 pub use runner::{RunOptions, RunReport, run};
 pub use world::World;

@@ -6,12 +6,18 @@ use std::collections::BTreeMap;
 use std::sync::{Arc, Condvar, Mutex};
 
 use serde::de::DeserializeOwned;
-use vlnbound_agent::planner::{LandmarkConfig, LandmarkPlanner, OraclePlanner, PlanCache, RandomWalkConfig, RandomWalkPlanner};
+use vlnbound_agent::planner::{
+    LandmarkConfig, LandmarkPlanner, OraclePlanner, PlanCache, RandomWalkConfig, RandomWalkPlanner,
+};
 use vlnbound_agent::{NavigatorConfig, NormalizingMapper, PerceptionChain, SkillNavigator};
 use vlnbound_core::modules::PlanOutput;
-use vlnbound_core::{Episode, EpisodeContext, ModuleError, Navigator, Perception, Planner, PlannerInput, VocabularyMapper};
+use vlnbound_core::{
+    Episode, EpisodeContext, ModuleError, Navigator, Perception, Planner, PlannerInput, VocabularyMapper,
+};
 use vlnbound_llm::{LlmPlanner, LlmPlannerConfig};
-use vlnbound_plugin_host::{InstanceOptions, PluginLibrary, PluginNavigator, PluginPerception, PluginPlanner, PluginVocabulary, SearchPath};
+use vlnbound_plugin_host::{
+    InstanceOptions, PluginLibrary, PluginNavigator, PluginPerception, PluginPlanner, PluginVocabulary, SearchPath,
+};
 
 use crate::HarnessError;
 use crate::config::{Experiment, ModuleSource, ModuleSpec};
@@ -63,13 +69,17 @@ impl Runtime {
     /// perception stage once, so that bad parameters fail here, naming the place in the file.
     pub fn new(exp: &Experiment) -> Result<Self, HarnessError> {
         let search = SearchPath::standard(&exp.plugin_dirs);
-        let options = InstanceOptions { call_timeout: exp.call_timeout.unwrap_or(std::time::Duration::from_secs(u32::MAX as u64)) };
+        let options = InstanceOptions {
+            call_timeout: exp.call_timeout.unwrap_or(std::time::Duration::from_secs(u32::MAX as u64)),
+        };
         let mut libraries: BTreeMap<String, PluginLibrary> = BTreeMap::new();
         let mut find = |name: &str, where_: &str| -> Result<PluginLibrary, HarnessError> {
             if let Some(l) = libraries.get(name) {
                 return Ok(l.clone());
             }
-            let lib = search.find(name).map_err(|e| HarnessError::Plugin(format!("{}: {where_}: {e}", exp.source.display())))?;
+            let lib = search
+                .find(name)
+                .map_err(|e| HarnessError::Plugin(format!("{}: {where_}: {e}", exp.source.display())))?;
             libraries.insert(name.to_string(), lib.clone());
             Ok(lib)
         };
@@ -77,7 +87,8 @@ impl Runtime {
             ModuleSource::Builtin(_) => Arc::new(NormalizingMapper),
             ModuleSource::Plugin(name) => {
                 let lib = find(name, &exp.vocabulary.key_path)?;
-                let v = PluginVocabulary::new(&lib, &expanded(exp, &exp.vocabulary)?, &options).map_err(|e| module_error(exp, &exp.vocabulary, &e.to_string()))?;
+                let v = PluginVocabulary::new(&lib, &expanded(exp, &exp.vocabulary)?, &options)
+                    .map_err(|e| module_error(exp, &exp.vocabulary, &e.to_string()))?;
                 Arc::new(v)
             }
         };
@@ -90,7 +101,8 @@ impl Runtime {
             ModuleSource::Plugin(name) => {
                 let lib = find(name, &exp.navigator.key_path)?;
                 let params = expanded(exp, &exp.navigator)?;
-                PluginNavigator::new(&lib, &params, &options).map_err(|e| module_error(exp, &exp.navigator, &e.to_string()))?;
+                PluginNavigator::new(&lib, &params, &options)
+                    .map_err(|e| module_error(exp, &exp.navigator, &e.to_string()))?;
                 NavigatorKind::Plugin(lib, params)
             }
         };
@@ -109,7 +121,12 @@ impl Runtime {
                     .map_err(|e| HarnessError::Plugin(format!("{}{loc}: {e}", exp.source.display())))?;
                 PluginPerception::new(&lib, &params, &options).map_err(|e| {
                     let loc = st.location.map(|l| format!(":{}:{}", l.line, l.column)).unwrap_or_default();
-                    HarnessError::Plugin(format!("{}{loc}: `{}` (arm `{}`): {e}", exp.source.display(), st.key_path, arm.name))
+                    HarnessError::Plugin(format!(
+                        "{}{loc}: `{}` (arm `{}`): {e}",
+                        exp.source.display(),
+                        st.key_path,
+                        arm.name
+                    ))
                 })?;
                 stages.push((lib, params));
             }
@@ -142,7 +159,9 @@ impl Runtime {
         }
         let perception = PerceptionChain::new(stages)?;
         let navigator: Box<dyn Navigator> = match &self.navigator {
-            NavigatorKind::Skills(cfg) => Box::new(SkillNavigator::new(*cfg).map_err(|e| ModuleError::bad_parameters(e.to_string()))?),
+            NavigatorKind::Skills(cfg) => {
+                Box::new(SkillNavigator::new(*cfg).map_err(|e| ModuleError::bad_parameters(e.to_string()))?)
+            }
             NavigatorKind::Plugin(lib, params) => Box::new(PluginNavigator::new(lib, params, &self.options)?),
         };
         Ok(ArmModules { perception, planner: self.planner(arm, episode)?, navigator })
@@ -152,7 +171,8 @@ impl Runtime {
     pub fn planner(&self, arm: usize, episode: &Episode) -> Result<Box<dyn Planner>, ModuleError> {
         Ok(match &self.arms[arm].planner {
             PlannerKind::Landmark(cfg, cache) => Box::new(
-                LandmarkPlanner::with_plan_cache(*cfg, self.mapper.clone(), cache.clone()).map_err(|e| ModuleError::bad_parameters(e.to_string()))?,
+                LandmarkPlanner::with_plan_cache(*cfg, self.mapper.clone(), cache.clone())
+                    .map_err(|e| ModuleError::bad_parameters(e.to_string()))?,
             ),
             PlannerKind::RandomWalk(cfg) => Box::new(RandomWalkPlanner::new(*cfg)),
             PlannerKind::Oracle => Box::new(OraclePlanner::new(episode.path.clone())),

@@ -133,7 +133,8 @@ impl RunDir {
     pub fn read_manifest(&self) -> Result<RunManifest, HarnessError> {
         let p = self.manifest();
         let bytes = std::fs::read(&p).map_err(|e| HarnessError::io(&p, e))?;
-        serde_json::from_slice(&bytes).map_err(|e| HarnessError::RunDir { path: p, message: format!("not a run manifest: {e}") })
+        serde_json::from_slice(&bytes)
+            .map_err(|e| HarnessError::RunDir { path: p, message: format!("not a run manifest: {e}") })
     }
 }
 
@@ -143,7 +144,11 @@ pub fn file_safe(name: &str) -> String {
 }
 
 /// Orders records canonically: arm order of the experiment, then seed order, then episode order.
-pub fn canonical_order<'a, T>(exp: &Experiment, episode_ids: &[String], records: &'a BTreeMap<RunKey, T>) -> Vec<&'a T> {
+pub fn canonical_order<'a, T>(
+    exp: &Experiment,
+    episode_ids: &[String],
+    records: &'a BTreeMap<RunKey, T>,
+) -> Vec<&'a T> {
     let mut out = Vec::with_capacity(records.len());
     for arm in &exp.arms {
         for &seed in &exp.seeds {
@@ -170,7 +175,12 @@ pub struct Lines {
 
 /// The records in canonical order as JSON lines, taking the cached line of a key if there is
 /// one (serialization is deterministic, so both give the same bytes).
-fn lines_in_order<T: Serialize>(exp: &Experiment, ids: &[String], records: &BTreeMap<RunKey, T>, cached: &BTreeMap<RunKey, Vec<u8>>) -> Result<Vec<u8>, HarnessError> {
+fn lines_in_order<T: Serialize>(
+    exp: &Experiment,
+    ids: &[String],
+    records: &BTreeMap<RunKey, T>,
+    cached: &BTreeMap<RunKey, Vec<u8>>,
+) -> Result<Vec<u8>, HarnessError> {
     let mut out = Vec::with_capacity(cached.values().map(Vec::len).sum::<usize>() + 1024);
     for arm in &exp.arms {
         for &seed in &exp.seeds {
@@ -197,7 +207,8 @@ pub fn write_outputs(
     lines: &Lines,
     analysis: &Analysis,
 ) -> Result<(), HarnessError> {
-    let io = |p: &Path, e: vlnbound_r2r::R2rError| HarnessError::RunDir { path: p.to_path_buf(), message: e.to_string() };
+    let io =
+        |p: &Path, e: vlnbound_r2r::R2rError| HarnessError::RunDir { path: p.to_path_buf(), message: e.to_string() };
     let bytes = lines_in_order(exp, episode_ids, results, &lines.results)?;
     write_atomic(&dir.results(), &bytes).map_err(|e| io(&dir.results(), e))?;
     let bytes = lines_in_order(exp, episode_ids, timings, &lines.timing)?;

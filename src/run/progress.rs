@@ -24,8 +24,11 @@ impl Progress {
         let finished: usize = already.iter().map(|d| d.0).sum();
         let bars = (!quiet && std::io::stderr().is_terminal()).then(|| {
             let mp = MultiProgress::with_draw_target(ProgressDrawTarget::stderr_with_hz(8));
-            let style = ProgressStyle::with_template("{prefix:>32} {bar:24} {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar());
-            let overall_style = ProgressStyle::with_template("{prefix:>32} {bar:24} {pos}/{len} {elapsed_precise} ETA {eta}").unwrap_or_else(|_| ProgressStyle::default_bar());
+            let style = ProgressStyle::with_template("{prefix:>32} {bar:24} {pos}/{len} {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar());
+            let overall_style =
+                ProgressStyle::with_template("{prefix:>32} {bar:24} {pos}/{len} {elapsed_precise} ETA {eta}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar());
             let overall = mp.add(ProgressBar::new(total as u64).with_style(overall_style).with_prefix("all arms"));
             overall.set_position(finished as u64);
             let arms = names
@@ -60,7 +63,13 @@ impl Progress {
                 self.last_line = Instant::now();
                 let rate = self.finished as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
                 let eta = (self.total - self.finished) as f64 / rate.max(1e-9);
-                eprintln!("[vlnbound run] {}/{} episode runs ({:.0}%), ETA {:.0} s", self.finished, self.total, 100.0 * self.finished as f64 / self.total.max(1) as f64, eta);
+                eprintln!(
+                    "[vlnbound run] {}/{} episode runs ({:.0}%), ETA {:.0} s",
+                    self.finished,
+                    self.total,
+                    100.0 * self.finished as f64 / self.total.max(1) as f64,
+                    eta
+                );
             }
             None => {}
         }

@@ -92,7 +92,13 @@ impl ResultRecord {
     }
 
     /// Builds the record of an episode from the loop's record and its scores.
-    pub fn from_episode(arm: &str, seed: u64, rec: &EpisodeRecord, metrics: EpisodeMetrics, scores: MatchScores) -> Self {
+    pub fn from_episode(
+        arm: &str,
+        seed: u64,
+        rec: &EpisodeRecord,
+        metrics: EpisodeMetrics,
+        scores: MatchScores,
+    ) -> Self {
         let (outcome, failure) = match &rec.outcome {
             EpisodeOutcome::Stopped(by) => (
                 match by {
@@ -104,7 +110,9 @@ impl ResultRecord {
             ),
             EpisodeOutcome::MaxSteps => ("max_steps", None),
             EpisodeOutcome::Stuck => ("stuck", None),
-            EpisodeOutcome::Failed { role, error } => ("failed", Some(format!("{}: {}", role_name(*role), error.message))),
+            EpisodeOutcome::Failed { role, error } => {
+                ("failed", Some(format!("{}: {}", role_name(*role), error.message)))
+            }
         };
         Self {
             arm: arm.to_string(),

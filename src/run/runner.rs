@@ -10,12 +10,12 @@ use vlnbound_plugin_host::{ExecOptions, Executor};
 use vlnbound_r2r::json::write_json_atomic;
 
 use super::job::{JobContext, WorkItem};
-use super::schedule::Event;
+use super::journal::json_line;
 use super::journal::{Journal, dedup_by_key};
 use super::modules::Runtime;
-use super::journal::json_line;
 use super::output::{Lines, RunDir, RunManifest, Shard, config_hash, write_outputs};
 use super::progress::Progress;
+use super::schedule::Event;
 use super::{ResultRecord, RunKey, TimingRecord, World};
 use crate::HarnessError;
 use crate::analysis::{Analysis, analyse};
@@ -61,7 +61,13 @@ pub struct RunReport {
 pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunReport, HarnessError> {
     let started = Instant::now();
     let world = Arc::new(World::load(&exp.dataset, opts.data_dir.as_deref())?);
-    tracing::info!(episodes = world.episodes.len(), scenes = world.scenes.len(), "loaded {} in {:.3} s", world.source, started.elapsed().as_secs_f64());
+    tracing::info!(
+        episodes = world.episodes.len(),
+        scenes = world.scenes.len(),
+        "loaded {} in {:.3} s",
+        world.source,
+        started.elapsed().as_secs_f64()
+    );
     // Plugins and parameters are checked before the run directory is touched.
     let runtime = Arc::new(Runtime::new(exp)?);
     tracing::info!("modules ready at {:.3} s", started.elapsed().as_secs_f64());
@@ -81,17 +87,33 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunReport, HarnessErro
     };
     prepare_dir(&run_dir, &manifest, opts.resume)?;
     let ids: Vec<String> = world.episodes.iter().map(|e| e.instr_id.clone()).collect();
-    let episodes_doc = serde_json::json!({"split": world.split, "episode_hash": manifest.episode_hash, "instr_ids": ids});
-    write_json_atomic(&run_dir.episodes(), &episodes_doc).map_err(|e| HarnessError::RunDir { path: run_dir.episodes(), message: e.to_string() })?;
-    let shard_ids: Vec<String> =
-        ids.iter().enumerate().filter(|(i, _)| opts.shard.is_none_or(|s| s.contains(*i))).map(|(_, id)| id.clone()).collect();
+    let episodes_doc =
+        serde_json::json!({"split": world.split, "episode_hash": manifest.episode_hash, "instr_ids": ids});
+    write_json_atomic(&run_dir.episodes(), &episodes_doc)
+        .map_err(|e| HarnessError::RunDir { path: run_dir.episodes(), message: e.to_string() })?;
+    let shard_ids: Vec<String> = ids
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| opts.shard.is_none_or(|s| s.contains(*i)))
+        .map(|(_, id)| id.clone())
+        .collect();
 
-    let (mut journal, old): (Journal, Vec<ResultRecord>) =
-        if opts.resume { Journal::reopen(&run_dir.journal())? } else { (Journal::create(&run_dir.journal())?, Vec::new()) };
-    let (mut tjournal, old_t): (Journal, Vec<TimingRecord>) =
-        if opts.resume { Journal::reopen(&run_dir.timing_journal())? } else { (Journal::create(&run_dir.timing_journal())?, Vec::new()) };
+    let (mut journal, old): (Journal, Vec<ResultRecord>) = if opts.resume {
+        Journal::reopen(&run_dir.journal())?
+    } else {
+        (Journal::create(&run_dir.journal())?, Vec::new())
+    };
+    let (mut tjournal, old_t): (Journal, Vec<TimingRecord>) = if opts.resume {
+        Journal::reopen(&run_dir.timing_journal())?
+    } else {
+        (Journal::create(&run_dir.timing_journal())?, Vec::new())
+    };
     let mut steps_journal = if exp.record_steps {
-        Some(if opts.resume { Journal::reopen::<serde_json::Value>(&run_dir.steps())?.0 } else { Journal::create(&run_dir.steps())? })
+        Some(if opts.resume {
+            Journal::reopen::<serde_json::Value>(&run_dir.steps())?.0
+        } else {
+            Journal::create(&run_dir.steps())?
+        })
     } else {
         None
     };
@@ -135,7 +157,8 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunReport, HarnessErro
     let ran = todo.len();
     let mut lines = Lines::default();
     {
-        let executor = Executor::new(ExecOptions { workers, ..ExecOptions::default() }).map_err(|e| HarnessError::Plugin(e.to_string()))?;
+        let executor = Executor::new(ExecOptions { workers, ..ExecOptions::default() })
+            .map_err(|e| HarnessError::Plugin(e.to_string()))?;
         // Results are committed in groups: everything that arrived while the last group was
         // written goes out in one write per journal, flushed before waiting for more.
         super::schedule::run_chunked(&executor, &ctx, &world, todo, |events| -> Result<(), HarnessError> {
@@ -174,7 +197,9 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunReport, HarnessErro
     let wall_s = started.elapsed().as_secs_f64();
     // Freeing a large run (records, lines, scenes, plugin caches) takes a noticeable fraction
     // of a fast sweep; nothing waits for it, so it happens off the caller's thread.
-    let _ = std::thread::Builder::new().name("vlnbound-free".into()).spawn(move || drop((results, timings, lines, ctx, world)));
+    let _ = std::thread::Builder::new()
+        .name("vlnbound-free".into())
+        .spawn(move || drop((results, timings, lines, ctx, world)));
     Ok(RunReport { dir, ran, skipped, failed, wall_s, episodes_s, analysis })
 }
 
@@ -184,7 +209,9 @@ fn prepare_dir(run_dir: &RunDir, manifest: &RunManifest, resume: bool) -> Result
     let has_results = run_dir.journal().exists() || run_dir.results().exists();
     if run_dir.manifest().exists() {
         let old = run_dir.read_manifest()?;
-        let same = old.config_hash == manifest.config_hash && old.episode_hash == manifest.episode_hash && old.shard == manifest.shard;
+        let same = old.config_hash == manifest.config_hash
+            && old.episode_hash == manifest.episode_hash
+            && old.shard == manifest.shard;
         if resume && !same {
             return Err(HarnessError::RunDir {
                 path: dir.clone(),
@@ -198,10 +225,16 @@ fn prepare_dir(run_dir: &RunDir, manifest: &RunManifest, resume: bool) -> Result
             });
         }
     } else if resume && has_results {
-        return Err(HarnessError::RunDir { path: dir.clone(), message: "has results but no run.json; cannot resume".into() });
+        return Err(HarnessError::RunDir {
+            path: dir.clone(),
+            message: "has results but no run.json; cannot resume".into(),
+        });
     }
     std::fs::create_dir_all(dir).map_err(|e| HarnessError::io(dir, e))?;
-    let rd = |p: &std::path::Path, e: vlnbound_r2r::R2rError| HarnessError::RunDir { path: p.to_path_buf(), message: e.to_string() };
+    let rd = |p: &std::path::Path, e: vlnbound_r2r::R2rError| HarnessError::RunDir {
+        path: p.to_path_buf(),
+        message: e.to_string(),
+    };
     write_json_atomic(&run_dir.manifest(), manifest).map_err(|e| rd(&run_dir.manifest(), e))?;
     Ok(())
 }

@@ -115,12 +115,18 @@ pub(crate) fn run_chunked<E>(
                     live -= 1;
                     let Some(reason) = err else { continue };
                     c.cancel.store(true, Ordering::Release);
-                    let (failed, rest) = (c.items.get(c.received).copied(), c.items[(c.received + 1).min(c.items.len())..].to_vec());
+                    let (failed, rest) =
+                        (c.items.get(c.received).copied(), c.items[(c.received + 1).min(c.items.len())..].to_vec());
                     if let Some(it) = failed {
                         events.push(Event::Done(it, ctx.failed(it, &reason)));
                     }
                     if !rest.is_empty() {
-                        pending.push(Chunk { items: rest, received: 0, cancel: Arc::new(AtomicBool::new(false)), live: true });
+                        pending.push(Chunk {
+                            items: rest,
+                            received: 0,
+                            cancel: Arc::new(AtomicBool::new(false)),
+                            live: true,
+                        });
                     }
                 }
             }

@@ -14,7 +14,8 @@ pub struct SyntheticWorld {
 /// Generates the world of `seed` with `houses` houses (other settings at their defaults).
 pub fn generate(seed: u64, houses: usize) -> Result<SyntheticWorld, HarnessError> {
     let config = SynthConfig { seed, houses: houses as u32, ..SynthConfig::default() };
-    let world = World::generate(&config).map_err(|e| HarnessError::Other(format!("synthetic world (seed {seed}, {houses} houses): {e}")))?;
+    let world = World::generate(&config)
+        .map_err(|e| HarnessError::Other(format!("synthetic world (seed {seed}, {houses} houses): {e}")))?;
     Ok(SyntheticWorld { world })
 }
 

@@ -58,7 +58,13 @@ impl World {
         }
     }
 
-    fn from_dir(source: String, split: Split, dir: &Path, split_file: &Path, episodes: Vec<Episode>) -> Result<Self, HarnessError> {
+    fn from_dir(
+        source: String,
+        split: Split,
+        dir: &Path,
+        split_file: &Path,
+        episodes: Vec<Episode>,
+    ) -> Result<Self, HarnessError> {
         let mut sources: Option<ObjectSources> = None;
         Self::from_parts(source, split, split_file, episodes, |scan| {
             let graph = vlnbound_r2r::connectivity::load_graph(dir, scan)?;
@@ -92,7 +98,9 @@ impl World {
         for e in &episodes {
             let g = scenes[e.scan.as_str()].graph();
             let path: Result<Vec<NodeIdx>, _> = e.path.iter().map(|v| g.require(v)).collect();
-            references.push(path.map_err(|err| HarnessError::Data(R2rError::invalid(origin, format!("{}: {err}", e.instr_id))))?);
+            references.push(
+                path.map_err(|err| HarnessError::Data(R2rError::invalid(origin, format!("{}: {err}", e.instr_id))))?,
+            );
         }
         Ok(Self { source, split, scenes, episodes, references })
     }
@@ -121,7 +129,14 @@ pub fn episode_hash(split: Split, episodes: &[Episode]) -> String {
 }
 
 /// Applies the scan and episode filters, then the seeded sample; keeps the file order.
-fn select(origin: &Path, all: Vec<Episode>, scans: &[String], ids: &[String], n: Option<usize>, seed: u64) -> Result<Vec<Episode>, HarnessError> {
+fn select(
+    origin: &Path,
+    all: Vec<Episode>,
+    scans: &[String],
+    ids: &[String],
+    n: Option<usize>,
+    seed: u64,
+) -> Result<Vec<Episode>, HarnessError> {
     let bad = |m: String| HarnessError::Data(R2rError::invalid(origin, m));
     if !scans.is_empty() {
         let present: BTreeSet<&str> = all.iter().map(|e| e.scan.as_str()).collect();
@@ -135,7 +150,11 @@ fn select(origin: &Path, all: Vec<Episode>, scans: &[String], ids: &[String], n:
         let present: BTreeSet<&str> = chosen.iter().map(|e| e.instr_id.as_str()).collect();
         let missing: Vec<&&str> = wanted.iter().filter(|w| !present.contains(**w)).collect();
         if !missing.is_empty() {
-            return Err(bad(format!("dataset.episodes: {} instruction id(s) not in the split (after the scan filter), e.g. `{}`", missing.len(), missing[0])));
+            return Err(bad(format!(
+                "dataset.episodes: {} instruction id(s) not in the split (after the scan filter), e.g. `{}`",
+                missing.len(),
+                missing[0]
+            )));
         }
         chosen.retain(|e| wanted.contains(e.instr_id.as_str()));
     }

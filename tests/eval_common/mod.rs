@@ -151,7 +151,8 @@ pub fn mini_world(name: &str) -> PathBuf {
         {"image_id": "c", "pose": pose(4.0), "included": true, "unobstructed": [false, true, false]},
     ]);
     let path = |id: u64, p: Vec<&str>, distance: Option<f64>| {
-        let mut v = json!({"path_id": id, "scan": "mini", "heading": 0.0, "path": p, "instructions": ["go", "walk", "move"]});
+        let mut v =
+            json!({"path_id": id, "scan": "mini", "heading": 0.0, "path": p, "instructions": ["go", "walk", "move"]});
         if let Some(d) = distance {
             v["distance"] = json!(d);
         }

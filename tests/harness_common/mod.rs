@@ -15,7 +15,10 @@ pub fn bin() -> PathBuf {
 
 /// `vlnbound run <exp> --out <out> -q`; panics with stderr on failure.
 pub fn run(exp: &Path, out: &Path) {
-    let o = Command::new(bin()).args(["run", &exp.to_string_lossy(), "--out", &out.to_string_lossy(), "-q"]).output().unwrap();
+    let o = Command::new(bin())
+        .args(["run", &exp.to_string_lossy(), "--out", &out.to_string_lossy(), "-q"])
+        .output()
+        .unwrap();
     assert!(o.status.success(), "vlnbound run {} failed:\n{}", exp.display(), String::from_utf8_lossy(&o.stderr));
 }
 
@@ -28,7 +31,13 @@ pub fn results(out: &Path) -> Vec<serde_json::Value> {
 /// `summary.json`, and the arm named `arm` in it.
 pub fn summary_arm(out: &Path, arm: &str) -> serde_json::Value {
     let s: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
-    s["arms"].as_array().unwrap().iter().find(|a| a["name"] == arm).unwrap_or_else(|| panic!("no arm `{arm}` in {s}")).clone()
+    s["arms"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|a| a["name"] == arm)
+        .unwrap_or_else(|| panic!("no arm `{arm}` in {s}"))
+        .clone()
 }
 
 /// Checks every result line's trajectory with the official rules (starts at the reference
@@ -39,11 +48,16 @@ pub fn assert_valid_trajectories(results: &[serde_json::Value], seed: u64, house
     for r in results {
         let id = r["instr_id"].as_str().unwrap();
         assert_ne!(r["outcome"], "failed", "{id}: {}", r["failure"]);
-        let ep = episodes.iter().find(|e| e.instr_id == id).unwrap_or_else(|| panic!("{id} is not a {split:?} episode"));
+        let ep =
+            episodes.iter().find(|e| e.instr_id == id).unwrap_or_else(|| panic!("{id} is not a {split:?} episode"));
         let graph = world.graph(&ep.scan).unwrap();
         let reference: Vec<_> = ep.path.iter().map(|v| graph.require(v).unwrap()).collect();
-        let nodes: Vec<_> =
-            r["trajectory"].as_array().unwrap().iter().map(|p| graph.require(p[0].as_str().unwrap()).unwrap()).collect();
+        let nodes: Vec<_> = r["trajectory"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| graph.require(p[0].as_str().unwrap()).unwrap())
+            .collect();
         validate_trajectory(graph, id, &reference, &nodes).unwrap_or_else(|e| panic!("{id}: invalid trajectory: {e}"));
         assert!(r["time_nodes"].as_u64().unwrap() >= 1);
     }

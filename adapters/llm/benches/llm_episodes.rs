@@ -29,7 +29,9 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use vlnbound_agent::planner::{LandmarkConfig, LandmarkPlanner};
-use vlnbound_agent::{EpisodeRecord, IdealPerception, LoopConfig, LoopWorkspace, Modules, NormalizingMapper, Scene, SkillNavigator};
+use vlnbound_agent::{
+    EpisodeRecord, IdealPerception, LoopConfig, LoopWorkspace, Modules, NormalizingMapper, Scene, SkillNavigator,
+};
 use vlnbound_core::metrics::{score_episode, validate_trajectory};
 use vlnbound_core::{EpisodeContext, Planner, Split};
 use vlnbound_llm::{ConstraintMode, LlmConfig, LlmPlanner, LlmPlannerConfig};
@@ -48,13 +50,8 @@ struct Sample {
 fn load(dir: &std::path::Path, n: usize) -> Sample {
     let dataset = Dataset::load(dir, Split::ValUnseen).expect("val_unseen loads");
     let stride = (dataset.episodes().len() / n).max(1);
-    let contexts: Vec<EpisodeContext> = dataset
-        .episodes()
-        .iter()
-        .step_by(stride)
-        .take(n)
-        .map(|e| e.context(0))
-        .collect();
+    let contexts: Vec<EpisodeContext> =
+        dataset.episodes().iter().step_by(stride).take(n).map(|e| e.context(0)).collect();
     let sources = ObjectSources::load(dir).expect("label tables load");
     let mut scenes = BTreeMap::new();
     for ctx in &contexts {
@@ -94,7 +91,12 @@ fn run(sample: &Sample, planner: &mut dyn Planner) -> Vec<Row> {
         .map(|ctx| {
             let scene = &sample.scenes[&ctx.scan];
             let start = Instant::now();
-            let modules = Modules { perception: &mut perception, mapper: &NormalizingMapper, planner: &mut *planner, navigator: &mut navigator };
+            let modules = Modules {
+                perception: &mut perception,
+                mapper: &NormalizingMapper,
+                planner: &mut *planner,
+                navigator: &mut navigator,
+            };
             let rec = ws.run_episode(ctx, scene, modules, &config);
             let wall_s = start.elapsed().as_secs_f64();
             assert!(!rec.failed(), "{}: {:?}", ctx.instr_id, rec.outcome);
@@ -108,7 +110,12 @@ fn run(sample: &Sample, planner: &mut dyn Planner) -> Vec<Row> {
                 .iter()
                 .flat_map(|s| s.plans.iter())
                 .filter(|p| p.usage.llm_calls > 0)
-                .map(|p| (p.usage.prompt_tokens / p.usage.llm_calls as u64, p.usage.completion_tokens / p.usage.llm_calls as u64))
+                .map(|p| {
+                    (
+                        p.usage.prompt_tokens / p.usage.llm_calls as u64,
+                        p.usage.completion_tokens / p.usage.llm_calls as u64,
+                    )
+                })
                 .collect();
             Row {
                 success: score_episode(graph, reference, &nodes).success,
@@ -149,7 +156,13 @@ fn report(name: &str, rows: &[Row]) -> (f64, f64) {
     let hits: u32 = rows.iter().map(|r| r.cache_hits).sum();
     let prompt: u64 = rows.iter().map(|r| r.prompt_tokens).sum();
     let completion: u64 = rows.iter().map(|r| r.completion_tokens).sum();
-    println!("{name}: {n} episodes, SR {:.1}% ({} successes), {} planner calls over {} time nodes", 100.0 * sr, rows.iter().filter(|r| r.success).count(), calls, nodes);
+    println!(
+        "{name}: {n} episodes, SR {:.1}% ({} successes), {} planner calls over {} time nodes",
+        100.0 * sr,
+        rows.iter().filter(|r| r.success).count(),
+        calls,
+        nodes
+    );
     println!(
         "  calls/step {:.3} (arm total; median per episode {:.3}), calls/episode median {:.1}",
         calls_per_step,
@@ -205,16 +218,22 @@ fn main() {
     };
     let n: usize = std::env::var("LLM_BENCH_EPISODES").ok().and_then(|v| v.parse().ok()).unwrap_or(20);
     let sample = load(&dir, n);
-    println!("sample: {} val_unseen episodes: {}", sample.contexts.len(), sample.contexts.iter().map(|c| c.instr_id.as_str()).collect::<Vec<_>>().join(" "));
+    println!(
+        "sample: {} val_unseen episodes: {}",
+        sample.contexts.len(),
+        sample.contexts.iter().map(|c| c.instr_id.as_str()).collect::<Vec<_>>().join(" ")
+    );
 
     // Baseline, same episodes, same run.
-    let mut landmark = LandmarkPlanner::new(LandmarkConfig::default(), Arc::new(NormalizingMapper)).expect("landmark config");
+    let mut landmark =
+        LandmarkPlanner::new(LandmarkConfig::default(), Arc::new(NormalizingMapper)).expect("landmark config");
     let base = run(&sample, &mut landmark);
     report("landmark (baseline)", &base);
 
     let Some(server) = llama::LlamaServer::start("llm_episodes") else { return };
     let kept = std::env::var_os("LLM_BENCH_CACHE").map(PathBuf::from);
-    let cache = kept.clone().unwrap_or_else(|| std::env::temp_dir().join(format!("vlnbound-llm-bench-{}", std::process::id())));
+    let cache =
+        kept.clone().unwrap_or_else(|| std::env::temp_dir().join(format!("vlnbound-llm-bench-{}", std::process::id())));
     if kept.is_none() {
         let _ = std::fs::remove_dir_all(&cache);
     }
@@ -246,8 +265,13 @@ fn main() {
         let tokens: u64 = rerun.iter().map(|r| r.prompt_tokens + r.completion_tokens).sum();
         let hits: u32 = rerun.iter().map(|r| r.cache_hits).sum();
         let first: u32 = rows.iter().map(|r| r.llm_calls).sum();
-        let same = rows.iter().zip(&rerun).all(|(a, b)| a.record.trajectory == b.record.trajectory && a.record.outcome == b.record.outcome);
-        println!("  re-run: {requests} requests, {tokens} tokens, {hits} cache hits of {first} first-run requests, identical episodes: {same}");
+        let same = rows
+            .iter()
+            .zip(&rerun)
+            .all(|(a, b)| a.record.trajectory == b.record.trajectory && a.record.outcome == b.record.outcome);
+        println!(
+            "  re-run: {requests} requests, {tokens} tokens, {hits} cache hits of {first} first-run requests, identical episodes: {same}"
+        );
         assert!(requests == 0 && tokens == 0 && hits == first && same, "the cached re-run must be free and identical");
     }
     drop(server);

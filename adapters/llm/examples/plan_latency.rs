@@ -59,7 +59,8 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let base_url = std::env::var("VLNBOUND_LLM_BASE_URL").map_err(|_| "set VLNBOUND_LLM_BASE_URL (scripts/llm-server.sh start)")?;
+    let base_url = std::env::var("VLNBOUND_LLM_BASE_URL")
+        .map_err(|_| "set VLNBOUND_LLM_BASE_URL (scripts/llm-server.sh start)")?;
     let n: usize = std::env::args().nth(1).map(|a| a.parse()).transpose()?.unwrap_or(8);
     let ctx = EpisodeContext {
         instr_id: "latency_0".into(),
@@ -70,7 +71,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         seed: 0,
     };
     for mode in [ConstraintMode::JsonSchema, ConstraintMode::Grammar] {
-        let client = LlmConfig { base_url: base_url.clone(), constraint: mode, timeout_s: 300.0, ..LlmConfig::default() };
+        let client =
+            LlmConfig { base_url: base_url.clone(), constraint: mode, timeout_s: 300.0, ..LlmConfig::default() };
         let mut planner = LlmPlanner::new(LlmPlannerConfig { client, ..LlmPlannerConfig::default() })?;
         planner.reset(&ctx)?;
         let (mut prompt, mut completion, mut latency) = (Vec::new(), Vec::new(), Vec::new());

@@ -69,7 +69,10 @@ impl ResponseCache {
     pub fn put(&self, key: &str, raw_response: &str) -> Result<(), LlmError> {
         let path = self.path_of(key);
         let parent = path.parent().unwrap_or(&self.dir);
-        let err = |detail: &str, p: &Path, e: std::io::Error| LlmError::Cache { detail: format!("{detail} ({e})"), path: p.to_path_buf() };
+        let err = |detail: &str, p: &Path, e: std::io::Error| LlmError::Cache {
+            detail: format!("{detail} ({e})"),
+            path: p.to_path_buf(),
+        };
         fs::create_dir_all(parent).map_err(|e| err("cannot create directory", parent, e))?;
         let n = TMP_COUNTER.fetch_add(1, Ordering::Relaxed);
         let tmp = parent.join(format!(".{key}.{}.{n}.tmp", std::process::id()));

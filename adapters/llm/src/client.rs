@@ -129,7 +129,11 @@ impl ChatClient {
 
     /// One chat call: from the cache when the same request was answered before, otherwise
     /// over HTTP with retries; a successful answer is cached.
-    pub fn complete(&mut self, messages: &[ChatMessage], constraint: &OutputConstraint) -> Result<Completion, LlmError> {
+    pub fn complete(
+        &mut self,
+        messages: &[ChatMessage],
+        constraint: &OutputConstraint,
+    ) -> Result<Completion, LlmError> {
         let start = Instant::now();
         let body = request_body(&self.config, messages, constraint);
         let key = ResponseCache::key(&body);

@@ -97,7 +97,12 @@ impl LlmPlanner {
         self.ctx.as_ref().map_or("", |c| c.instruction.as_str())
     }
 
-    fn call(&mut self, msgs: &[ChatMessage], options: &AnswerOptions, usage: &mut PlanUsage) -> Result<Completion, ModuleError> {
+    fn call(
+        &mut self,
+        msgs: &[ChatMessage],
+        options: &AnswerOptions,
+        usage: &mut PlanUsage,
+    ) -> Result<Completion, ModuleError> {
         let c = self.client.complete(msgs, &options.constraint(self.config.client.constraint))?;
         if c.from_cache {
             usage.cache_hits += 1;
@@ -197,14 +202,16 @@ pub fn fallback_decision(input: &PlannerInput, max_move_hops: usize) -> Decision
         d.min(std::f64::consts::TAU - d)
     };
     let visited = |c: &vlnbound_core::Candidate| input.visited.iter().any(|v| v == &c.viewpoint);
-    let best = input
-        .candidates
-        .iter()
-        .enumerate()
-        .min_by(|(ia, a), (ib, b)| (visited(a), turn(a), *ia).partial_cmp(&(visited(b), turn(b), *ib)).unwrap_or(std::cmp::Ordering::Equal));
+    let best = input.candidates.iter().enumerate().min_by(|(ia, a), (ib, b)| {
+        (visited(a), turn(a), *ia).partial_cmp(&(visited(b), turn(b), *ib)).unwrap_or(std::cmp::Ordering::Equal)
+    });
     match best {
         Some((i, c)) => {
-            tracing::debug!(candidate = i, direction = direction_word(c.heading_rad - input.heading_rad), "fallback candidate");
+            tracing::debug!(
+                candidate = i,
+                direction = direction_word(c.heading_rad - input.heading_rad),
+                "fallback candidate"
+            );
             to_decision(&OptionAction::Move { label: 0, candidate: i }, input, max_move_hops)
         }
         None => Decision::Stop,

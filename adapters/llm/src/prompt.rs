@@ -108,7 +108,8 @@ fn mentions(text: &str, label: &str) -> bool {
 /// A direction relative to the agent's heading, as a word (8 sectors).
 pub fn direction_word(relative_rad: f64) -> &'static str {
     let deg = wrap_deg(relative_rad.to_degrees());
-    const WORDS: [&str; 8] = ["ahead", "ahead-right", "right", "back-right", "behind", "back-left", "left", "ahead-left"];
+    const WORDS: [&str; 8] =
+        ["ahead", "ahead-right", "right", "back-right", "behind", "back-left", "left", "ahead-left"];
     let sector = (((deg + 22.5).rem_euclid(360.0)) / 45.0).floor() as usize % 8;
     WORDS[sector]
 }
@@ -120,7 +121,12 @@ fn wrap_deg(deg: f64) -> f64 {
 }
 
 /// The messages of one call.
-pub fn messages(input: &PlannerInput, instruction: &str, options: &AnswerOptions, config: &LlmPlannerConfig) -> Vec<ChatMessage> {
+pub fn messages(
+    input: &PlannerInput,
+    instruction: &str,
+    options: &AnswerOptions,
+    config: &LlmPlannerConfig,
+) -> Vec<ChatMessage> {
     vec![ChatMessage::system(SYSTEM_PROMPT), ChatMessage::user(user_text(input, instruction, options, config))]
 }
 
@@ -144,7 +150,12 @@ fn user_text(input: &PlannerInput, instruction: &str, options: &AnswerOptions, c
     }
     let now: BTreeSet<&str> = input.detections.iter().map(|d| d.label.as_str()).collect();
     let now: Vec<&str> = now.into_iter().collect();
-    let _ = writeln!(s, "Step {}. Visible now: {}", input.t, if now.is_empty() { "nothing".into() } else { now.join(", ") });
+    let _ = writeln!(
+        s,
+        "Step {}. Visible now: {}",
+        input.t,
+        if now.is_empty() { "nothing".into() } else { now.join(", ") }
+    );
     let _ = writeln!(s, "Options:");
     for (action, text) in options.actions().iter().zip(options.texts()) {
         match action {
@@ -159,7 +170,8 @@ fn user_text(input: &PlannerInput, instruction: &str, options: &AnswerOptions, c
                 } else if c.rise_m < -0.5 {
                     s.push_str(", down");
                 }
-                let objs: Vec<&str> = c.objects.iter().map(String::as_str).take(config.max_objects_per_candidate).collect();
+                let objs: Vec<&str> =
+                    c.objects.iter().map(String::as_str).take(config.max_objects_per_candidate).collect();
                 if !objs.is_empty() {
                     let _ = write!(s, ", {}", objs.join(", "));
                 }
@@ -205,7 +217,14 @@ mod tests {
             graph,
             detections: vec![det("table"), det("door"), det("sofa"), det("table")],
             candidates: vec![
-                Candidate { viewpoint: "vp1".into(), heading_rad: std::f64::consts::PI, distance_m: 2.04, rise_m: 0.0, objects: vec!["table".into()], further: vec![] },
+                Candidate {
+                    viewpoint: "vp1".into(),
+                    heading_rad: std::f64::consts::PI,
+                    distance_m: 2.04,
+                    rise_m: 0.0,
+                    objects: vec!["table".into()],
+                    further: vec![],
+                },
                 Candidate {
                     viewpoint: "vp3".into(),
                     heading_rad: 0.5,
@@ -239,7 +258,17 @@ mod tests {
         // Mentioned labels first (sofa, table), then door; door gets Through as well.
         assert_eq!(
             o.texts(),
-            ["go 0", "go 1", "approach sofa", "approach table", "through door", "approach door", "stop at sofa", "stop at table", "stop"]
+            [
+                "go 0",
+                "go 1",
+                "approach sofa",
+                "approach table",
+                "through door",
+                "approach door",
+                "stop at sofa",
+                "stop at table",
+                "stop"
+            ]
         );
         let few = LlmPlannerConfig { max_box_targets: 1, ..cfg };
         let o = options_for(&input, "Go to the table.", &few);
@@ -254,10 +283,11 @@ mod tests {
         assert_eq!(move_target(&input.candidates[1], 8), ("vp7", 4));
         assert_eq!(move_target(&input.candidates[1], 1), ("vp3", 1));
         let cfg = LlmPlannerConfig::default();
-        let target = |max| match crate::planner::to_decision(&OptionAction::Move { label: 0, candidate: 1 }, &input, max) {
-            vlnbound_core::Decision::Go(sg) => sg.target_viewpoint,
-            d => panic!("{d:?}"),
-        };
+        let target =
+            |max| match crate::planner::to_decision(&OptionAction::Move { label: 0, candidate: 1 }, &input, max) {
+                vlnbound_core::Decision::Go(sg) => sg.target_viewpoint,
+                d => panic!("{d:?}"),
+            };
         assert_eq!(target(cfg.max_move_hops).as_deref(), Some("vp6"));
         assert_eq!(target(1).as_deref(), Some("vp3"));
         // At t = 0 there is no plain stop unless configured, or unless nothing else is offered.
@@ -295,7 +325,10 @@ mod tests {
         assert!(u.contains("Step 2. Visible now: door, sofa, table\n"), "{u}");
         // Unvisited directions first. Three viewpoints further that way; `max_move_hops` = 3
         // lets one go cover three hops.
-        assert!(u.contains("Options:\ngo 0: ahead-right, 3 hops, up, sofa, door\ngo 1: behind, 1 hop, table, visited\n"), "{u}");
+        assert!(
+            u.contains("Options:\ngo 0: ahead-right, 3 hops, up, sofa, door\ngo 1: behind, 1 hop, table, visited\n"),
+            "{u}"
+        );
         assert!(u.ends_with("stop at table\nstop\n"), "{u}");
         // A rough size check: a few hundred characters, not thousands.
         assert!(u.len() < 700, "{} chars", u.len());

@@ -83,7 +83,11 @@ fn positive(key: &'static str, v: f64) -> Result<(), LlmError> {
 }
 
 fn non_negative(key: &'static str, v: f64) -> Result<(), LlmError> {
-    if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(LlmError::bad(key, format!("{v} is not a non-negative number"))) }
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(LlmError::bad(key, format!("{v} is not a non-negative number")))
+    }
 }
 
 #[cfg(test)]

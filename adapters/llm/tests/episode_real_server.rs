@@ -7,17 +7,19 @@ mod support;
 use support::llama::LlamaServer;
 use support::temp_dir;
 use vlnbound_agent::{IdealPerception, LoopConfig, NormalizingMapper, Scene, SkillNavigator, run_episode};
-use vlnbound_core::metrics::validate_trajectory;
 use vlnbound_core::Split;
+use vlnbound_core::metrics::validate_trajectory;
 use vlnbound_llm::{ConstraintMode, LlmConfig, LlmPlanner, LlmPlannerConfig};
 use vlnbound_synth::{SynthConfig, World};
 
 #[test]
 fn a_val_unseen_episode_with_the_llm_planner() {
     let Some(server) = LlamaServer::start("episode_real_server") else { return };
-    let world = World::generate(&SynthConfig { seed: 0, houses: 1, paths_per_house: 1, ..SynthConfig::default() }).unwrap();
+    let world =
+        World::generate(&SynthConfig { seed: 0, houses: 1, paths_per_house: 1, ..SynthConfig::default() }).unwrap();
     let episode = world.episodes(Split::ValUnseen).into_iter().next().expect("house 0 is a val_unseen house");
-    let scene = Scene::new(world.graph(&episode.scan).unwrap().clone(), world.objects(&episode.scan).unwrap().clone()).unwrap();
+    let scene =
+        Scene::new(world.graph(&episode.scan).unwrap().clone(), world.objects(&episode.scan).unwrap().clone()).unwrap();
     let ctx = episode.context(0);
     let cache = temp_dir("episode-cache");
     let cfg = LlmPlannerConfig {

@@ -53,7 +53,8 @@ fn a_slow_answer_within_the_timeout_is_not_retried() {
 
 #[test]
 fn retry_after_is_honoured() {
-    let server = ScriptedServer::start(vec![Reply::status(429, "{}").header("Retry-After", "1"), Reply::answer("ok", 1, 1)]);
+    let server =
+        ScriptedServer::start(vec![Reply::status(429, "{}").header("Retry-After", "1"), Reply::answer("ok", 1, 1)]);
     let mut client = ChatClient::new(config(&server)).unwrap();
     let start = Instant::now();
     let c = ask(&mut client).unwrap();
@@ -72,7 +73,8 @@ fn a_429_without_retry_after_backs_off_exponentially() {
         Reply::status(429, "slow down"),
         Reply::answer("ok", 1, 1),
     ]);
-    let mut client = ChatClient::new(LlmConfig { backoff_initial_s: 0.05, backoff_max_s: 1.0, ..config(&server) }).unwrap();
+    let mut client =
+        ChatClient::new(LlmConfig { backoff_initial_s: 0.05, backoff_max_s: 1.0, ..config(&server) }).unwrap();
     assert_eq!(ask(&mut client).unwrap().content, "ok");
     let s = client.stats();
     assert_eq!((s.status_429, s.retries, s.requests), (2, 2, 3));
@@ -119,7 +121,8 @@ fn a_garbage_body_is_retried() {
 
 #[test]
 fn a_client_error_fails_at_once() {
-    let server = ScriptedServer::start(vec![Reply::status(400, r#"{"error": "bad grammar"}"#), Reply::answer("never", 1, 1)]);
+    let server =
+        ScriptedServer::start(vec![Reply::status(400, r#"{"error": "bad grammar"}"#), Reply::answer("never", 1, 1)]);
     let mut client = ChatClient::new(config(&server)).unwrap();
     match ask(&mut client) {
         Err(LlmError::Status { status, body, .. }) => {
@@ -136,7 +139,12 @@ fn a_client_error_fails_at_once() {
 fn a_dead_endpoint_exhausts_retries_with_connection_errors() {
     // Bind and drop: nothing listens on that port now.
     let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-    let cfg = LlmConfig { base_url: format!("http://127.0.0.1:{port}/v1"), max_retries: 1, backoff_initial_s: 0.01, ..LlmConfig::default() };
+    let cfg = LlmConfig {
+        base_url: format!("http://127.0.0.1:{port}/v1"),
+        max_retries: 1,
+        backoff_initial_s: 0.01,
+        ..LlmConfig::default()
+    };
     let mut client = ChatClient::new(cfg).unwrap();
     assert!(matches!(ask(&mut client), Err(LlmError::RetriesExhausted { attempts: 2, .. })));
     assert_eq!(client.stats().connection_errors, 2);
@@ -145,7 +153,8 @@ fn a_dead_endpoint_exhausts_retries_with_connection_errors() {
 #[test]
 fn the_request_is_openai_shaped() {
     let server = ScriptedServer::start(vec![Reply::answer("ok", 1, 1)]);
-    let mut client = ChatClient::new(LlmConfig { temperature: 0.2, max_tokens: 17, seed: Some(5), ..config(&server) }).unwrap();
+    let mut client =
+        ChatClient::new(LlmConfig { temperature: 0.2, max_tokens: 17, seed: Some(5), ..config(&server) }).unwrap();
     let schema = serde_json::json!({"type": "object"});
     client
         .complete(

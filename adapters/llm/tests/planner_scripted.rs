@@ -88,7 +88,8 @@ fn a_malformed_answer_is_reasked_once() {
 
 #[test]
 fn two_malformed_answers_give_a_logged_flagged_fallback() {
-    let server = ScriptedServer::start(vec![Reply::answer("{\"choice\": \"fly\"}", 90, 5), Reply::answer("stop", 95, 1)]);
+    let server =
+        ScriptedServer::start(vec![Reply::answer("{\"choice\": \"fly\"}", 90, 5), Reply::answer("stop", 95, 1)]);
     let mut p = planner(&server, |_| {});
     let input = planner_input();
     let out = p.plan(&input).unwrap();
@@ -162,7 +163,8 @@ fn a_rerun_hits_the_cache_with_zero_requests_and_the_key_never_lands_on_disk() {
     let second = ScriptedServer::start(vec![]);
     let (outs2, usage2, debug2) = run(&second);
     assert_eq!(second.request_count(), 0, "a re-run sends no request");
-    let decisions = |o: &Vec<vlnbound_core::modules::PlanOutput>| o.iter().map(|x| x.decision.clone()).collect::<Vec<_>>();
+    let decisions =
+        |o: &Vec<vlnbound_core::modules::PlanOutput>| o.iter().map(|x| x.decision.clone()).collect::<Vec<_>>();
     assert_eq!(decisions(&outs1), decisions(&outs2));
     assert_eq!((usage2.llm_calls, usage2.cache_hits, usage2.prompt_tokens, usage2.completion_tokens), (0, 3, 0, 0));
     assert_eq!(usage2.reasks, 1, "the cached malformed answer is re-asked from the cache too");

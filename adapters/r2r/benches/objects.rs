@@ -66,7 +66,8 @@ fn main() {
         let sources = ObjectSources::load(&data).unwrap();
         scans.iter().map(|s| sources.build(&data, s, &TableOptions::default()).unwrap().0.objects().len()).sum()
     });
-    let (load_ms, _, parallel_objects) = median_ms(|| load_all_tables(&data).unwrap().iter().map(|t| t.objects().len()).sum());
+    let (load_ms, _, parallel_objects) =
+        median_ms(|| load_all_tables(&data).unwrap().iter().map(|t| t.objects().len()).sum());
     assert_eq!(objects, parallel_objects);
     println!(
         "baseline: read {} input files ({:.1} MB): median {io_ms:.1} ms{} over {RUNS} runs",
@@ -81,5 +82,8 @@ fn main() {
         single_ms / io_ms
     );
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(8);
-    println!("load_all_tables ({threads} threads): median {load_ms:.1} ms over {RUNS} runs ({:.1}x the baseline)", load_ms / io_ms);
+    println!(
+        "load_all_tables ({threads} threads): median {load_ms:.1} ms over {RUNS} runs ({:.1}x the baseline)",
+        load_ms / io_ms
+    );
 }

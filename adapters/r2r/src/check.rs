@@ -72,7 +72,11 @@ pub enum Layout {
 impl Layout {
     /// `OwnTables` when the directory has `objects/` and no `reverie_bbox/`.
     pub fn of(data_dir: &Path) -> Self {
-        if data_dir.join("objects").is_dir() && !data_dir.join("reverie_bbox").exists() { Layout::OwnTables } else { Layout::Real }
+        if data_dir.join("objects").is_dir() && !data_dir.join("reverie_bbox").exists() {
+            Layout::OwnTables
+        } else {
+            Layout::Real
+        }
     }
 }
 
@@ -101,7 +105,8 @@ impl CheckReport {
 /// VLA-3D files (or, for [`Layout::OwnTables`], of `objects/<scan>.json`), and the object table
 /// of every R2R scan.
 pub fn check_data_dir(data_dir: &Path) -> CheckReport {
-    let mut report = CheckReport { data_dir: data_dir.to_path_buf(), layout: Layout::of(data_dir), ..Default::default() };
+    let mut report =
+        CheckReport { data_dir: data_dir.to_path_buf(), layout: Layout::of(data_dir), ..Default::default() };
     let problems = &mut report.problems;
     if !data_dir.is_dir() {
         problems.push(format!("{}: not a directory", data_dir.display()));
@@ -124,7 +129,8 @@ pub fn check_data_dir(data_dir: &Path) -> CheckReport {
     }
     let mut graphs: BTreeMap<String, NavGraph> = BTreeMap::new();
     let scans: Vec<String> = scans.into_iter().collect();
-    let loaded = par::map(&scans, |scan| connectivity_path(data_dir, scan).is_file().then(|| load_graph(data_dir, scan)));
+    let loaded =
+        par::map(&scans, |scan| connectivity_path(data_dir, scan).is_file().then(|| load_graph(data_dir, scan)));
     for (scan, result) in scans.iter().zip(loaded) {
         let Some(result) = result else {
             let path = connectivity_path(data_dir, scan);
@@ -159,7 +165,12 @@ pub fn check_data_dir(data_dir: &Path) -> CheckReport {
                 if connectivity_path(data_dir, &e.scan).is_file() {
                     continue; // its connectivity failed to load: reported above
                 }
-                problems.push(format!("{}: path_id {} is in scan `{}`, which has no connectivity file", path.display(), e.path_id, e.scan));
+                problems.push(format!(
+                    "{}: path_id {} is in scan `{}`, which has no connectivity file",
+                    path.display(),
+                    e.path_id,
+                    e.scan
+                ));
                 continue;
             };
             match check_reference_path(graph, &e.path, *split != Split::Test) {
@@ -175,7 +186,9 @@ pub fn check_data_dir(data_dir: &Path) -> CheckReport {
                         ));
                     }
                 }
-                Err(why) => problems.push(format!("{}: path_id {} (scan `{}`): {why}", path.display(), e.path_id, e.scan)),
+                Err(why) => {
+                    problems.push(format!("{}: path_id {} (scan `{}`): {why}", path.display(), e.path_id, e.scan))
+                }
             }
         }
         report.counts.paths.insert(name.clone(), paths);
@@ -268,9 +281,9 @@ fn check_reference_path(graph: &NavGraph, path: &[String], needs_goal: bool) -> 
     }
     let mut length_m = 0.0;
     for w in nodes.windows(2) {
-        length_m += graph
-            .edge_length(w[0], w[1])
-            .ok_or_else(|| format!("no edge between consecutive viewpoints `{}` and `{}`", graph.id(w[0]), graph.id(w[1])))?;
+        length_m += graph.edge_length(w[0], w[1]).ok_or_else(|| {
+            format!("no edge between consecutive viewpoints `{}` and `{}`", graph.id(w[0]), graph.id(w[1]))
+        })?;
     }
     let shortest_m = graph.distance(nodes[0], nodes[nodes.len() - 1]);
     Ok((length_m, shortest_m))
@@ -288,7 +301,10 @@ fn check_side_files(data_dir: &Path, r2r_scans: &BTreeSet<String>, problems: &mu
     }
     for scan in r2r_scans {
         require(data_dir.join("reverie_bbox").join(format!("{scan}.json")), "REVERIE objects of an R2R scan");
-        require(data_dir.join("navgpt").join("objects_list").join(format!("{scan}.json")), "NavGPT object list of an R2R scan");
+        require(
+            data_dir.join("navgpt").join("objects_list").join(format!("{scan}.json")),
+            "NavGPT object list of an R2R scan",
+        );
         require(
             data_dir.join("navgpt").join("observations_summarized").join(format!("{scan}_summarized.json")),
             "NavGPT captions of an R2R scan",

@@ -105,7 +105,10 @@ fn check_records<T: AsRow>(path: &Path, records: &[T]) -> Result<(), R2rError> {
     for r in records {
         let Row { id, pose, unobstructed, .. } = r.row();
         if pose.len() != 16 {
-            return Err(R2rError::invalid(path, format!("viewpoint `{id}`: pose has {} values, expected 16", pose.len())));
+            return Err(R2rError::invalid(
+                path,
+                format!("viewpoint `{id}`: pose has {} values, expected 16", pose.len()),
+            ));
         }
         if let Some(k) = pose.iter().position(|v| !v.is_finite()) {
             return Err(R2rError::invalid(path, format!("viewpoint `{id}`: pose value {k} is not finite")));
@@ -134,7 +137,9 @@ fn diagnose_parse_failure(path: &Path, bytes: &[u8], original: serde_json::Error
     if let Ok(records) = serde_json::from_slice::<Vec<LenientRecord>>(&fixed) {
         for r in records {
             if let Some(k) = r.pose.iter().position(Option::is_none) {
-                let where_ = tokens.first().map(|t| format!(" (first non-finite token at line {}, column {})", t.line, t.column));
+                let where_ = tokens
+                    .first()
+                    .map(|t| format!(" (first non-finite token at line {}, column {})", t.line, t.column));
                 return R2rError::invalid(
                     path,
                     format!(
@@ -180,7 +185,9 @@ fn build_graph<T: AsRow>(scan: &str, path: &Path, records: &[T]) -> Result<NavGr
                 let (from, to) = if forward { (r.id, other.id) } else { (other.id, r.id) };
                 return Err(R2rError::invalid(
                     path,
-                    format!("`unobstructed` is not symmetric: `{from}` -> `{to}` is open but `{to}` -> `{from}` is not"),
+                    format!(
+                        "`unobstructed` is not symmetric: `{from}` -> `{to}` is open but `{to}` -> `{from}` is not"
+                    ),
                 ));
             }
             if forward {

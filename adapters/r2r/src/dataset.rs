@@ -52,7 +52,12 @@ impl Dataset {
             let connectivity = connectivity_path(data_dir, scan);
             if !connectivity.is_file() {
                 let first = episodes.iter().find(|e| &e.scan == scan).map(|e| e.path_id).unwrap_or_default();
-                return Err(R2rError::UnknownScan { path: split_file, scan: scan.clone(), item: format!("path_id {first}"), connectivity });
+                return Err(R2rError::UnknownScan {
+                    path: split_file,
+                    scan: scan.clone(),
+                    item: format!("path_id {first}"),
+                    connectivity,
+                });
             }
         }
         // Scans load in parallel; the first error in scan order is reported.
@@ -62,8 +67,15 @@ impl Dataset {
             graphs.insert(scan, graph?);
         }
         let by_instr_id = episodes.iter().enumerate().map(|(i, e)| (e.instr_id.clone(), i)).collect();
-        let mut dataset =
-            Self { data_dir: data_dir.to_path_buf(), split, split_file, episodes, by_instr_id, graphs, references: Vec::new() };
+        let mut dataset = Self {
+            data_dir: data_dir.to_path_buf(),
+            split,
+            split_file,
+            episodes,
+            by_instr_id,
+            graphs,
+            references: Vec::new(),
+        };
         dataset.references = dataset.episodes.iter().map(|e| dataset.resolve_path(e)).collect::<Result<_, _>>()?;
         Ok(dataset)
     }

@@ -60,7 +60,10 @@ pub fn read_split(path: &Path) -> Result<Vec<Episode>, R2rError> {
             return Err(R2rError::invalid(path, format!("{item} (scan `{}`) has no instructions", r.scan)));
         }
         if !r.heading.is_finite() || r.distance.is_some_and(|d| !d.is_finite() || d < 0.0) {
-            return Err(R2rError::invalid(path, format!("{item}: heading and distance must be finite and distance >= 0")));
+            return Err(R2rError::invalid(
+                path,
+                format!("{item}: heading and distance must be finite and distance >= 0"),
+            ));
         }
         for (k, instruction) in r.instructions.into_iter().enumerate() {
             episodes.push(Episode {

@@ -117,13 +117,16 @@ pub fn evaluate(dataset: &Dataset, preds_path: &Path, submission: &Submission) -
         chosen.push((i, &entry.trajectory));
     }
     let mut slots: Vec<Option<EpisodeResult>> = vec![None; episodes.len()];
-    let scored_entries = par::map_chunked(&chosen, 64, |&(i, trajectory)| score_entry(dataset, preds_path, i, trajectory));
+    let scored_entries =
+        par::map_chunked(&chosen, 64, |&(i, trajectory)| score_entry(dataset, preds_path, i, trajectory));
     for (&(i, _), result) in chosen.iter().zip(scored_entries) {
         slots[i] = Some(result?);
     }
     let total = scored.iter().filter(|&&s| s).count();
-    let missing: Vec<&str> =
-        (0..episodes.len()).filter(|&i| scored[i] && slots[i].is_none()).map(|i| episodes[i].instr_id.as_str()).collect();
+    let missing: Vec<&str> = (0..episodes.len())
+        .filter(|&i| scored[i] && slots[i].is_none())
+        .map(|i| episodes[i].instr_id.as_str())
+        .collect();
     if !missing.is_empty() {
         return Err(R2rError::MissingInstrIds {
             path: preds_path.to_path_buf(),
@@ -158,7 +161,10 @@ fn score_entry(
             return Err(R2rError::invalid(preds_path, format!("instr_id {}: trajectory {why}", episode.instr_id)));
         }
         SubmittedTrajectory::Missing => {
-            return Err(R2rError::invalid(preds_path, format!("instr_id {}: entry has no `trajectory`", episode.instr_id)));
+            return Err(R2rError::invalid(
+                preds_path,
+                format!("instr_id {}: entry has no `trajectory`", episode.instr_id),
+            ));
         }
     };
     let graph = dataset.graph_of(episode)?;

@@ -96,8 +96,8 @@ pub fn replace_non_finite(bytes: &[u8], tokens: &[NonFiniteToken]) -> Vec<u8> {
 /// Writes `value` as pretty JSON to `path` atomically: a temporary file in the same directory,
 /// then a rename, so a reader never sees a half-written file.
 pub fn write_json_atomic<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), R2rError> {
-    let text = serde_json::to_vec_pretty(value)
-        .map_err(|e| R2rError::invalid(path, format!("cannot serialise JSON: {e}")))?;
+    let text =
+        serde_json::to_vec_pretty(value).map_err(|e| R2rError::invalid(path, format!("cannot serialise JSON: {e}")))?;
     write_atomic(path, &text)
 }
 

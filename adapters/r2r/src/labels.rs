@@ -107,7 +107,8 @@ impl MatterportLabels {
     pub fn is_structural(&self, raw: &str) -> bool {
         self.get(raw).is_some_and(|l| {
             let mpcat40 = l.mpcat40.as_deref().unwrap_or("");
-            is_structural(mpcat40) || (mpcat40 == "floor" && (l.category == "floor" || l.category.starts_with("floor /")))
+            is_structural(mpcat40)
+                || (mpcat40 == "floor" && (l.category == "floor" || l.category.starts_with("floor /")))
         })
     }
 
@@ -270,7 +271,8 @@ impl LabelLists {
         let esam: EsamFile = read_json(&esam_path)?;
         let nyu_path = dir.join("nyu_40_classes_enumerated.txt");
         let nyu_text = std::fs::read_to_string(&nyu_path).map_err(|e| R2rError::io(&nyu_path, e))?;
-        let nyu40: Vec<String> = nyu_text.lines().map(str::trim).filter(|l| !l.is_empty()).map(str::to_string).collect();
+        let nyu40: Vec<String> =
+            nyu_text.lines().map(str::trim).filter(|l| !l.is_empty()).map(str::to_string).collect();
         if nyu40.len() != 40 {
             return Err(R2rError::invalid(&nyu_path, format!("expected 40 class names, found {}", nyu40.len())));
         }
@@ -303,7 +305,12 @@ impl LabelLists {
                 lists.scannet200_official.CLASS_LABELS_200,
                 lists.scannet200_official.VALID_CLASS_IDS_200,
             )?,
-            scannet200_esam: zip(&esam_path, "ScanNet200SegDataset_", esam.scannet200.classes, esam.scannet200.seg_valid_class_ids)?,
+            scannet200_esam: zip(
+                &esam_path,
+                "ScanNet200SegDataset_",
+                esam.scannet200.classes,
+                esam.scannet200.seg_valid_class_ids,
+            )?,
             mpcat40: mp.names,
             nyu40,
         })
@@ -337,7 +344,10 @@ impl Tsv {
             }
             let fields: Vec<String> = l.split('\t').map(|s| s.trim().to_string()).collect();
             if fields.len() > header.len() {
-                return Err(R2rError::invalid(path, format!("line {line}: {} fields, but the header has {}", fields.len(), header.len())));
+                return Err(R2rError::invalid(
+                    path,
+                    format!("line {line}: {} fields, but the header has {}", fields.len(), header.len()),
+                ));
             }
             rows.push(TsvRow { line, fields });
         }
@@ -375,9 +385,9 @@ impl TsvRow {
         if s.is_empty() {
             return Ok(None);
         }
-        s.parse::<u32>()
-            .map(Some)
-            .map_err(|_| table.error(self.line, format!("column `{}`: `{s}` is not a non-negative integer", table.header[col])))
+        s.parse::<u32>().map(Some).map_err(|_| {
+            table.error(self.line, format!("column `{}`: `{s}` is not a non-negative integer", table.header[col]))
+        })
     }
 }
 
@@ -404,7 +414,10 @@ mod tests {
     fn tsv_errors_name_file_and_line() {
         let bad = MP.replace("\t5\tchair\t3", "\tfive\tchair\t3");
         let e = MatterportLabels::parse(Path::new("labels/m.tsv"), &bad).unwrap_err().to_string();
-        assert!(e.contains("labels/m.tsv") && e.contains("line 3") && e.contains("nyu40id") && e.contains("five"), "{e}");
+        assert!(
+            e.contains("labels/m.tsv") && e.contains("line 3") && e.contains("nyu40id") && e.contains("five"),
+            "{e}"
+        );
         let missing = "index\traw_category\n1\twall\n";
         let e = MatterportLabels::parse(Path::new("m.tsv"), missing).unwrap_err().to_string();
         assert!(e.contains("line 1") && e.contains("`category`"), "{e}");

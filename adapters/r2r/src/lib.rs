@@ -19,8 +19,8 @@
 pub mod check;
 pub mod connectivity;
 pub mod dataset;
-mod error;
 pub mod episodes;
+mod error;
 pub mod evaluate;
 pub mod json;
 pub mod labels;

@@ -10,8 +10,8 @@
 use std::fmt;
 use std::path::Path;
 
-use serde::de::{self, Deserializer, IgnoredAny, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize;
+use serde::de::{self, Deserializer, IgnoredAny, MapAccess, SeqAccess, Visitor};
 use vlnbound_core::Prediction;
 
 use crate::{R2rError, json};
@@ -24,7 +24,8 @@ pub fn read_predictions(path: &Path) -> Result<Vec<Prediction>, R2rError> {
 /// Writes predictions atomically in the submission format (compact JSON, as the official
 /// agents write it).
 pub fn write_predictions(path: &Path, predictions: &[Prediction]) -> Result<(), R2rError> {
-    let bytes = serde_json::to_vec(predictions).map_err(|e| R2rError::invalid(path, format!("cannot serialise JSON: {e}")))?;
+    let bytes =
+        serde_json::to_vec(predictions).map_err(|e| R2rError::invalid(path, format!("cannot serialise JSON: {e}")))?;
     json::write_atomic(path, &bytes)
 }
 
@@ -224,7 +225,9 @@ impl<'de> Deserialize<'de> for TrajectoryField {
                 }
                 Ok(TrajectoryField(match bad {
                     None => SubmittedTrajectory::Points(points),
-                    Some(k) => SubmittedTrajectory::Malformed(format!("point {k} is not a list starting with a viewpoint id")),
+                    Some(k) => {
+                        SubmittedTrajectory::Malformed(format!("point {k} is not a list starting with a viewpoint id"))
+                    }
                 }))
             }
             fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<TrajectoryField, A::Error> {

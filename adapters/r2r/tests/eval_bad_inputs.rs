@@ -58,7 +58,10 @@ fn unknown_viewpoint_in_a_reference_path_names_path_and_viewpoint() {
     paths[1]["path"] = json!(["a", "b", "zz"]);
     write_world(&dir, &tiny_connectivity(), &paths);
     let m = Dataset::load(&dir, Split::ValUnseen).unwrap_err().to_string();
-    assert!(m.contains("R2R_val_unseen.json") && m.contains("path_id 2") && m.contains("`zz`") && m.contains("`tiny`"), "{m}");
+    assert!(
+        m.contains("R2R_val_unseen.json") && m.contains("path_id 2") && m.contains("`zz`") && m.contains("`tiny`"),
+        "{m}"
+    );
 }
 
 #[test]
@@ -121,7 +124,11 @@ fn nan_or_null_pose_names_file_and_viewpoint() {
     write(&dir, "mp3d/connectivity/tiny_connectivity.json", &broken);
     let m = Dataset::load(&dir, Split::ValUnseen).unwrap_err().to_string();
     assert!(m.contains("tiny_connectivity.json") && m.contains("`c`") && m.contains("pose value 3"), "{m}");
-    write(&dir, "mp3d/connectivity/tiny_connectivity.json", &text.replacen("\"pose\":[1.0,0.0,0.0,4.0", "\"pose\":[1.0,0.0,0.0,null", 1));
+    write(
+        &dir,
+        "mp3d/connectivity/tiny_connectivity.json",
+        &text.replacen("\"pose\":[1.0,0.0,0.0,4.0", "\"pose\":[1.0,0.0,0.0,null", 1),
+    );
     let m = Dataset::load(&dir, Split::ValUnseen).unwrap_err().to_string();
     assert!(m.contains("tiny_connectivity.json") && m.contains("`c`"), "{m}");
 }

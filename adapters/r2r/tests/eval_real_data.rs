@@ -38,7 +38,10 @@ fn distance_field_agrees_with_shortest_paths_in_every_split() {
         let mut worst_shortest = 0.0f64;
         for &(path_id, length, shortest, distance) in &lengths {
             // The field is the reference path length, rounded to centimetres.
-            assert!((distance - length).abs() <= 0.01, "{split} path_id {path_id}: distance {distance} vs length {length}");
+            assert!(
+                (distance - length).abs() <= 0.01,
+                "{split} path_id {path_id}: distance {distance} vs length {length}"
+            );
             if length - shortest > 1e-6 {
                 detours.push(length - shortest);
             } else {
@@ -68,7 +71,12 @@ fn val_unseen_has_the_documented_size() {
     let dataset = Dataset::load(&data, Split::ValUnseen).unwrap();
     assert_eq!(dataset.episodes().len(), 2349);
     assert_eq!(dataset.graphs().len(), 11);
-    assert!(dataset.episodes().iter().all(|e| e.instr_id == format!("{}_{}", e.path_id, &e.instr_id[e.instr_id.len() - 1..])));
+    assert!(
+        dataset
+            .episodes()
+            .iter()
+            .all(|e| e.instr_id == format!("{}_{}", e.path_id, &e.instr_id[e.instr_id.len() - 1..]))
+    );
 }
 
 fn predictions(dataset: &Dataset, trajectory: impl Fn(usize) -> Vec<String>) -> Vec<Prediction> {

@@ -18,18 +18,36 @@ fn all_ninety_scans_load_with_consistent_tables() {
         assert!(!table.objects().is_empty(), "scan {}", table.scan());
         for o in table.objects() {
             assert!(!o.visible_from.is_empty(), "{} object {}", table.scan(), o.id);
-            assert!(o.visible_from.windows(2).all(|w| w[0] < w[1]), "{} object {}: visible_from sorted", table.scan(), o.id);
+            assert!(
+                o.visible_from.windows(2).all(|w| w[0] < w[1]),
+                "{} object {}: visible_from sorted",
+                table.scan(),
+                o.id
+            );
             for v in &o.visible_from {
-                assert!(graph.index_of(v).is_some(), "{} object {}: viewpoint {v} is not in the graph", table.scan(), o.id);
+                assert!(
+                    graph.index_of(v).is_some(),
+                    "{} object {}: viewpoint {v} is not in the graph",
+                    table.scan(),
+                    o.id
+                );
             }
             o.bbox.validate().unwrap();
-            let expected = if table.scan() == ANNOTATED_SCAN { BoxProvenance::Annotated } else { BoxProvenance::Estimated };
+            let expected =
+                if table.scan() == ANNOTATED_SCAN { BoxProvenance::Annotated } else { BoxProvenance::Estimated };
             assert_eq!(o.provenance, expected, "{} object {}", table.scan(), o.id);
             // REVERIE's objects are within about 2 m of a camera that sees them; an estimate
             // far beyond that is a broken bearing or distance.
-            let nearest = o.visible_from.iter().map(|v| (graph.position(graph.index_of(v).unwrap()) - o.bbox.center).norm());
+            let nearest =
+                o.visible_from.iter().map(|v| (graph.position(graph.index_of(v).unwrap()) - o.bbox.center).norm());
             let nearest = nearest.fold(f64::INFINITY, f64::min);
-            assert!(nearest < 4.5, "{} object {} ({}) is {nearest:.2} m from its nearest viewpoint", table.scan(), o.id, o.raw_name);
+            assert!(
+                nearest < 4.5,
+                "{} object {} ({}) is {nearest:.2} m from its nearest viewpoint",
+                table.scan(),
+                o.id,
+                o.raw_name
+            );
         }
         objects += stats.objects;
         never_visible += stats.never_visible;

@@ -19,7 +19,8 @@ fn vla3d_heading_is_a_counter_clockwise_yaw_that_reproduces_the_json_corners() {
     let objects = read_vla3d_objects(&vla3d_csv_path(&data, ANNOTATED_SCAN)).unwrap();
     assert_eq!(objects.len(), 411);
     let json_path = data.join("vla3d/Matterport/5q7pvUzZiYa/5q7pvUzZiYa_objects.json");
-    let json: BTreeMap<String, BTreeMap<String, serde_json::Value>> = serde_json::from_slice(&std::fs::read(json_path).unwrap()).unwrap();
+    let json: BTreeMap<String, BTreeMap<String, serde_json::Value>> =
+        serde_json::from_slice(&std::fs::read(json_path).unwrap()).unwrap();
     let corners_by_id: BTreeMap<&str, Vec<Point3<f64>>> = json
         .values()
         .flat_map(|region| region.iter())
@@ -45,8 +46,10 @@ fn vla3d_heading_is_a_counter_clockwise_yaw_that_reproduces_the_json_corners() {
         let r = o.bbox.rotation.matrix();
         let yaw = r[(1, 0)].atan2(r[(0, 0)]);
         let mirrored = vlnbound_core::OrientedBox::from_yaw(o.bbox.center, o.bbox.size, -yaw);
-        let m =
-            expected.iter().map(|c| mirrored.corners().iter().map(|p| (p - c).norm()).fold(f64::INFINITY, f64::min)).fold(0.0, f64::max);
+        let m = expected
+            .iter()
+            .map(|c| mirrored.corners().iter().map(|p| (p - c).norm()).fold(f64::INFINITY, f64::min))
+            .fold(0.0, f64::max);
         worst_mirrored = worst_mirrored.max(m);
         checked += 1;
     }
@@ -58,8 +61,11 @@ fn vla3d_heading_is_a_counter_clockwise_yaw_that_reproduces_the_json_corners() {
 fn annotated_table_takes_vla3d_boxes_for_reverie_objects() {
     let Some(data) = data_dir() else { return };
     let table = load_table(&data, ANNOTATED_SCAN).unwrap();
-    let vla: BTreeMap<String, _> =
-        read_vla3d_objects(&vla3d_csv_path(&data, ANNOTATED_SCAN)).unwrap().into_iter().map(|o| (o.id.clone(), o)).collect();
+    let vla: BTreeMap<String, _> = read_vla3d_objects(&vla3d_csv_path(&data, ANNOTATED_SCAN))
+        .unwrap()
+        .into_iter()
+        .map(|o| (o.id.clone(), o))
+        .collect();
     assert!(table.objects().len() > 100, "{} objects", table.objects().len());
     for o in table.objects() {
         assert_eq!(o.provenance, BoxProvenance::Annotated, "object {}", o.id);
@@ -87,12 +93,17 @@ fn annotated_table_takes_vla3d_boxes_for_reverie_objects() {
 fn estimated_centroids_match_the_annotated_boxes() {
     let Some(data) = data_dir() else { return };
     let sources = ObjectSources::load(&data).unwrap();
-    let (estimated, stats) = sources.build(&data, ANNOTATED_SCAN, &TableOptions { annotated_boxes: false, ..TableOptions::default() }).unwrap();
+    let (estimated, stats) = sources
+        .build(&data, ANNOTATED_SCAN, &TableOptions { annotated_boxes: false, ..TableOptions::default() })
+        .unwrap();
     let (annotated, _) = sources.build(&data, ANNOTATED_SCAN, &TableOptions::default()).unwrap();
     assert_eq!(stats.estimated, stats.objects);
     assert_eq!(estimated.objects().len(), annotated.objects().len());
-    let positions =
-        vlnbound_r2r::objects::sources::read_positions(&vlnbound_r2r::connectivity::connectivity_path(&data, ANNOTATED_SCAN)).unwrap();
+    let positions = vlnbound_r2r::objects::sources::read_positions(&vlnbound_r2r::connectivity::connectivity_path(
+        &data,
+        ANNOTATED_SCAN,
+    ))
+    .unwrap();
     let (mut errors, mut baseline, mut inside) = (Vec::new(), Vec::new(), 0usize);
     let mut yaw_errors_deg = Vec::new();
     for (e, a) in estimated.objects().iter().zip(annotated.objects()) {
@@ -141,10 +152,21 @@ fn unlisted_annotated_objects_add_the_doors_reverie_leaves_out() {
     let options = TableOptions { unlisted_annotated: true, ..TableOptions::default() };
     let (with, stats) = sources.build(&data, ANNOTATED_SCAN, &options).unwrap();
     assert_eq!(plain_stats.unlisted_annotated, 0);
-    assert!(plain.objects().iter().all(|o| o.category != "door" || o.raw_name.contains("sliding")), "REVERIE has no plain doors");
+    assert!(
+        plain.objects().iter().all(|o| o.category != "door" || o.raw_name.contains("sliding")),
+        "REVERIE has no plain doors"
+    );
     assert_eq!(with.objects().len(), plain.objects().len() + stats.unlisted_annotated);
-    let doors: Vec<_> = with.objects().iter().filter(|o| o.category == "door" && !plain.objects().iter().any(|p| p.id == o.id)).collect();
-    println!("5q7pvUzZiYa: {} unlisted annotated objects added, {} of them doors or door frames", stats.unlisted_annotated, doors.len());
+    let doors: Vec<_> = with
+        .objects()
+        .iter()
+        .filter(|o| o.category == "door" && !plain.objects().iter().any(|p| p.id == o.id))
+        .collect();
+    println!(
+        "5q7pvUzZiYa: {} unlisted annotated objects added, {} of them doors or door frames",
+        stats.unlisted_annotated,
+        doors.len()
+    );
     assert!(doors.len() >= 10, "{} doors", doors.len());
     let graph = vlnbound_r2r::connectivity::load_graph(&data, ANNOTATED_SCAN).unwrap();
     for o in with.objects() {
@@ -154,7 +176,12 @@ fn unlisted_annotated_objects_add_the_doors_reverie_leaves_out() {
             continue;
         }
         // Added objects are landmarks, near every viewpoint said to see them.
-        assert!(!["wall", "floor", "ceiling", "objects", "misc", "unlabeled"].contains(&o.category.as_str()), "{} {}", o.id, o.raw_name);
+        assert!(
+            !["wall", "floor", "ceiling", "objects", "misc", "unlabeled"].contains(&o.category.as_str()),
+            "{} {}",
+            o.id,
+            o.raw_name
+        );
         for v in &o.visible_from {
             let camera = graph.position(graph.index_of(v).unwrap());
             let d = vlnbound_r2r::objects::annotated::distance_to_box(&camera, &o.bbox);

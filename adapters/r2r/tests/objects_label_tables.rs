@@ -17,11 +17,18 @@ fn matterport_and_scannet_tables_map_to_nyu40_and_mpcat40() {
     assert!(is_structural(mp.mpcat40_of("ceiling")) && !is_structural(mp.mpcat40_of("rug")));
     assert_eq!(mp.mpcat40_of("rug"), "floor", "mpcat40 files rugs under floor");
     assert!(mp.is_structural("floor /otherroom") && mp.is_structural("wall") && mp.is_structural("crown molding"));
-    assert!(!mp.is_structural("rug") && !mp.is_structural("door mat") && !mp.is_structural("chair") && !mp.is_structural("gizmo"));
+    assert!(
+        !mp.is_structural("rug")
+            && !mp.is_structural("door mat")
+            && !mp.is_structural("chair")
+            && !mp.is_structural("gizmo")
+    );
     // Every row has an mpcat40 name, and its index agrees with the mpcat40 list.
     let lists = LabelLists::load(&data).unwrap();
     for l in mp.iter() {
-        let (Some(k), Some(name)) = (l.mpcat40_index, l.mpcat40.as_deref()) else { panic!("row `{}` has no mpcat40", l.raw_category) };
+        let (Some(k), Some(name)) = (l.mpcat40_index, l.mpcat40.as_deref()) else {
+            panic!("row `{}` has no mpcat40", l.raw_category)
+        };
         assert_eq!(lists.mpcat40[k as usize], name, "row `{}`", l.raw_category);
     }
 

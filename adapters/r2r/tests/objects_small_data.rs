@@ -34,7 +34,9 @@ fn small_data_dir(name: &str) -> std::path::PathBuf {
     write(&d, "labels/matterport_category_mappings.tsv", LABELS);
     write(&d, "vla3d/Matterport/5q7pvUzZiYa/5q7pvUzZiYa_object_result.csv", VLA);
     let record = |id: &str, p: String| {
-        format!(r#"{{"image_id":"{id}","pose":{p},"included":true,"visible":[true,true],"unobstructed":[true,true],"height":1.5}}"#)
+        format!(
+            r#"{{"image_id":"{id}","pose":{p},"included":true,"visible":[true,true],"unobstructed":[true,true],"height":1.5}}"#
+        )
     };
     write(
         &d,
@@ -76,13 +78,19 @@ fn estimated_box_lies_where_both_sightings_point() {
     assert_eq!(ids, ["7", "12"], "numeric id order");
     let chair = &table.objects()[0];
     assert_eq!(chair.visible_from, ["a", "b"]);
-    assert_eq!((chair.category.as_str(), chair.nyu40.as_deref(), chair.provenance), ("chair", Some("chair"), BoxProvenance::Estimated));
+    assert_eq!(
+        (chair.category.as_str(), chair.nyu40.as_deref(), chair.provenance),
+        ("chair", Some("chair"), BoxProvenance::Estimated)
+    );
     assert!((chair.bbox.center - Point3::new(0.0, 2.0, 1.5)).norm() < 1e-9, "{}", chair.bbox.center);
     // Size: the median chair (long side, short side, height), whatever the annotated yaw.
     assert!((chair.bbox.size - Vector3::new(0.6, 0.5, 0.9)).norm() < 1e-12, "{}", chair.bbox.size);
     // Seen along +y and along -x: the mean line of sight is diagonal, the long side across it.
     let long = chair.bbox.axis(0);
-    assert!((-long.x + long.y).abs() < 1e-9 && (long.x + long.y).abs() > 1.0, "long side {long} must be across (-1, 1)");
+    assert!(
+        (-long.x + long.y).abs() < 1e-9 && (long.x + long.y).abs() > 1.0,
+        "long side {long} must be across (-1, 1)"
+    );
     assert!(long.z.abs() < 1e-12, "upright");
     // The unknown name keeps its raw name, gets `unknown`, and the global (non-wall) median size.
     let gizmo = &table.objects()[1];
@@ -158,7 +166,10 @@ fn errors_name_the_file_the_viewpoint_and_the_object() {
     let vla = d.join("vla3d/Matterport/5q7pvUzZiYa/5q7pvUzZiYa_object_result.csv");
     std::fs::write(&vla, VLA.replace("2,0,chair,2,0,0,0.6", "2,0,chair,2,0,0,wide")).unwrap();
     let e = ObjectSources::load(&d).unwrap_err().to_string();
-    assert!(e.contains("5q7pvUzZiYa_object_result.csv") && e.contains("line 4") && e.contains("object_bbox_xlength"), "{e}");
+    assert!(
+        e.contains("5q7pvUzZiYa_object_result.csv") && e.contains("line 4") && e.contains("object_bbox_xlength"),
+        "{e}"
+    );
 }
 
 #[test]

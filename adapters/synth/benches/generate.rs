@@ -69,8 +69,15 @@ fn main() {
     println!("synth generate (median of {RUNS} runs)");
     println!("  one house:                 {:>8.2} ms  ({:.0} houses/s)", h * 1e3, 1.0 / h);
     println!("  50-house world, generate:  {:>8.1} ms", gen_only * 1e3);
-    println!("  50-house world, gen+write: {:>8.1} ms  ({episodes} episodes, {:.1} MB written)", e2e * 1e3, bytes as f64 / 1e6);
-    println!("  baseline: load it back:    {:>8.1} ms  (R2R adapter: 3 splits + graphs + 50 object tables)", base * 1e3);
+    println!(
+        "  50-house world, gen+write: {:>8.1} ms  ({episodes} episodes, {:.1} MB written)",
+        e2e * 1e3,
+        bytes as f64 / 1e6
+    );
+    println!(
+        "  baseline: load it back:    {:>8.1} ms  (R2R adapter: 3 splits + graphs + 50 object tables)",
+        base * 1e3
+    );
     println!("  ratio gen+write / load:    {:>8.2}", e2e / base);
 }
 

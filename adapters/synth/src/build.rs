@@ -34,7 +34,11 @@ pub(crate) fn from_plan(plan: &PlanCm, door_thickness_m: f64, door_height_m: f64
     let rooms: Vec<Room> = plan
         .rooms
         .iter()
-        .map(|(kind, r)| Room { kind: *kind, min_xy: Point2::new(m(r.x0 + half), m(r.y0 + half)), max_xy: Point2::new(m(r.x1 - half), m(r.y1 - half)) })
+        .map(|(kind, r)| Room {
+            kind: *kind,
+            min_xy: Point2::new(m(r.x0 + half), m(r.y0 + half)),
+            max_xy: Point2::new(m(r.x1 - half), m(r.y1 - half)),
+        })
         .collect();
     let walls: Vec<OrientedBox> =
         layout::walls(plan).iter().map(|w| on_line(w.vertical, w.c, w.a0, w.a1, m(t), 0.0, ceiling)).collect();

@@ -37,7 +37,10 @@ impl SynthConfig {
     /// Checks the settings' ranges.
     pub fn validate(&self) -> Result<(), SynthError> {
         if self.houses == 0 || self.houses > MAX_HOUSES {
-            return Err(SynthError::Config { field: "houses", detail: format!("is {}, must be 1..={MAX_HOUSES}", self.houses) });
+            return Err(SynthError::Config {
+                field: "houses",
+                detail: format!("is {}, must be 1..={MAX_HOUSES}", self.houses),
+            });
         }
         if self.paths_per_house > MAX_PATHS_PER_HOUSE {
             return Err(SynthError::Config {

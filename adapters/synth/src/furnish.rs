@@ -87,7 +87,14 @@ pub(crate) struct Placer<'a> {
 
 impl<'a> Placer<'a> {
     /// A placer for `room`, aware of its doors.
-    pub fn new(rng: &'a mut SynthRng, room_index: usize, room: &Room, doors: &[Door], items: &'a mut Vec<Item>, ceiling_m: f64) -> Self {
+    pub fn new(
+        rng: &'a mut SynthRng,
+        room_index: usize,
+        room: &Room,
+        doors: &[Door],
+        items: &'a mut Vec<Item>,
+        ceiling_m: f64,
+    ) -> Self {
         let (x0, y0, x1, y1) = (room.min_xy.x, room.min_xy.y, room.max_xy.x, room.max_xy.y);
         let (w, d) = (x1 - x0, y1 - y0);
         let mk = |ox: f64, oy: f64, tx: f64, ty: f64, len: f64, depth: f64| Side {
@@ -99,7 +106,12 @@ impl<'a> Placer<'a> {
             openings: Vec::new(),
         };
         // South, east, north, west; the opposite of side s is (s + 2) % 4.
-        let mut sides = [mk(x0, y0, 1.0, 0.0, w, d), mk(x1, y0, 0.0, 1.0, d, w), mk(x1, y1, -1.0, 0.0, w, d), mk(x0, y1, 0.0, -1.0, d, w)];
+        let mut sides = [
+            mk(x0, y0, 1.0, 0.0, w, d),
+            mk(x1, y0, 0.0, 1.0, d, w),
+            mk(x1, y1, -1.0, 0.0, w, d),
+            mk(x0, y1, 0.0, -1.0, d, w),
+        ];
         let mut keepouts = Vec::new();
         for door in doors.iter().filter(|dr| dr.rooms.contains(&room_index)) {
             let c = door.center_xy;
@@ -132,7 +144,10 @@ impl<'a> Placer<'a> {
         let r = &self.room;
         // Tolerances cover the rounding of coordinates to 1e-6.
         let eps = 1e-5;
-        let inside = a.min.x >= r.min_xy.x - eps && a.max.x <= r.max_xy.x + eps && a.min.y >= r.min_xy.y - eps && a.max.y <= r.max_xy.y + eps;
+        let inside = a.min.x >= r.min_xy.x - eps
+            && a.max.x <= r.max_xy.x + eps
+            && a.min.y >= r.min_xy.y - eps
+            && a.max.y <= r.max_xy.y + eps;
         if !inside || a.max.z > self.ceiling_m - 0.02 || a.min.z < -eps {
             return false;
         }
@@ -169,7 +184,13 @@ impl<'a> Placer<'a> {
 
     /// An item against a wall at a scaled size: `kl` of its drawn long side, `kd` of its short
     /// side (a single bed is a double bed at about half the width).
-    pub fn wall_scaled(&mut self, raw_name: &'static str, o: WallOpts, kl: f64, kd: f64) -> Result<Option<usize>, SynthError> {
+    pub fn wall_scaled(
+        &mut self,
+        raw_name: &'static str,
+        o: WallOpts,
+        kl: f64,
+        kd: f64,
+    ) -> Result<Option<usize>, SynthError> {
         let (l, d, h) = self.size(raw_name)?;
         Ok(self.wall_sized(raw_name, (l * kl, d * kd, h), o))
     }
@@ -197,7 +218,11 @@ impl<'a> Placer<'a> {
             let gap = if floor { 0.02 } else { 0.005 };
             let p2 = side.origin + side.t * u + side.n * (gap + into / 2.0);
             let z = o.z_center.unwrap_or(h / 2.0);
-            let bbox = OrientedBox { center: Point3::new(p2.x, p2.y, z), size: Vector3::new(along, into, h), rotation: frame(side.t.x, side.t.y) };
+            let bbox = OrientedBox {
+                center: Point3::new(p2.x, p2.y, z),
+                size: Vector3::new(along, into, h),
+                rotation: frame(side.t.x, side.t.y),
+            };
             if let Some(i) = self.try_place(raw_name, &bbox, Some(WallPose { side: s, u, along })) {
                 return Some(i);
             }
@@ -209,7 +234,13 @@ impl<'a> Placer<'a> {
     }
 
     /// An item against the same wall as `anchor`, to its left (`dir = -1`) or right (`+1`).
-    pub fn beside(&mut self, anchor: usize, raw_name: &'static str, dir: f64, p: f64) -> Result<Option<usize>, SynthError> {
+    pub fn beside(
+        &mut self,
+        anchor: usize,
+        raw_name: &'static str,
+        dir: f64,
+        p: f64,
+    ) -> Result<Option<usize>, SynthError> {
         let Some(pose) = self.items[anchor].pose else { return Ok(None) };
         if !chance(self.rng, p) {
             return Ok(None);
@@ -231,7 +262,13 @@ impl<'a> Placer<'a> {
 
     /// A wall-mounted item (picture, mirror) above `anchor`, or on any wall when `anchor` is
     /// `None`, with its centre at `z_center`.
-    pub fn mounted(&mut self, raw_name: &'static str, z_center: f64, anchor: Option<usize>, p: f64) -> Result<Option<usize>, SynthError> {
+    pub fn mounted(
+        &mut self,
+        raw_name: &'static str,
+        z_center: f64,
+        anchor: Option<usize>,
+        p: f64,
+    ) -> Result<Option<usize>, SynthError> {
         let mut o = WallOpts { z_center: Some(z_center), ..WallOpts::default() };
         if let Some(a) = anchor {
             let Some(pose) = self.items[a].pose else { return Ok(None) };
@@ -242,7 +279,13 @@ impl<'a> Placer<'a> {
     }
 
     /// A small item standing on `anchor`, pushed to its back (wall side) when `back`.
-    pub fn on_top(&mut self, anchor: usize, raw_name: &'static str, back: bool, p: f64) -> Result<Option<usize>, SynthError> {
+    pub fn on_top(
+        &mut self,
+        anchor: usize,
+        raw_name: &'static str,
+        back: bool,
+        p: f64,
+    ) -> Result<Option<usize>, SynthError> {
         if !chance(self.rng, p) {
             return Ok(None);
         }
@@ -254,13 +297,21 @@ impl<'a> Placer<'a> {
         }
         let off = if back { -(base.size.y - into) / 2.0 + 0.02 } else { 0.0 };
         let slide = uniform(self.rng, -(base.size.x - along) / 2.0, (base.size.x - along) / 2.0) * 0.8;
-        let center = base.center + base.axis(1) * off + base.axis(0) * slide + Vector3::z() * (base.size.z / 2.0 + h / 2.0);
+        let center =
+            base.center + base.axis(1) * off + base.axis(0) * slide + Vector3::z() * (base.size.z / 2.0 + h / 2.0);
         let bbox = OrientedBox { center, size: Vector3::new(along, into, h), rotation: base.rotation };
         Ok(self.try_place(raw_name, &bbox, None))
     }
 
     /// An item on the floor in front of `anchor` at `dist` metres, facing it when `face_back`.
-    pub fn facing(&mut self, anchor: usize, raw_name: &'static str, dist: f64, face_back: bool, p: f64) -> Result<Option<usize>, SynthError> {
+    pub fn facing(
+        &mut self,
+        anchor: usize,
+        raw_name: &'static str,
+        dist: f64,
+        face_back: bool,
+        p: f64,
+    ) -> Result<Option<usize>, SynthError> {
         if !chance(self.rng, p) {
             return Ok(None);
         }
@@ -269,7 +320,11 @@ impl<'a> Placer<'a> {
         let n = base.axis(1);
         let c = base.center + n * (base.size.y / 2.0 + dist + d / 2.0);
         let t = if face_back { -base.axis(0) } else { base.axis(0) };
-        let bbox = OrientedBox { center: Point3::new(c.x, c.y, h / 2.0), size: Vector3::new(l, d, h), rotation: frame(t.x, t.y) };
+        let bbox = OrientedBox {
+            center: Point3::new(c.x, c.y, h / 2.0),
+            size: Vector3::new(l, d, h),
+            rotation: frame(t.x, t.y),
+        };
         // A free-standing item keeps a passage to every wall.
         Ok(if self.passage(&bbox, 0.7) { self.try_place(raw_name, &bbox, None) } else { None })
     }
@@ -277,7 +332,13 @@ impl<'a> Placer<'a> {
     /// A free-standing item near the room's centre, its long side along the room's, keeping
     /// `reserve` metres free to every wall (for chairs and a passage). Where the room is short
     /// its sides shrink, down to `min_l` by `min_d` (tables come in many sizes).
-    pub fn center(&mut self, raw_name: &'static str, (min_l, min_d): (f64, f64), reserve: f64, p: f64) -> Result<Option<usize>, SynthError> {
+    pub fn center(
+        &mut self,
+        raw_name: &'static str,
+        (min_l, min_d): (f64, f64),
+        reserve: f64,
+        p: f64,
+    ) -> Result<Option<usize>, SynthError> {
         if !chance(self.rng, p) {
             return Ok(None);
         }
@@ -300,8 +361,11 @@ impl<'a> Placer<'a> {
             for _ in 0..8 {
                 let c = r.center_xy() + Vector2::new(uniform(self.rng, -jx, jx), uniform(self.rng, -jy, jy));
                 let rot = if along_x { frame(1.0, 0.0) } else { frame(0.0, 1.0) };
-                let bbox = OrientedBox { center: Point3::new(c.x, c.y, h / 2.0), size: Vector3::new(l, d, h), rotation: rot };
-                if self.passage(&bbox, reserve - 1e-5) && let Some(i) = self.try_place(raw_name, &bbox, None) {
+                let bbox =
+                    OrientedBox { center: Point3::new(c.x, c.y, h / 2.0), size: Vector3::new(l, d, h), rotation: rot };
+                if self.passage(&bbox, reserve - 1e-5)
+                    && let Some(i) = self.try_place(raw_name, &bbox, None)
+                {
                     return Ok(Some(i));
                 }
             }
@@ -332,7 +396,11 @@ impl<'a> Placer<'a> {
             let c = base.center + along_dir * u + out * (reach + 0.06 + d / 2.0);
             // The chair's front (its y axis) faces the table: y = -out.
             let m = -out;
-            let bbox = OrientedBox { center: Point3::new(c.x, c.y, h / 2.0), size: Vector3::new(l, d, h), rotation: frame(m.y, -m.x) };
+            let bbox = OrientedBox {
+                center: Point3::new(c.x, c.y, h / 2.0),
+                size: Vector3::new(l, d, h),
+                rotation: frame(m.y, -m.x),
+            };
             // A chair keeps a passage behind it; where there is none the side stays free.
             if self.passage(&bbox, 0.45) && self.try_place(raw_name, &bbox, None).is_some() {
                 placed += 1;
@@ -346,7 +414,10 @@ impl Placer<'_> {
     /// Whether `b` stays at least `gap` metres from every wall of the room.
     fn passage(&self, b: &OrientedBox, gap: f64) -> bool {
         let (a, r) = (b.aabb(), &self.room);
-        a.min.x - r.min_xy.x >= gap && r.max_xy.x - a.max.x >= gap && a.min.y - r.min_xy.y >= gap && r.max_xy.y - a.max.y >= gap
+        a.min.x - r.min_xy.x >= gap
+            && r.max_xy.x - a.max.x >= gap
+            && a.min.y - r.min_xy.y >= gap
+            && r.max_xy.y - a.max.y >= gap
     }
 
     /// Floor area of the room, square metres.

@@ -30,7 +30,10 @@ pub struct Room {
 impl Room {
     /// Whether `(x, y)` lies on the floor at least `margin` from every wall face.
     pub fn contains_xy(&self, x: f64, y: f64, margin: f64) -> bool {
-        x >= self.min_xy.x + margin && x <= self.max_xy.x - margin && y >= self.min_xy.y + margin && y <= self.max_xy.y - margin
+        x >= self.min_xy.x + margin
+            && x <= self.max_xy.x - margin
+            && y >= self.min_xy.y + margin
+            && y <= self.max_xy.y - margin
     }
 
     /// The floor's centre.

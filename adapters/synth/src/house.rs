@@ -172,12 +172,22 @@ pub(crate) fn generate(cfg: &SynthConfig, k: u32) -> Result<House, SynthError> {
             }
         }
     }
-    Err(SynthError::generation(&scan, format!("no layout gave a connected graph reaching every room in {LAYOUT_ATTEMPTS} attempts")))
+    Err(SynthError::generation(
+        &scan,
+        format!("no layout gave a connected graph reaching every room in {LAYOUT_ATTEMPTS} attempts"),
+    ))
 }
 
 /// Builds the graph, objects, observations and paths of a furnished house, or `None` when the
 /// graph does not reach every room.
-fn assemble(cfg: &SynthConfig, k: u32, scan: &str, geometry: &HouseGeometry, items: Vec<Item>, sub: u32) -> Result<Option<House>, SynthError> {
+fn assemble(
+    cfg: &SynthConfig,
+    k: u32,
+    scan: &str,
+    geometry: &HouseGeometry,
+    items: Vec<Item>,
+    sub: u32,
+) -> Result<Option<House>, SynthError> {
     let walls = Colliders::new(&geometry.walls);
     let is_obstacle = |it: &Item| it.raw_name != "door" && it.bbox.aabb().min.z < geometry.floor_z_m + CORRIDOR_TOP_M;
     let obstacle_boxes: Vec<_> = items.iter().filter(|it| is_obstacle(it)).map(|it| it.bbox).collect();
@@ -191,7 +201,8 @@ fn assemble(cfg: &SynthConfig, k: u32, scan: &str, geometry: &HouseGeometry, ite
         *sizes_by_comp.entry(c).or_insert(0usize) += 1;
     }
     let Some((&main, _)) = sizes_by_comp.iter().max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0))) else { return Ok(None) };
-    let reached: std::collections::BTreeSet<usize> = points.iter().zip(&comp).filter(|(_, c)| **c == main).map(|(p, _)| p.room).collect();
+    let reached: std::collections::BTreeSet<usize> =
+        points.iter().zip(&comp).filter(|(_, c)| **c == main).map(|(p, _)| p.room).collect();
     if reached.len() != geometry.rooms.len() {
         return Ok(None);
     }
@@ -215,15 +226,21 @@ fn assemble(cfg: &SynthConfig, k: u32, scan: &str, geometry: &HouseGeometry, ite
         .iter()
         .map(|p| {
             let height_m = q(CAMERA_HEIGHT_M + uniform(&mut irng, -0.03, 0.03));
-            Viewpoint { id: hex_id(&mut irng), position_in_world: Point3::new(p.xy.x, p.xy.y, q(geometry.floor_z_m + height_m)), height_m, room: p.room }
+            Viewpoint {
+                id: hex_id(&mut irng),
+                position_in_world: Point3::new(p.xy.x, p.xy.y, q(geometry.floor_z_m + height_m)),
+                height_m,
+                room: p.room,
+            }
         })
         .collect();
     let mut seen_ids = std::collections::BTreeSet::new();
     if !viewpoints.iter().all(|v| seen_ids.insert(v.id.clone())) {
         return Ok(None);
     }
-    let graph = NavGraph::new(scan, viewpoints.iter().map(|v| (v.id.clone(), v.position_in_world)).collect(), kept_edges)
-        .map_err(|e| SynthError::generation(scan, e.to_string()))?;
+    let graph =
+        NavGraph::new(scan, viewpoints.iter().map(|v| (v.id.clone(), v.position_in_world)).collect(), kept_edges)
+            .map_err(|e| SynthError::generation(scan, e.to_string()))?;
 
     // Object ids follow a shuffled order, so that the table order (the ideal observation's
     // fixed ordering) does not list doors or any room first.
@@ -266,9 +283,24 @@ fn assemble(cfg: &SynthConfig, k: u32, scan: &str, geometry: &HouseGeometry, ite
     let visible = mutual_visibility(&walls, &cameras);
     let vp_rooms: Vec<usize> = viewpoints.iter().map(|v| v.room).collect();
     let unseen = cfg.is_unseen(k);
-    let view = HouseView { scan, graph: &graph, geometry: &geometry, vp_rooms: &vp_rooms, objects: &table, object_rooms: &object_rooms };
+    let view = HouseView {
+        scan,
+        graph: &graph,
+        geometry: &geometry,
+        vp_rooms: &vp_rooms,
+        objects: &table,
+        object_rooms: &object_rooms,
+    };
     let mut erng = stream(cfg.seed, k, Purpose::Episodes, sub);
-    let split_of = |j: u32| if unseen { Split::ValUnseen } else if j % 5 == 4 { Split::ValSeen } else { Split::Train };
+    let split_of = |j: u32| {
+        if unseen {
+            Split::ValUnseen
+        } else if j % 5 == 4 {
+            Split::ValSeen
+        } else {
+            Split::Train
+        }
+    };
     let paths = paths::sample(&mut erng, &view, k, cfg.paths_per_house, split_of);
 
     let solid_objects: Vec<usize> = (0..items.len()).filter(|&i| items[i].raw_name != "door").collect();

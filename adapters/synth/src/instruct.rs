@@ -80,10 +80,18 @@ fn say(rng: &mut SynthRng, c: &Clause<'_>, stop_in_front: bool) -> String {
         Clause::Turn(Turn::Left) => pick(rng, &["turn left", "make a left", "take a left"]).to_string(),
         Clause::Turn(Turn::Right) => pick(rng, &["turn right", "make a right", "take a right"]).to_string(),
         Clause::Turn(Turn::Around) => pick(rng, &["turn around", "turn back"]).to_string(),
-        Clause::Turn(Turn::Straight) | Clause::Straight => pick(rng, &["walk straight", "go straight ahead", "continue forward"]).to_string(),
-        Clause::Exit(r) => format!("{} the {}", pick(rng, &["walk out of", "exit", "leave", "go out of"]), room_name(rng, r)),
-        Clause::Enter(r) => format!("{} the {}", pick(rng, &["enter", "go into", "walk into", "head into"]), room_name(rng, r)),
-        Clause::Door => pick(rng, &["go through the door", "walk through the doorway", "pass through the door"]).to_string(),
+        Clause::Turn(Turn::Straight) | Clause::Straight => {
+            pick(rng, &["walk straight", "go straight ahead", "continue forward"]).to_string()
+        }
+        Clause::Exit(r) => {
+            format!("{} the {}", pick(rng, &["walk out of", "exit", "leave", "go out of"]), room_name(rng, r))
+        }
+        Clause::Enter(r) => {
+            format!("{} the {}", pick(rng, &["enter", "go into", "walk into", "head into"]), room_name(rng, r))
+        }
+        Clause::Door => {
+            pick(rng, &["go through the door", "walk through the doorway", "pass through the door"]).to_string()
+        }
         Clause::Pass(l) => format!("{} the {l}", pick(rng, &["walk past", "go past", "pass", "continue past"])),
         Clause::Stop(l) => {
             let mut rel = vec!["stop next to", "wait by", "stop near", "stop when you reach", "wait next to"];
@@ -120,7 +128,9 @@ fn detailed<'a>(f: &PathFacts<'a>) -> Vec<Clause<'a>> {
         }
         if i + 1 < n - 1 {
             // Each landmark is named once.
-            if let Some(l) = f.nodes[i + 1].landmark.filter(|l| !out.iter().any(|c| matches!(c, Clause::Pass(x) if x == l))) {
+            if let Some(l) =
+                f.nodes[i + 1].landmark.filter(|l| !out.iter().any(|c| matches!(c, Clause::Pass(x) if x == l)))
+            {
                 out.push(Clause::Pass(l));
             }
             let a = f.nodes[i + 1].xy - f.nodes[i].xy;
@@ -134,7 +144,9 @@ fn detailed<'a>(f: &PathFacts<'a>) -> Vec<Clause<'a>> {
         }
     }
     let goal = &f.nodes[n - 1];
-    if goal.room != f.nodes[n - 2].room || (goal.room != f.nodes[0].room && !out.iter().any(|c| matches!(c, Clause::Enter(r) if *r == goal.room))) {
+    if goal.room != f.nodes[n - 2].room
+        || (goal.room != f.nodes[0].room && !out.iter().any(|c| matches!(c, Clause::Enter(r) if *r == goal.room)))
+    {
         out.push(Clause::Enter(goal.room));
     }
     out.push(Clause::Stop(f.stop));
@@ -166,8 +178,12 @@ fn concise<'a>(f: &PathFacts<'a>) -> Vec<Clause<'a>> {
     let enter = (goal != start).then_some(Clause::Enter(goal));
     let mut out = Vec::new();
     match candidates.first() {
-        Some(&(room, l)) if room == start => out.extend([Clause::Pass(l), Clause::Exit(start)].into_iter().chain(enter)),
-        Some(&(room, l)) if room == goal => out.extend([Clause::Exit(start)].into_iter().chain(enter).chain([Clause::Pass(l)])),
+        Some(&(room, l)) if room == start => {
+            out.extend([Clause::Pass(l), Clause::Exit(start)].into_iter().chain(enter))
+        }
+        Some(&(room, l)) if room == goal => {
+            out.extend([Clause::Exit(start)].into_iter().chain(enter).chain([Clause::Pass(l)]))
+        }
         Some(&(_, l)) => out.extend([Clause::Exit(start), Clause::Pass(l)].into_iter().chain(enter)),
         None => out.extend([Clause::Exit(start), Clause::Straight].into_iter().chain(enter)),
     }
@@ -180,7 +196,13 @@ fn sentences(rng: &mut SynthRng, clauses: &[Clause<'_>], stop_in_front: bool) ->
     let mut out = String::new();
     let mut i = 0;
     while i < clauses.len() {
-        let take = if clauses.len() - i <= 2 { clauses.len() - i } else if chance(rng, 0.6) { 2 } else { 1 + usize::from(chance(rng, 0.3)) * 2 };
+        let take = if clauses.len() - i <= 2 {
+            clauses.len() - i
+        } else if chance(rng, 0.6) {
+            2
+        } else {
+            1 + usize::from(chance(rng, 0.3)) * 2
+        };
         let take = take.min(clauses.len() - i).max(1);
         let parts: Vec<String> = clauses[i..i + take].iter().map(|c| say(rng, c, stop_in_front)).collect();
         let joined = match parts.len() {
@@ -251,7 +273,11 @@ mod tests {
     #[test]
     fn no_landmark_no_instruction() {
         let f = PathFacts {
-            nodes: vec![node(0.0, 0.0, RoomKind::Bedroom, true, None), node(2.0, 0.0, RoomKind::Hallway, false, None), node(4.0, 0.0, RoomKind::Hallway, false, None)],
+            nodes: vec![
+                node(0.0, 0.0, RoomKind::Bedroom, true, None),
+                node(2.0, 0.0, RoomKind::Hallway, false, None),
+                node(4.0, 0.0, RoomKind::Hallway, false, None),
+            ],
             heading_rad: 1.0,
             stop: "plant",
             stop_in_front: false,

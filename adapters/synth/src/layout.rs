@@ -148,7 +148,13 @@ pub(crate) fn plan(rng: &mut SynthRng, door_width_cm: &mut dyn FnMut(&mut SynthR
 
     // The hallway: between two bands of rooms, or along one side of a single band.
     let two_bands = d >= 660 && chance(rng, 0.8);
-    let hy0 = if two_bands { round10(uniform(rng, 260.0, (d - 260 - hw) as f64)) } else if chance(rng, 0.5) { 0 } else { d - hw };
+    let hy0 = if two_bands {
+        round10(uniform(rng, 260.0, (d - 260 - hw) as f64))
+    } else if chance(rng, 0.5) {
+        0
+    } else {
+        d - hw
+    };
     let end_room = w - xs >= 880 && chance(rng, 0.5);
     let hall_x1 = if end_room { w - round10(uniform(rng, 300.0, 400.0)) } else { w };
     let hall = rooms.len();
@@ -171,7 +177,10 @@ pub(crate) fn plan(rng: &mut SynthRng, door_width_cm: &mut dyn FnMut(&mut SynthR
             let idx = rooms.len();
             rooms.push((RoomKind::Bedroom, RectCm::new(pair[0], y0, pair[1], y1)));
             slots.push(idx);
-            let (a0, a1) = { let dw = door_width_cm(rng); place_door(rng, pair[0], pair[1], dw, margin)? };
+            let (a0, a1) = {
+                let dw = door_width_cm(rng);
+                place_door(rng, pair[0], pair[1], dw, margin)?
+            };
             doors.push(DoorCm { vertical: false, c: door_y, a0, a1, rooms: [idx, hall] });
         }
     }
@@ -211,15 +220,24 @@ pub(crate) fn plan(rng: &mut SynthRng, door_width_cm: &mut dyn FnMut(&mut SynthR
     let kx = if with_dining { kx } else { xs };
     let kitchen = rooms.len();
     rooms.push((RoomKind::Kitchen, RectCm::new(0, kit_y0, kx, kit_y1)));
-    let (a0, a1) = { let dw = door_width_cm(rng); place_door(rng, 0, kx, dw, margin)? };
+    let (a0, a1) = {
+        let dw = door_width_cm(rng);
+        place_door(rng, 0, kx, dw, margin)?
+    };
     doors.push(DoorCm { vertical: false, c: ly, a0, a1, rooms: [living, kitchen] });
     if with_dining {
         let dining = rooms.len();
         rooms.push((RoomKind::DiningRoom, RectCm::new(kx, kit_y0, xs, kit_y1)));
-        let (a0, a1) = { let dw = door_width_cm(rng); place_door(rng, kx, xs, dw, margin)? };
+        let (a0, a1) = {
+            let dw = door_width_cm(rng);
+            place_door(rng, kx, xs, dw, margin)?
+        };
         doors.push(DoorCm { vertical: false, c: ly, a0, a1, rooms: [living, dining] });
         if chance(rng, 0.5) {
-            let (a0, a1) = { let dw = door_width_cm(rng); place_door(rng, kit_y0.min(kit_y1), kit_y0.max(kit_y1), dw, margin)? };
+            let (a0, a1) = {
+                let dw = door_width_cm(rng);
+                place_door(rng, kit_y0.min(kit_y1), kit_y0.max(kit_y1), dw, margin)?
+            };
             doors.push(DoorCm { vertical: true, c: kx, a0, a1, rooms: [kitchen, dining] });
         }
     }
@@ -288,7 +306,11 @@ fn transform(rng: &mut SynthRng, plan: &mut PlanCm, w: i64, d: i64) {
         *r = RectCm::new(x0, y0, x1, y1);
     }
     for door in &mut plan.doors {
-        let (p0, p1) = if door.vertical { (map(door.c, door.a0), map(door.c, door.a1)) } else { (map(door.a0, door.c), map(door.a1, door.c)) };
+        let (p0, p1) = if door.vertical {
+            (map(door.c, door.a0), map(door.c, door.a1))
+        } else {
+            (map(door.a0, door.c), map(door.a1, door.c))
+        };
         // The wall line is vertical (x = const) after the map when both ends share x.
         door.vertical = p0.0 == p1.0;
         if door.vertical {
@@ -375,7 +397,10 @@ mod tests {
                 }
             }
             let kinds: Vec<RoomKind> = p.rooms.iter().map(|r| r.0).collect();
-            assert!(kinds.contains(&RoomKind::Bathroom) && kinds.contains(&RoomKind::Kitchen), "seed {seed}: {kinds:?}");
+            assert!(
+                kinds.contains(&RoomKind::Bathroom) && kinds.contains(&RoomKind::Kitchen),
+                "seed {seed}: {kinds:?}"
+            );
         }
     }
 }

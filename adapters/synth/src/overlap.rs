@@ -54,13 +54,25 @@ mod tests {
         assert!(!boxes_overlap(&cube(0.0, 0.0, 0.0, 0.0), &cube(0.0, 0.0, 1.0, 0.3), 1e-6));
         // A 45-degree cube reaches sqrt(2)/2 from its centre along x.
         let r = std::f64::consts::FRAC_1_SQRT_2;
-        assert!(boxes_overlap(&cube(0.0, 0.0, 0.0, 0.0), &cube(0.5 + r - 0.01, 0.0, 0.0, std::f64::consts::FRAC_PI_4), 1e-6));
-        assert!(!boxes_overlap(&cube(0.0, 0.0, 0.0, 0.0), &cube(0.5 + r + 0.01, 0.0, 0.0, std::f64::consts::FRAC_PI_4), 1e-6));
+        assert!(boxes_overlap(
+            &cube(0.0, 0.0, 0.0, 0.0),
+            &cube(0.5 + r - 0.01, 0.0, 0.0, std::f64::consts::FRAC_PI_4),
+            1e-6
+        ));
+        assert!(!boxes_overlap(
+            &cube(0.0, 0.0, 0.0, 0.0),
+            &cube(0.5 + r + 0.01, 0.0, 0.0, std::f64::consts::FRAC_PI_4),
+            1e-6
+        ));
         // Edge-edge separation: two 45-degree-tilted boxes whose faces' axes all overlap.
         let tilted = |x: f64| OrientedBox {
             center: Point3::new(x, 0.0, 0.0),
             size: Vector3::new(1.0, 1.0, 1.0),
-            rotation: nalgebra::Rotation3::from_euler_angles(0.0, std::f64::consts::FRAC_PI_4, std::f64::consts::FRAC_PI_4),
+            rotation: nalgebra::Rotation3::from_euler_angles(
+                0.0,
+                std::f64::consts::FRAC_PI_4,
+                std::f64::consts::FRAC_PI_4,
+            ),
         };
         assert!(boxes_overlap(&tilted(0.0), &tilted(0.5), 1e-6));
     }

@@ -90,7 +90,12 @@ fn landmark_at(h: &HouseView<'_>, v: u32, exclude: Option<&str>) -> Option<(usiz
         if d > LANDMARK_RANGE_M {
             continue;
         }
-        let unique = objs.iter().enumerate().filter(|(j, x)| h.object_rooms[*j] == Some(room) && x.raw_name == o.raw_name).count() == 1;
+        let unique = objs
+            .iter()
+            .enumerate()
+            .filter(|(j, x)| h.object_rooms[*j] == Some(room) && x.raw_name == o.raw_name)
+            .count()
+            == 1;
         let local = o.bbox.rotation.inverse() * (here - flat.center);
         let front = local.y > o.bbox.size.y / 2.0 && local.x.abs() <= o.bbox.size.x / 2.0 + 0.3;
         let better = match best {
@@ -105,7 +110,13 @@ fn landmark_at(h: &HouseView<'_>, v: u32, exclude: Option<&str>) -> Option<(usiz
 }
 
 /// Samples up to `count` distinct paths; `split_of(j)` gives the split of the `j`-th.
-pub(crate) fn sample(rng: &mut SynthRng, h: &HouseView<'_>, house_index: u32, count: u32, split_of: impl Fn(u32) -> Split) -> Vec<SynthPath> {
+pub(crate) fn sample(
+    rng: &mut SynthRng,
+    h: &HouseView<'_>,
+    house_index: u32,
+    count: u32,
+    split_of: impl Fn(u32) -> Split,
+) -> Vec<SynthPath> {
     let n = h.graph.len();
     let mut out = Vec::new();
     let mut used: BTreeSet<(u32, u32)> = BTreeSet::new();

@@ -51,7 +51,9 @@ static TABLE: OnceLock<Result<BTreeMap<String, CategorySize>, String>> = OnceLoc
 /// The size table of every synthetic category, keyed by raw label.
 pub fn category_sizes() -> Result<&'static BTreeMap<String, CategorySize>, SynthError> {
     let t = TABLE.get_or_init(|| {
-        serde_json::from_str::<SizesFile>(SIZES_JSON).map(|f| f.categories).map_err(|e| format!("{}:{}: {e}", e.line(), e.column()))
+        serde_json::from_str::<SizesFile>(SIZES_JSON)
+            .map(|f| f.categories)
+            .map_err(|e| format!("{}:{}: {e}", e.line(), e.column()))
     });
     t.as_ref().map_err(|e| SynthError::Sizes(e.clone()))
 }

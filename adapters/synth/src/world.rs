@@ -72,6 +72,12 @@ impl World {
     pub fn episode(&self, instr_id: &str) -> Option<Episode> {
         let (path_id, _) = instr_id.split_once('_')?;
         let path_id: u64 = path_id.parse().ok()?;
-        self.houses.iter().flat_map(|h| h.paths()).find(|p| p.path_id == path_id)?.episodes().into_iter().find(|e| e.instr_id == instr_id)
+        self.houses
+            .iter()
+            .flat_map(|h| h.paths())
+            .find(|p| p.path_id == path_id)?
+            .episodes()
+            .into_iter()
+            .find(|e| e.instr_id == instr_id)
     }
 }

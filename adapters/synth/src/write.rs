@@ -46,7 +46,8 @@ fn write_file(path: &Path, bytes: &[u8]) -> Result<(), SynthError> {
 }
 
 fn json<T: Serialize>(path: &Path, value: &T) -> Result<Vec<u8>, SynthError> {
-    let mut bytes = serde_json::to_vec(value).map_err(|source| SynthError::Json { path: path.to_path_buf(), source })?;
+    let mut bytes =
+        serde_json::to_vec(value).map_err(|source| SynthError::Json { path: path.to_path_buf(), source })?;
     bytes.push(b'\n');
     Ok(bytes)
 }

@@ -90,7 +90,11 @@ fn check_house(h: &House) {
     let furniture: Vec<&OrientedBox> = objs.iter().filter(|o| o.category != "door").map(|o| &o.bbox).collect();
     for v in h.viewpoints() {
         let p = v.position_in_world;
-        assert!((p.z - geo.floor_z_m - v.height_m).abs() < 1e-6 && (v.height_m - 1.5).abs() <= 0.05, "{scan}: height of {}", v.id);
+        assert!(
+            (p.z - geo.floor_z_m - v.height_m).abs() < 1e-6 && (v.height_m - 1.5).abs() <= 0.05,
+            "{scan}: height of {}",
+            v.id
+        );
         assert!(geo.rooms[v.room].contains_xy(p.x, p.y, 0.3), "{scan}: {} not inside its room", v.id);
         let foot = Point3::new(p.x, p.y, geo.floor_z_m + 0.5);
         assert!(furniture.iter().all(|b| !b.contains(&foot)), "{scan}: {} stands in furniture", v.id);
@@ -107,10 +111,20 @@ fn check_house(h: &House) {
                 let (pa, pb) = (g.position(a), g.position(b));
                 let (sa, sb) = (Point3::new(pa.x, pa.y, geo.floor_z_m + z), Point3::new(pb.x, pb.y, geo.floor_z_m + z));
                 for w in &geo.walls {
-                    assert!(!segment_hits_box(&sa, &sb, w, 1e-4), "{scan}: edge {}-{} crosses a wall at z={z}", g.id(a), g.id(b));
+                    assert!(
+                        !segment_hits_box(&sa, &sb, w, 1e-4),
+                        "{scan}: edge {}-{} crosses a wall at z={z}",
+                        g.id(a),
+                        g.id(b)
+                    );
                 }
                 for f in &furniture {
-                    assert!(!segment_hits_box(&sa, &sb, f, 1e-4), "{scan}: edge {}-{} crosses furniture at z={z}", g.id(a), g.id(b));
+                    assert!(
+                        !segment_hits_box(&sa, &sb, f, 1e-4),
+                        "{scan}: edge {}-{} crosses furniture at z={z}",
+                        g.id(a),
+                        g.id(b)
+                    );
                 }
             }
         }
@@ -120,7 +134,14 @@ fn check_house(h: &House) {
     for (i, a) in objs.iter().enumerate() {
         a.bbox.validate().unwrap();
         for b in &objs[i + 1..] {
-            assert!(!overlap(&a.bbox, &b.bbox), "{scan}: objects {} ({}) and {} ({}) overlap", a.id, a.raw_name, b.id, b.raw_name);
+            assert!(
+                !overlap(&a.bbox, &b.bbox),
+                "{scan}: objects {} ({}) and {} ({}) overlap",
+                a.id,
+                a.raw_name,
+                b.id,
+                b.raw_name
+            );
             // Core's exact intersection volume agrees: at most rounding-level contact.
             let v = vlnbound_core::geometry::intersection_volume(&a.bbox, &b.bbox);
             assert!(v < 1e-6, "{scan}: objects {} and {} share {v} m3", a.id, b.id);
@@ -136,7 +157,11 @@ fn check_house(h: &House) {
         assert_eq!(o.category, "door");
         let j = (0..3).min_by(|&x, &y| o.bbox.size[x].total_cmp(&o.bbox.size[y])).unwrap();
         let n = o.bbox.axis(j);
-        assert!(n.z.abs() < 1e-9 && (n.x * d.normal_xy.x + n.y * d.normal_xy.y).abs() > 1.0 - 1e-9, "{scan}: door {} normal", o.id);
+        assert!(
+            n.z.abs() < 1e-9 && (n.x * d.normal_xy.x + n.y * d.normal_xy.y).abs() > 1.0 - 1e-9,
+            "{scan}: door {} normal",
+            o.id
+        );
         assert!(o.bbox.size[j] < 0.5 * d.width_m);
     }
 
@@ -157,7 +182,13 @@ fn check_house(h: &House) {
         }
         for (i, o) in objs.iter().enumerate() {
             if h.object_room(i) == Some(v.room) && closest_distance(&o.bbox, &cam) <= 2.0 {
-                assert!(seen.contains(&(i as u32)), "{scan}: {} misses object {} ({}) in its room", v.id, o.id, o.raw_name);
+                assert!(
+                    seen.contains(&(i as u32)),
+                    "{scan}: {} misses object {} ({}) in its room",
+                    v.id,
+                    o.id,
+                    o.raw_name
+                );
             }
         }
         assert!(h.mutually_visible(vi, vi));
@@ -169,8 +200,14 @@ fn check_house(h: &House) {
     let mut seen_pairs = BTreeSet::new();
     for p in h.paths() {
         let idx: Vec<u32> = p.path.iter().map(|id| g.index_of(id).unwrap()).collect();
-        assert!((MIN_PATH_VIEWPOINTS..=MAX_PATH_VIEWPOINTS).contains(&idx.len()), "path {}: {} viewpoints", p.path_id, idx.len());
-        let len: f64 = idx.windows(2).map(|w| g.edge_length(w[0], w[1]).expect("consecutive viewpoints share an edge")).sum();
+        assert!(
+            (MIN_PATH_VIEWPOINTS..=MAX_PATH_VIEWPOINTS).contains(&idx.len()),
+            "path {}: {} viewpoints",
+            p.path_id,
+            idx.len()
+        );
+        let len: f64 =
+            idx.windows(2).map(|w| g.edge_length(w[0], w[1]).expect("consecutive viewpoints share an edge")).sum();
         let shortest = g.distance(idx[0], idx[idx.len() - 1]);
         assert!((len - shortest).abs() < 1e-9, "path {}: length {len} but shortest {shortest}", p.path_id);
         assert!((p.distance_m - shortest).abs() < 1e-6, "path {}: distance field", p.path_id);
@@ -201,7 +238,8 @@ fn invariants_hold_over_50_seeds() {
     let mut rooms = 0;
     let mut paths = 0;
     for seed in 0..50u64 {
-        let w = World::generate(&SynthConfig { seed, houses: 1, paths_per_house: 6, ..SynthConfig::default() }).unwrap();
+        let w =
+            World::generate(&SynthConfig { seed, houses: 1, paths_per_house: 6, ..SynthConfig::default() }).unwrap();
         for h in w.houses() {
             check_house(h);
             rooms += h.geometry().rooms.len();
@@ -225,12 +263,23 @@ fn houses_that_ran_out_of_layout_attempts_are_built() {
 
 #[test]
 fn houses_are_varied() {
-    let w = World::generate(&SynthConfig { seed: 3, houses: 12, paths_per_house: 4, ..SynthConfig::default() }).unwrap();
+    let w =
+        World::generate(&SynthConfig { seed: 3, houses: 12, paths_per_house: 4, ..SynthConfig::default() }).unwrap();
     let kinds: BTreeSet<_> = w.houses().iter().flat_map(|h| h.geometry().rooms.iter().map(|r| r.kind)).collect();
     assert_eq!(kinds.len(), 8, "every room kind appears in 12 houses: {kinds:?}");
-    let names: BTreeSet<_> = w.houses().iter().flat_map(|h| h.objects().objects().iter().map(|o| o.raw_name.clone())).collect();
+    let names: BTreeSet<_> =
+        w.houses().iter().flat_map(|h| h.objects().objects().iter().map(|o| o.raw_name.clone())).collect();
     assert!(names.len() >= 30, "{} object kinds", names.len());
-    let plans: BTreeSet<String> = w.houses().iter().map(|h| format!("{:?}", h.geometry().rooms.iter().map(|r| (r.kind, (r.area_m2() * 10.0) as i64)).collect::<Vec<_>>())).collect();
+    let plans: BTreeSet<String> = w
+        .houses()
+        .iter()
+        .map(|h| {
+            format!(
+                "{:?}",
+                h.geometry().rooms.iter().map(|r| (r.kind, (r.area_m2() * 10.0) as i64)).collect::<Vec<_>>()
+            )
+        })
+        .collect();
     assert_eq!(plans.len(), 12, "every house has its own plan");
 }
 
@@ -254,7 +303,8 @@ fn rays_hit_walls_and_furniture() {
     // A full turn of 40 horizontal rays and a downward ray from the first viewpoint.
     for k in 0..40 {
         let a = k as f64 * std::f64::consts::TAU / 40.0;
-        let hit = h.cast_ray(&v.position_in_world, &Vector3::new(a.sin(), a.cos(), -0.2), 50.0).expect("a closed house");
+        let hit =
+            h.cast_ray(&v.position_in_world, &Vector3::new(a.sin(), a.cos(), -0.2), 50.0).expect("a closed house");
         assert!(hit.distance_m > 0.25 && hit.distance_m < 30.0);
         kinds.insert(format!("{:?}", hit.surface).split('(').next().unwrap().to_string());
     }

@@ -94,7 +94,8 @@ fn written_world_loads_back_and_reference_paths_succeed() {
     }
     assert!(total >= 6 * 10 * 3 * 9 / 10, "{total} episodes");
     // House 0 and 3 are val_unseen (unseen_every = 3), the others train and val_seen.
-    let unseen: std::collections::BTreeSet<_> = world.episodes(Split::ValUnseen).iter().map(|e| e.scan.clone()).collect();
+    let unseen: std::collections::BTreeSet<_> =
+        world.episodes(Split::ValUnseen).iter().map(|e| e.scan.clone()).collect();
     assert_eq!(unseen, [world.houses()[0].scan().to_string(), world.houses()[3].scan().to_string()].into());
     assert!(!world.episodes(Split::ValSeen).is_empty() && !world.episodes(Split::Train).is_empty());
 }

@@ -234,7 +234,13 @@ impl LoopWorkspace {
     }
 
     /// Every candidate's paths from `cur`, most preferred first (module docs).
-    fn enumerate_paths(&mut self, scene: &Scene, cur: NodeIdx, sector_rad: f64, route_hops: u32) -> Vec<Vec<FurtherPath>> {
+    fn enumerate_paths(
+        &mut self,
+        scene: &Scene,
+        cur: NodeIdx,
+        sector_rad: f64,
+        route_hops: u32,
+    ) -> Vec<Vec<FurtherPath>> {
         let graph = scene.graph();
         let stamp = self.bfs_from(scene, cur, route_hops - 1);
         let origin = graph.position(cur);

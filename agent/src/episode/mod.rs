@@ -34,7 +34,9 @@ mod record;
 mod run;
 mod workspace;
 
-pub use record::{EpisodeOutcome, EpisodeRecord, EpisodeTiming, ModuleRole, PlanRecord, StepAction, StepRecord, StepTiming, StopBy};
+pub use record::{
+    EpisodeOutcome, EpisodeRecord, EpisodeTiming, ModuleRole, PlanRecord, StepAction, StepRecord, StepTiming, StopBy,
+};
 pub use run::run_episode;
 pub use workspace::{LoopWorkspace, Modules};
 
@@ -70,7 +72,15 @@ pub struct LoopConfig {
 
 impl Default for LoopConfig {
     fn default() -> Self {
-        Self { max_steps: 15, navigable_hops: 1, route_hops: 3, max_plans_per_step: 4, candidate_sector_deg: 45.0, measure_latency: true, audit_perception: false }
+        Self {
+            max_steps: 15,
+            navigable_hops: 1,
+            route_hops: 3,
+            max_plans_per_step: 4,
+            candidate_sector_deg: 45.0,
+            measure_latency: true,
+            audit_perception: false,
+        }
     }
 }
 
@@ -81,13 +91,21 @@ impl LoopConfig {
             return Err(AgentError::bad("loop", "navigable_hops", "must be at least 1 (0 would never move)"));
         }
         if self.route_hops == 0 {
-            return Err(AgentError::bad("loop", "route_hops", "must be at least 1 (1: MoveTo reaches neighbours only)"));
+            return Err(AgentError::bad(
+                "loop",
+                "route_hops",
+                "must be at least 1 (1: MoveTo reaches neighbours only)",
+            ));
         }
         if self.max_plans_per_step == 0 {
             return Err(AgentError::bad("loop", "max_plans_per_step", "must be at least 1"));
         }
         if !(self.candidate_sector_deg > 0.0 && self.candidate_sector_deg <= 180.0) {
-            return Err(AgentError::bad("loop", "candidate_sector_deg", format!("{} is not in (0, 180]", self.candidate_sector_deg)));
+            return Err(AgentError::bad(
+                "loop",
+                "candidate_sector_deg",
+                format!("{} is not in (0, 180]", self.candidate_sector_deg),
+            ));
         }
         Ok(())
     }

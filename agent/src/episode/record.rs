@@ -4,7 +4,9 @@ use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 use vlnbound_core::graph::NodeIdx;
 use vlnbound_core::modules::{PlanReason, PlanUsage};
-use vlnbound_core::{CoreError, Decision, ModuleError, NavGraph, Prediction, Skill, Subgoal, TemporalObjectGraph, Trajectory};
+use vlnbound_core::{
+    CoreError, Decision, ModuleError, NavGraph, Prediction, Skill, Subgoal, TemporalObjectGraph, Trajectory,
+};
 
 /// The part of the system a failure came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -11,8 +11,8 @@ use vlnbound_core::{
 
 use super::record::add_usage;
 use super::{
-    EpisodeOutcome, EpisodeRecord, EpisodeTiming, LoopConfig, LoopWorkspace, ModuleRole, Modules, PlanRecord, StepAction,
-    StepRecord, StepTiming, StopBy,
+    EpisodeOutcome, EpisodeRecord, EpisodeTiming, LoopConfig, LoopWorkspace, ModuleRole, Modules, PlanRecord,
+    StepAction, StepRecord, StepTiming, StopBy,
 };
 use crate::scene::Scene;
 
@@ -43,7 +43,13 @@ enum Decided {
 impl LoopWorkspace {
     /// Runs one episode (see the [module docs](super) for the lifecycle). Never panics on module
     /// output: errors end the episode as [`EpisodeOutcome::Failed`].
-    pub fn run_episode(&mut self, ctx: &EpisodeContext, scene: &Scene, m: Modules<'_>, config: &LoopConfig) -> EpisodeRecord {
+    pub fn run_episode(
+        &mut self,
+        ctx: &EpisodeContext,
+        scene: &Scene,
+        m: Modules<'_>,
+        config: &LoopConfig,
+    ) -> EpisodeRecord {
         let timer = || config.measure_latency.then(Instant::now);
         let episode_start = timer();
         let mut rec = EpisodeRecord {
@@ -65,7 +71,14 @@ impl LoopWorkspace {
         rec
     }
 
-    fn run_inner(&mut self, ctx: &EpisodeContext, scene: &Scene, mut m: Modules<'_>, config: &LoopConfig, rec: &mut EpisodeRecord) {
+    fn run_inner(
+        &mut self,
+        ctx: &EpisodeContext,
+        scene: &Scene,
+        mut m: Modules<'_>,
+        config: &LoopConfig,
+        rec: &mut EpisodeRecord,
+    ) {
         let timer = || config.measure_latency.then(Instant::now);
         let fail = |role, error: ModuleError| EpisodeOutcome::Failed { role, error };
         self.plan.graph = Default::default();
@@ -76,16 +89,22 @@ impl LoopWorkspace {
         }
         let graph = scene.graph();
         if ctx.scan != scene.scan() {
-            let msg = format!("{}: episode is on scan `{}` but the scene is scan `{}`", ctx.instr_id, ctx.scan, scene.scan());
+            let msg =
+                format!("{}: episode is on scan `{}` but the scene is scan `{}`", ctx.instr_id, ctx.scan, scene.scan());
             rec.outcome = fail(ModuleRole::Loop, ModuleError::incompatible(msg));
             return;
         }
         let Some(start) = graph.index_of(&ctx.start_viewpoint) else {
-            let msg = format!("{}: start viewpoint `{}` is not in scan `{}`", ctx.instr_id, ctx.start_viewpoint, ctx.scan);
+            let msg =
+                format!("{}: start viewpoint `{}` is not in scan `{}`", ctx.instr_id, ctx.start_viewpoint, ctx.scan);
             rec.outcome = fail(ModuleRole::Loop, ModuleError::incompatible(msg));
             return;
         };
-        rec.trajectory.push(TrajectoryPoint { viewpoint: ctx.start_viewpoint.clone(), heading_rad: ctx.heading_rad, elevation_rad: 0.0 });
+        rec.trajectory.push(TrajectoryPoint {
+            viewpoint: ctx.start_viewpoint.clone(),
+            heading_rad: ctx.heading_rad,
+            elevation_rad: 0.0,
+        });
         self.prepare(scene, m.mapper);
         for (role, r) in [
             (ModuleRole::Perception, m.perception.reset(ctx)),
@@ -194,9 +213,13 @@ impl LoopWorkspace {
                 None => {
                     let msg = match graph.index_of(&to) {
                         None => format!("navigator moved to `{to}`, which is not a viewpoint of scan `{}`", ctx.scan),
-                        Some(_) => format!("navigator moved to `{to}`, which is outside V_nav ({} hops)", config.navigable_hops),
+                        Some(_) => format!(
+                            "navigator moved to `{to}`, which is outside V_nav ({} hops)",
+                            config.navigable_hops
+                        ),
                     };
-                    rec.outcome = fail(ModuleRole::Loop, ModuleError::failed(format!("{} at t={t}: {msg}", ctx.instr_id)));
+                    rec.outcome =
+                        fail(ModuleRole::Loop, ModuleError::failed(format!("{} at t={t}: {msg}", ctx.instr_id)));
                     timing.step_ns = elapsed_ns(step_start);
                     rec.steps.push(step);
                     rec.timing.steps.push(timing);
@@ -215,7 +238,11 @@ impl LoopWorkspace {
                     heading = heading_of(d.x, d.y);
                 }
                 let id = graph.id(w[1]);
-                rec.trajectory.push(TrajectoryPoint { viewpoint: id.to_string(), heading_rad: heading, elevation_rad: 0.0 });
+                rec.trajectory.push(TrajectoryPoint {
+                    viewpoint: id.to_string(),
+                    heading_rad: heading,
+                    elevation_rad: 0.0,
+                });
                 self.plan.visited.push(id.to_string());
                 self.visited_nodes.push(w[1]);
             }

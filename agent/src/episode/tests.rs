@@ -5,8 +5,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use nalgebra::{Point3, Vector3};
 use vlnbound_core::modules::{NavigatorOutput, PlanOutput, PlanReason, PlanUsage};
 use vlnbound_core::{
-    BoxProvenance, Decision, EpisodeContext, ModuleError, NavGraph, Navigator, NavigatorInput, ObjectTable, Observation,
-    OrientedBox, Perception, PerceptionInput, Planner, PlannerInput, SceneObject, Skill, Subgoal, VocabularyMapper,
+    BoxProvenance, Decision, EpisodeContext, ModuleError, NavGraph, Navigator, NavigatorInput, ObjectTable,
+    Observation, OrientedBox, Perception, PerceptionInput, Planner, PlannerInput, SceneObject, Skill, Subgoal,
+    VocabularyMapper,
 };
 
 use super::*;
@@ -106,7 +107,12 @@ impl Planner for GoOnce {
             Decision::Stop
         } else {
             self.1 = true;
-            Decision::Go(Subgoal { skill: Skill::MoveTo, target_label: None, target_viewpoint: Some(self.0.into()), stop_after: false })
+            Decision::Go(Subgoal {
+                skill: Skill::MoveTo,
+                target_label: None,
+                target_viewpoint: Some(self.0.into()),
+                stop_after: false,
+            })
         };
         Ok(PlanOutput { decision: d, usage: PlanUsage::default() })
     }
@@ -116,7 +122,15 @@ impl Planner for GoOnce {
 fn multi_hop_moves_record_every_viewpoint_passed() {
     let scene = corridor();
     let cfg = LoopConfig { navigable_hops: 3, ..LoopConfig::default() };
-    let rec = run_episode(&ctx("a"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut GoOnce("d", false), &mut SkillNavigator::default(), &cfg);
+    let rec = run_episode(
+        &ctx("a"),
+        &scene,
+        &mut IdealPerception::default(),
+        &NormalizingMapper,
+        &mut GoOnce("d", false),
+        &mut SkillNavigator::default(),
+        &cfg,
+    );
     assert_eq!(visited(&rec), ["a", "b", "c", "d"]);
     assert!(matches!(rec.steps[0].action, StepAction::Move { passed: 3, ref to, .. } if to == "d"));
     assert_eq!(rec.outcome, EpisodeOutcome::Stopped(StopBy::Planner));
@@ -124,12 +138,28 @@ fn multi_hop_moves_record_every_viewpoint_passed() {
     // With one hop and no routes, d is outside V_nav: the navigator refuses (Infeasible) and
     // the planner stops.
     let no_routes = LoopConfig { route_hops: 1, ..LoopConfig::default() };
-    let rec = run_episode(&ctx("a"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut GoOnce("d", false), &mut SkillNavigator::default(), &no_routes);
+    let rec = run_episode(
+        &ctx("a"),
+        &scene,
+        &mut IdealPerception::default(),
+        &NormalizingMapper,
+        &mut GoOnce("d", false),
+        &mut SkillNavigator::default(),
+        &no_routes,
+    );
     assert_eq!(visited(&rec), ["a"]);
     assert_eq!(rec.steps[0].plans.len(), 2);
     assert_eq!(rec.steps[0].plans[1].reason, PlanReason::Infeasible);
     // Five hops is beyond the default route range (3): refused as well.
-    let rec = run_episode(&ctx("a"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut GoOnce("f", false), &mut SkillNavigator::default(), &LoopConfig::default());
+    let rec = run_episode(
+        &ctx("a"),
+        &scene,
+        &mut IdealPerception::default(),
+        &NormalizingMapper,
+        &mut GoOnce("f", false),
+        &mut SkillNavigator::default(),
+        &LoopConfig::default(),
+    );
     assert_eq!(visited(&rec), ["a"]);
     assert_eq!(rec.steps[0].plans[1].reason, PlanReason::Infeasible);
 }
@@ -137,7 +167,15 @@ fn multi_hop_moves_record_every_viewpoint_passed() {
 #[test]
 fn a_far_move_to_is_walked_hop_by_hop_without_asking_the_planner() {
     let scene = corridor();
-    let rec = run_episode(&ctx("a"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut GoOnce("d", false), &mut SkillNavigator::default(), &LoopConfig::default());
+    let rec = run_episode(
+        &ctx("a"),
+        &scene,
+        &mut IdealPerception::default(),
+        &NormalizingMapper,
+        &mut GoOnce("d", false),
+        &mut SkillNavigator::default(),
+        &LoopConfig::default(),
+    );
     assert_eq!(visited(&rec), ["a", "b", "c", "d"]);
     // One time node per viewpoint: each one perceived and in both graphs.
     let at: Vec<&str> = rec.steps.iter().map(|s| s.viewpoint.as_str()).collect();
@@ -179,7 +217,12 @@ impl Planner for FarthestAhead {
         let d = match ahead {
             Some(c) if self.seen.len() <= self.calls => {
                 let to = c.further.last().unwrap_or(&c.viewpoint).clone();
-                Decision::Go(Subgoal { skill: Skill::MoveTo, target_label: None, target_viewpoint: Some(to), stop_after: false })
+                Decision::Go(Subgoal {
+                    skill: Skill::MoveTo,
+                    target_label: None,
+                    target_viewpoint: Some(to),
+                    stop_after: false,
+                })
             }
             _ => Decision::Stop,
         };
@@ -217,11 +260,20 @@ fn candidates_offer_the_viewpoints_further_that_way() {
     let mut c = ctx("g10");
     c.scan = "grid".into();
     let mut planner = FarthestAhead { seen: Vec::new(), calls: 1 };
-    let rec = run_episode(&c, &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut planner, &mut SkillNavigator::default(), &LoopConfig::default());
+    let rec = run_episode(
+        &c,
+        &scene,
+        &mut IdealPerception::default(),
+        &NormalizingMapper,
+        &mut planner,
+        &mut SkillNavigator::default(),
+        &LoopConfig::default(),
+    );
     // From g10 (heading +y): ahead g11 then g12, g13 straight on. West, g00 then g01, which lies
     // exactly 45 degrees off west as seen from g10 (inside the sector) and two hops away; g02
     // would be three hops but 63 degrees off. East likewise.
-    let first: Vec<(&str, Vec<&str>)> = planner.seen[0].iter().map(|(v, f)| (v.as_str(), f.iter().map(String::as_str).collect())).collect();
+    let first: Vec<(&str, Vec<&str>)> =
+        planner.seen[0].iter().map(|(v, f)| (v.as_str(), f.iter().map(String::as_str).collect())).collect();
     let expect: Vec<(&str, Vec<&str>)> = vec![("g00", vec!["g01"]), ("g20", vec!["g21"]), ("g11", vec!["g12", "g13"])];
     let mut sorted = first.clone();
     sorted.sort();
@@ -233,14 +285,23 @@ fn candidates_offer_the_viewpoints_further_that_way() {
     // At g13 (visited g10..g12): going back south through the visited g12 retraces the way
     // (straight south is farthest along); the sides, unvisited, avoid visited viewpoints and
     // g13's neighbours: g03 then g02 (45 degrees off west, two hops).
-    let last: Vec<(&str, Vec<&str>)> = planner.seen[1].iter().map(|(v, f)| (v.as_str(), f.iter().map(String::as_str).collect())).collect();
+    let last: Vec<(&str, Vec<&str>)> =
+        planner.seen[1].iter().map(|(v, f)| (v.as_str(), f.iter().map(String::as_str).collect())).collect();
     let mut last_sorted = last.clone();
     last_sorted.sort();
     assert_eq!(last_sorted, [("g03", vec!["g02"]), ("g12", vec!["g11", "g10"]), ("g23", vec!["g22"])]);
     // Without routes the chains are empty.
     let mut planner = FarthestAhead { seen: Vec::new(), calls: 1 };
     let one = LoopConfig { route_hops: 1, ..LoopConfig::default() };
-    let rec = run_episode(&c, &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut planner, &mut SkillNavigator::default(), &one);
+    let rec = run_episode(
+        &c,
+        &scene,
+        &mut IdealPerception::default(),
+        &NormalizingMapper,
+        &mut planner,
+        &mut SkillNavigator::default(),
+        &one,
+    );
     assert!(planner.seen[0].iter().all(|(_, f)| f.is_empty()));
     assert_eq!(visited(&rec), ["g10", "g11"]);
 }
@@ -260,7 +321,11 @@ impl Navigator for Teleport {
 struct FailAt(u32);
 impl Perception for FailAt {
     fn observe(&mut self, input: &PerceptionInput) -> Result<Observation, ModuleError> {
-        if input.t == self.0 { Err(ModuleError::failed("sensor unplugged")) } else { IdealPerception::default().observe(input) }
+        if input.t == self.0 {
+            Err(ModuleError::failed("sensor unplugged"))
+        } else {
+            IdealPerception::default().observe(input)
+        }
     }
 }
 
@@ -269,7 +334,15 @@ fn failures_end_the_episode_with_the_module_and_reason() {
     let scene = corridor();
     let cfg = LoopConfig::default();
     let mut oracle = OraclePlanner::new(path(&["a", "b", "c", "d"]));
-    let rec = run_episode(&ctx("a"), &scene, &mut FailAt(2), &NormalizingMapper, &mut oracle, &mut SkillNavigator::default(), &cfg);
+    let rec = run_episode(
+        &ctx("a"),
+        &scene,
+        &mut FailAt(2),
+        &NormalizingMapper,
+        &mut oracle,
+        &mut SkillNavigator::default(),
+        &cfg,
+    );
     assert!(rec.failed());
     match &rec.outcome {
         EpisodeOutcome::Failed { role, error } => {
@@ -283,13 +356,31 @@ fn failures_end_the_episode_with_the_module_and_reason() {
     assert_eq!(rec.graph.len(), 2);
 
     let mut oracle = OraclePlanner::new(path(&["a", "b"]));
-    let rec = run_episode(&ctx("a"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut oracle, &mut Teleport("f"), &cfg);
+    let rec = run_episode(
+        &ctx("a"),
+        &scene,
+        &mut IdealPerception::default(),
+        &NormalizingMapper,
+        &mut oracle,
+        &mut Teleport("f"),
+        &cfg,
+    );
     match &rec.outcome {
-        EpisodeOutcome::Failed { role: ModuleRole::Loop, error } => assert!(error.message.contains("outside V_nav"), "{}", error.message),
+        EpisodeOutcome::Failed { role: ModuleRole::Loop, error } => {
+            assert!(error.message.contains("outside V_nav"), "{}", error.message)
+        }
         other => panic!("{other:?}"),
     }
     assert_eq!(visited(&rec), ["a"]);
-    let rec = run_episode(&ctx("a"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut oracle, &mut Teleport("nowhere"), &cfg);
+    let rec = run_episode(
+        &ctx("a"),
+        &scene,
+        &mut IdealPerception::default(),
+        &NormalizingMapper,
+        &mut oracle,
+        &mut Teleport("nowhere"),
+        &cfg,
+    );
     match &rec.outcome {
         EpisodeOutcome::Failed { role: ModuleRole::Loop, error } => {
             assert!(error.message.contains("`nowhere`, which is not a viewpoint"), "{}", error.message)
@@ -299,15 +390,43 @@ fn failures_end_the_episode_with_the_module_and_reason() {
 
     // A bad start viewpoint and a wrong scan are loop failures, not panics.
     let mut oracle = OraclePlanner::new(path(&["zz"]));
-    let rec = run_episode(&ctx("zz"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut oracle, &mut SkillNavigator::default(), &cfg);
-    assert!(matches!(&rec.outcome, EpisodeOutcome::Failed { role: ModuleRole::Loop, error } if error.message.contains("`zz`")));
+    let rec = run_episode(
+        &ctx("zz"),
+        &scene,
+        &mut IdealPerception::default(),
+        &NormalizingMapper,
+        &mut oracle,
+        &mut SkillNavigator::default(),
+        &cfg,
+    );
+    assert!(
+        matches!(&rec.outcome, EpisodeOutcome::Failed { role: ModuleRole::Loop, error } if error.message.contains("`zz`"))
+    );
     let mut other = ctx("a");
     other.scan = "elsewhere".into();
-    let rec = run_episode(&other, &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut oracle, &mut SkillNavigator::default(), &cfg);
-    assert!(matches!(&rec.outcome, EpisodeOutcome::Failed { role: ModuleRole::Loop, error } if error.message.contains("elsewhere")));
+    let rec = run_episode(
+        &other,
+        &scene,
+        &mut IdealPerception::default(),
+        &NormalizingMapper,
+        &mut oracle,
+        &mut SkillNavigator::default(),
+        &cfg,
+    );
+    assert!(
+        matches!(&rec.outcome, EpisodeOutcome::Failed { role: ModuleRole::Loop, error } if error.message.contains("elsewhere"))
+    );
     // The oracle rejects an episode whose path does not start at the start viewpoint.
     let mut oracle = OraclePlanner::new(path(&["b", "c"]));
-    let rec = run_episode(&ctx("a"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut oracle, &mut SkillNavigator::default(), &cfg);
+    let rec = run_episode(
+        &ctx("a"),
+        &scene,
+        &mut IdealPerception::default(),
+        &NormalizingMapper,
+        &mut oracle,
+        &mut SkillNavigator::default(),
+        &cfg,
+    );
     assert!(matches!(&rec.outcome, EpisodeOutcome::Failed { role: ModuleRole::Planner, .. }));
 }
 
@@ -318,7 +437,12 @@ impl Planner for Ghost {
         Ok(())
     }
     fn plan(&mut self, _: &PlannerInput) -> Result<PlanOutput, ModuleError> {
-        let sg = Subgoal { skill: Skill::Approach, target_label: Some("ghost".into()), target_viewpoint: None, stop_after: true };
+        let sg = Subgoal {
+            skill: Skill::Approach,
+            target_label: Some("ghost".into()),
+            target_viewpoint: None,
+            stop_after: true,
+        };
         Ok(PlanOutput { decision: Decision::Go(sg), usage: PlanUsage { llm_calls: 1, ..PlanUsage::default() } })
     }
 }
@@ -327,7 +451,15 @@ impl Planner for Ghost {
 fn disagreement_ends_as_stuck_after_max_plans() {
     let scene = corridor();
     let cfg = LoopConfig { max_plans_per_step: 3, ..LoopConfig::default() };
-    let rec = run_episode(&ctx("a"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut Ghost, &mut SkillNavigator::default(), &cfg);
+    let rec = run_episode(
+        &ctx("a"),
+        &scene,
+        &mut IdealPerception::default(),
+        &NormalizingMapper,
+        &mut Ghost,
+        &mut SkillNavigator::default(),
+        &cfg,
+    );
     assert_eq!(rec.outcome, EpisodeOutcome::Stuck);
     assert_eq!(rec.planner_calls, 3);
     assert_eq!(rec.usage.llm_calls, 3);
@@ -347,22 +479,48 @@ fn approach_with_stop_after_ends_next_to_the_table() {
         fn plan(&mut self, input: &PlannerInput) -> Result<PlanOutput, ModuleError> {
             self.0.push(input.candidates.iter().map(|c| (c.viewpoint.clone(), c.objects.clone())).collect());
             let sg = if input.detections.iter().any(|d| d.label == "table") {
-                Subgoal { skill: Skill::Approach, target_label: Some("table".into()), target_viewpoint: None, stop_after: true }
+                Subgoal {
+                    skill: Skill::Approach,
+                    target_label: Some("table".into()),
+                    target_viewpoint: None,
+                    stop_after: true,
+                }
             } else {
                 let next = &input.candidates.last().unwrap().viewpoint;
-                Subgoal { skill: Skill::MoveTo, target_label: None, target_viewpoint: Some(next.clone()), stop_after: false }
+                Subgoal {
+                    skill: Skill::MoveTo,
+                    target_label: None,
+                    target_viewpoint: Some(next.clone()),
+                    stop_after: false,
+                }
             };
             Ok(PlanOutput { decision: Decision::Go(sg), usage: PlanUsage::default() })
         }
     }
     let scene = corridor();
     let mut script = Script(Vec::new());
-    let rec = run_episode(&ctx("a"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut script, &mut SkillNavigator::default(), &LoopConfig::default());
+    let rec = run_episode(
+        &ctx("a"),
+        &scene,
+        &mut IdealPerception::default(),
+        &NormalizingMapper,
+        &mut script,
+        &mut SkillNavigator::default(),
+        &LoopConfig::default(),
+    );
     // At c (0, 4, 1.5): u = (1, 1, -1)/sqrt(3) towards (1, 5, 0.5); r = 0.5 sqrt(0.72) = 0.424,
     // p = c_table - 0.924 u = (0.467, 4.467, 1.033): c is 0.81 m, d (0, 6) 1.67 m away -> arrived.
     assert_eq!(visited(&rec), ["a", "b", "c"]);
     assert_eq!(rec.outcome, EpisodeOutcome::Stopped(StopBy::Subgoal));
-    assert_eq!(rec.steps[2].plans[0].decision, Decision::Go(Subgoal { skill: Skill::Approach, target_label: Some("table".into()), target_viewpoint: None, stop_after: true }));
+    assert_eq!(
+        rec.steps[2].plans[0].decision,
+        Decision::Go(Subgoal {
+            skill: Skill::Approach,
+            target_label: Some("table".into()),
+            target_viewpoint: None,
+            stop_after: true
+        })
+    );
     // Candidates list the objects in their direction: from b (0, 2) the chair (1, 3) lies at
     // heading 45 deg, nearest to c's heading (0 deg) and within the 45 deg sector; a is behind.
     let at_b = &script.0[1];
@@ -376,7 +534,15 @@ fn max_steps_bounds_the_moves_and_runs_are_deterministic() {
     let cfg = LoopConfig { max_steps: 3, ..LoopConfig::default() };
     let run = || {
         let mut p = RandomWalkPlanner::new(RandomWalkConfig { moves: 100, prefer_unvisited: false });
-        run_episode(&ctx("c"), &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut p, &mut SkillNavigator::default(), &cfg)
+        run_episode(
+            &ctx("c"),
+            &scene,
+            &mut IdealPerception::default(),
+            &NormalizingMapper,
+            &mut p,
+            &mut SkillNavigator::default(),
+            &cfg,
+        )
     };
     let a = run();
     assert_eq!(a.outcome, EpisodeOutcome::MaxSteps);
@@ -392,7 +558,15 @@ fn max_steps_bounds_the_moves_and_runs_are_deterministic() {
         let mut c = ctx("c");
         c.seed = s;
         let mut p = RandomWalkPlanner::new(RandomWalkConfig { moves: 100, prefer_unvisited: false });
-        let r = run_episode(&c, &scene, &mut IdealPerception::default(), &NormalizingMapper, &mut p, &mut SkillNavigator::default(), &cfg);
+        let r = run_episode(
+            &c,
+            &scene,
+            &mut IdealPerception::default(),
+            &NormalizingMapper,
+            &mut p,
+            &mut SkillNavigator::default(),
+            &cfg,
+        );
         visited(&r) != visited(&ja_traj(&ja))
     });
     assert!(differs);
@@ -456,8 +630,18 @@ fn config_checks_name_the_key() {
     assert!(bad.validate().unwrap_err().to_string().contains("navigable_hops"));
     let bad = LoopConfig { candidate_sector_deg: 0.0, ..LoopConfig::default() };
     assert!(bad.validate().unwrap_err().to_string().contains("candidate_sector_deg"));
-    let rec = run_episode(&ctx("a"), &corridor(), &mut IdealPerception::default(), &NormalizingMapper, &mut Ghost, &mut SkillNavigator::default(), &bad);
-    assert!(matches!(&rec.outcome, EpisodeOutcome::Failed { role: ModuleRole::Loop, error } if error.message.contains("candidate_sector_deg")));
+    let rec = run_episode(
+        &ctx("a"),
+        &corridor(),
+        &mut IdealPerception::default(),
+        &NormalizingMapper,
+        &mut Ghost,
+        &mut SkillNavigator::default(),
+        &bad,
+    );
+    assert!(
+        matches!(&rec.outcome, EpisodeOutcome::Failed { role: ModuleRole::Loop, error } if error.message.contains("candidate_sector_deg"))
+    );
     let toml_like: Result<LoopConfig, _> = serde_json::from_str(r#"{"max_step": 3}"#);
     assert!(toml_like.unwrap_err().to_string().contains("max_step"));
 }

@@ -7,8 +7,8 @@ use nalgebra::Point3;
 use vlnbound_core::graph::NodeIdx;
 use vlnbound_core::modules::{NavigableViewpoint, PlanReason};
 use vlnbound_core::{
-    Detection, Navigator, NavigatorInput, OrientedBox, Perception, PerceptionInput, Planner, PlannerInput, SceneObject, TemporalObjectGraph,
-    VocabularyMapper,
+    Detection, Navigator, NavigatorInput, OrientedBox, Perception, PerceptionInput, Planner, PlannerInput, SceneObject,
+    TemporalObjectGraph, VocabularyMapper,
 };
 
 use super::audit::PerceptionAudit;
@@ -192,10 +192,18 @@ impl LoopWorkspace {
 
     /// The perception audit of `detections` (labels mapped) against the ideal objects of `node`,
     /// their labels mapped the same way (objects the mapper drops are left out, as in `G_ideal`).
-    pub(crate) fn audit_step(&mut self, scene: &Scene, mapper: &dyn VocabularyMapper, node: NodeIdx, detections: &[Detection]) -> PerceptionAudit {
+    pub(crate) fn audit_step(
+        &mut self,
+        scene: &Scene,
+        mapper: &dyn VocabularyMapper,
+        node: NodeIdx,
+        detections: &[Detection],
+    ) -> PerceptionAudit {
         let labels = &mut self.labels;
-        let mapped: Vec<(String, &OrientedBox)> =
-            scene.visible(node).filter_map(|o| labels.map(mapper, scene.ideal_vocabulary(), &o.raw_name).map(|l| (l.to_string(), &o.bbox))).collect();
+        let mapped: Vec<(String, &OrientedBox)> = scene
+            .visible(node)
+            .filter_map(|o| labels.map(mapper, scene.ideal_vocabulary(), &o.raw_name).map(|l| (l.to_string(), &o.bbox)))
+            .collect();
         let ideal: Vec<(&str, &OrientedBox)> = mapped.iter().map(|(l, b)| (l.as_str(), *b)).collect();
         PerceptionAudit::of(&ideal, detections)
     }
@@ -220,7 +228,11 @@ impl LoopWorkspace {
                 slot.position_in_world = graph.position(v);
                 slot.hops = h;
             } else {
-                nav.push(NavigableViewpoint { viewpoint: graph.id(v).to_string(), position_in_world: graph.position(v), hops: h });
+                nav.push(NavigableViewpoint {
+                    viewpoint: graph.id(v).to_string(),
+                    position_in_world: graph.position(v),
+                    hops: h,
+                });
             }
             len += 1;
         };

@@ -62,7 +62,11 @@ impl NavigatorConfig {
     /// Checks the values: finite, non-negative distances.
     pub fn validate(&self) -> Result<(), AgentError> {
         let check = |key: &'static str, v: f64| {
-            if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(AgentError::bad("navigator", key, format!("{v} is not a finite distance >= 0"))) }
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(AgentError::bad("navigator", key, format!("{v} is not a finite distance >= 0")))
+            }
         };
         check("delta_safe_m", self.delta_safe_m)?;
         check("delta_pass_m", self.delta_pass_m)?;
@@ -206,19 +210,33 @@ impl Navigator for SkillNavigator {
     fn step(&mut self, input: &NavigatorInput) -> Result<NavigatorOutput, ModuleError> {
         let Some(sg) = input.subgoal.as_ref() else {
             self.active = None;
-            return Ok(NavigatorOutput::NeedPlan(if input.t == 0 { PlanReason::Start } else { PlanReason::SubgoalDone }));
+            return Ok(NavigatorOutput::NeedPlan(if input.t == 0 {
+                PlanReason::Start
+            } else {
+                PlanReason::SubgoalDone
+            }));
         };
         Ok(match sg.skill {
             Skill::MoveTo => {
                 self.active = None;
                 match sg.target_viewpoint.as_deref() {
                     Some(v) if v == input.viewpoint => NavigatorOutput::Arrived,
-                    Some(v) if input.navigable.iter().any(|n| n.viewpoint == v) => {
-                        NavigatorOutput::Move { to: v.to_string(), skill: Skill::MoveTo, target_point: None, subgoal_done: true }
-                    }
+                    Some(v) if input.navigable.iter().any(|n| n.viewpoint == v) => NavigatorOutput::Move {
+                        to: v.to_string(),
+                        skill: Skill::MoveTo,
+                        target_point: None,
+                        subgoal_done: true,
+                    },
                     Some(v) => match (input.route.first(), input.route.last()) {
-                        (Some(next), Some(last)) if last == v && input.navigable.iter().any(|n| n.viewpoint == *next) => {
-                            NavigatorOutput::Move { to: next.clone(), skill: Skill::MoveTo, target_point: None, subgoal_done: false }
+                        (Some(next), Some(last))
+                            if last == v && input.navigable.iter().any(|n| n.viewpoint == *next) =>
+                        {
+                            NavigatorOutput::Move {
+                                to: next.clone(),
+                                skill: Skill::MoveTo,
+                                target_point: None,
+                                subgoal_done: false,
+                            }
                         }
                         _ => NavigatorOutput::NeedPlan(PlanReason::Infeasible),
                     },

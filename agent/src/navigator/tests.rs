@@ -69,8 +69,23 @@ fn det(id: &str, label: &str, b: OrientedBox) -> Detection {
     Detection { object_id: Some(id.into()), label: label.into(), score: 1.0, bbox: b, achieved_iou: None }
 }
 
-fn input(at: &str, pos: Point3<f64>, detections: Vec<Detection>, navigable: Vec<NavigableViewpoint>, subgoal: Option<Subgoal>) -> NavigatorInput {
-    NavigatorInput { t: 1, viewpoint: at.into(), position_in_world: pos, heading_rad: 0.0, detections, subgoal, navigable, route: Vec::new() }
+fn input(
+    at: &str,
+    pos: Point3<f64>,
+    detections: Vec<Detection>,
+    navigable: Vec<NavigableViewpoint>,
+    subgoal: Option<Subgoal>,
+) -> NavigatorInput {
+    NavigatorInput {
+        t: 1,
+        viewpoint: at.into(),
+        position_in_world: pos,
+        heading_rad: 0.0,
+        detections,
+        subgoal,
+        navigable,
+        route: Vec::new(),
+    }
 }
 
 fn through(label: &str) -> Subgoal {
@@ -89,10 +104,19 @@ fn nearest_navigable_breaks_ties_by_order() {
 fn through_moves_past_the_door_and_keeps_its_direction() {
     let door = yawed_door();
     // Viewpoints south of the door, in the doorway's direction beyond it, and off to the side.
-    let navigable = vec![nav("s", 0.0, 0.0, 0), nav("m", 0.0, 2.0, 1), nav("beyond", -0.6, 4.2, 2), nav("side", 3.0, 3.0, 1)];
+    let navigable =
+        vec![nav("s", 0.0, 0.0, 0), nav("m", 0.0, 2.0, 1), nav("beyond", -0.6, 4.2, 2), nav("side", 3.0, 3.0, 1)];
     let mut n = SkillNavigator::default();
     let sg = through("door");
-    let out = n.step(&input("s", Point3::new(0.0, 0.0, 1.0), vec![det("d", "door", door)], navigable.clone(), Some(sg.clone()))).unwrap();
+    let out = n
+        .step(&input(
+            "s",
+            Point3::new(0.0, 0.0, 1.0),
+            vec![det("d", "door", door)],
+            navigable.clone(),
+            Some(sg.clone()),
+        ))
+        .unwrap();
     match out {
         NavigatorOutput::Move { to, skill, target_point, subgoal_done } => {
             assert_eq!(to, "beyond");
@@ -112,17 +136,21 @@ fn through_not_reached_keeps_the_first_direction_from_beyond() {
     let mut n = SkillNavigator::new(cfg).unwrap();
     let sg = through("door");
     let step1 = vec![nav("s", 0.0, 0.0, 0), nav("n1", 0.0, 4.5, 1)];
-    let out = n.step(&input("s", Point3::new(0.0, 0.0, 1.0), vec![det("d", "door", door)], step1, Some(sg.clone()))).unwrap();
+    let out =
+        n.step(&input("s", Point3::new(0.0, 0.0, 1.0), vec![det("d", "door", door)], step1, Some(sg.clone()))).unwrap();
     assert!(matches!(out, NavigatorOutput::Move { ref to, subgoal_done: false, .. } if to == "n1"), "{out:?}");
     // Now north of the door: a fresh Through would point back south; the kept direction does not.
     let step2 = vec![nav("n1", 0.0, 4.5, 0), nav("s", 0.0, 0.0, 1), nav("n2", -1.0, 5.5, 1)];
-    let out = n.step(&input("n1", Point3::new(0.0, 4.5, 1.0), vec![det("d", "door", door)], step2.clone(), Some(sg.clone()))).unwrap();
+    let out = n
+        .step(&input("n1", Point3::new(0.0, 4.5, 1.0), vec![det("d", "door", door)], step2.clone(), Some(sg.clone())))
+        .unwrap();
     // p = (-0.525, 3.909): n1 (0.0, 4.5) is nearest of the three: arrived.
     assert_eq!(out, NavigatorOutput::Arrived);
     // A fresh navigator at n1 would aim south of the door, at (0.525, 2.091): s (0, 0) vs n1 (0, 4.5)
     // -> n1 is 2.47 m, s is 2.16 m away: it would go back.
     let mut fresh = SkillNavigator::new(cfg).unwrap();
-    let out = fresh.step(&input("n1", Point3::new(0.0, 4.5, 1.0), vec![det("d", "door", door)], step2, Some(sg))).unwrap();
+    let out =
+        fresh.step(&input("n1", Point3::new(0.0, 4.5, 1.0), vec![det("d", "door", door)], step2, Some(sg))).unwrap();
     assert!(matches!(out, NavigatorOutput::Move { ref to, .. } if to == "s"), "{out:?}");
 }
 
@@ -130,10 +158,16 @@ fn through_not_reached_keeps_the_first_direction_from_beyond() {
 fn approach_arrives_when_the_current_viewpoint_is_nearest() {
     let table = OrientedBox::axis_aligned(Point3::new(0.0, 2.0, 0.5), Vector3::new(1.0, 1.0, 0.8));
     let navigable = vec![nav("a", 0.0, 0.0, 0), nav("b", 0.0, 3.5, 1)];
-    let sg = Subgoal { skill: Skill::Approach, target_label: Some("table".into()), target_viewpoint: None, stop_after: true };
+    let sg = Subgoal {
+        skill: Skill::Approach,
+        target_label: Some("table".into()),
+        target_viewpoint: None,
+        stop_after: true,
+    };
     let mut n = SkillNavigator::default();
     // p = c - u (0.707 + 0.5), u nearly +y: p ~ (0, 0.8, ...): a is nearest.
-    let out = n.step(&input("a", Point3::new(0.0, 0.0, 1.0), vec![det("t", "table", table)], navigable, Some(sg))).unwrap();
+    let out =
+        n.step(&input("a", Point3::new(0.0, 0.0, 1.0), vec![det("t", "table", table)], navigable, Some(sg))).unwrap();
     assert_eq!(out, NavigatorOutput::Arrived);
 }
 
@@ -143,9 +177,15 @@ fn several_targets_nearest_or_hinted() {
     let far = OrientedBox::axis_aligned(Point3::new(0.0, 5.0, 1.0), Vector3::new(0.5, 0.5, 0.5));
     let navigable = vec![nav("o", 0.0, 0.0, 0), nav("east", 2.0, 0.0, 1), nav("north", 0.0, 4.0, 1)];
     let dets = vec![det("f", "chair", far), det("n", "chair", near)];
-    let mut sg = Subgoal { skill: Skill::Approach, target_label: Some("chair".into()), target_viewpoint: None, stop_after: false };
+    let mut sg = Subgoal {
+        skill: Skill::Approach,
+        target_label: Some("chair".into()),
+        target_viewpoint: None,
+        stop_after: false,
+    };
     let mut n = SkillNavigator::default();
-    let out = n.step(&input("o", Point3::new(0.0, 0.0, 1.0), dets.clone(), navigable.clone(), Some(sg.clone()))).unwrap();
+    let out =
+        n.step(&input("o", Point3::new(0.0, 0.0, 1.0), dets.clone(), navigable.clone(), Some(sg.clone()))).unwrap();
     assert!(matches!(out, NavigatorOutput::Move { ref to, .. } if to == "east"), "{out:?}");
     sg.target_viewpoint = Some("north".into());
     let mut n = SkillNavigator::default();
@@ -164,9 +204,12 @@ fn asks_for_a_plan_with_the_right_reason() {
     assert_eq!(n.step(&inp).unwrap(), NavigatorOutput::NeedPlan(PlanReason::SubgoalDone));
     inp.subgoal = Some(through("door"));
     assert_eq!(n.step(&inp).unwrap(), NavigatorOutput::NeedPlan(PlanReason::TargetLost));
-    inp.subgoal = Some(Subgoal { skill: Skill::Through, target_label: None, target_viewpoint: None, stop_after: false });
+    inp.subgoal =
+        Some(Subgoal { skill: Skill::Through, target_label: None, target_viewpoint: None, stop_after: false });
     assert_eq!(n.step(&inp).unwrap(), NavigatorOutput::NeedPlan(PlanReason::Infeasible));
-    let mv = |v: &str| Some(Subgoal { skill: Skill::MoveTo, target_label: None, target_viewpoint: Some(v.into()), stop_after: false });
+    let mv = |v: &str| {
+        Some(Subgoal { skill: Skill::MoveTo, target_label: None, target_viewpoint: Some(v.into()), stop_after: false })
+    };
     inp.subgoal = mv("zz");
     assert_eq!(n.step(&inp).unwrap(), NavigatorOutput::NeedPlan(PlanReason::Infeasible));
     inp.subgoal = mv("a");
@@ -186,7 +229,12 @@ fn asks_for_a_plan_with_the_right_reason() {
 fn a_far_move_to_walks_the_route_one_hop_at_a_time() {
     let navigable = vec![nav("a", 0.0, 0.0, 0), nav("b", 2.0, 0.0, 1)];
     let mut n = SkillNavigator::default();
-    let far = Some(Subgoal { skill: Skill::MoveTo, target_label: None, target_viewpoint: Some("d".into()), stop_after: false });
+    let far = Some(Subgoal {
+        skill: Skill::MoveTo,
+        target_label: None,
+        target_viewpoint: Some("d".into()),
+        stop_after: false,
+    });
     let mut inp = input("a", Point3::new(0.0, 0.0, 1.0), vec![], navigable, far);
     // No route: the target is out of reach.
     assert_eq!(n.step(&inp).unwrap(), NavigatorOutput::NeedPlan(PlanReason::Infeasible));

@@ -13,7 +13,12 @@ use crate::fasthash::fnv1a;
 
 /// A MoveTo subgoal.
 pub(crate) fn move_to(viewpoint: &str, stop_after: bool) -> Decision {
-    Decision::Go(Subgoal { skill: Skill::MoveTo, target_label: None, target_viewpoint: Some(viewpoint.to_string()), stop_after })
+    Decision::Go(Subgoal {
+        skill: Skill::MoveTo,
+        target_label: None,
+        target_viewpoint: Some(viewpoint.to_string()),
+        stop_after,
+    })
 }
 
 pub(crate) fn offline(decision: Decision) -> PlanOutput {
@@ -72,8 +77,11 @@ impl Planner for RandomWalkPlanner {
         let unvisited: Vec<usize> = (0..input.candidates.len())
             .filter(|&k| !input.visited.iter().any(|v| *v == input.candidates[k].viewpoint))
             .collect();
-        let pool: Vec<usize> =
-            if self.config.prefer_unvisited && !unvisited.is_empty() { unvisited } else { (0..input.candidates.len()).collect() };
+        let pool: Vec<usize> = if self.config.prefer_unvisited && !unvisited.is_empty() {
+            unvisited
+        } else {
+            (0..input.candidates.len()).collect()
+        };
         let k = pool[self.rng.random_range(0..pool.len())];
         Ok(offline(move_to(&input.candidates[k].viewpoint, moves + 1 >= self.config.moves)))
     }
@@ -103,7 +111,9 @@ impl OraclePlanner {
     /// Checks that every path is non-empty.
     pub fn validate(&self) -> Result<(), AgentError> {
         match self.paths.iter().find(|(_, p)| p.is_empty()) {
-            Some((id, _)) => Err(AgentError::bad("oracle planner", "paths", format!("reference path of `{id}` is empty"))),
+            Some((id, _)) => {
+                Err(AgentError::bad("oracle planner", "paths", format!("reference path of `{id}` is empty")))
+            }
             None => Ok(()),
         }
     }
@@ -114,7 +124,12 @@ impl Planner for OraclePlanner {
         if !self.paths.is_empty() {
             match self.paths.get(&ctx.instr_id) {
                 Some(p) => self.current.clone_from(p),
-                None => return Err(ModuleError::bad_parameters(format!("oracle planner: no reference path for `{}`", ctx.instr_id))),
+                None => {
+                    return Err(ModuleError::bad_parameters(format!(
+                        "oracle planner: no reference path for `{}`",
+                        ctx.instr_id
+                    )));
+                }
             }
         }
         if self.current.first() != Some(&ctx.start_viewpoint) {
@@ -130,7 +145,9 @@ impl Planner for OraclePlanner {
 
     fn plan(&mut self, input: &PlannerInput) -> Result<PlanOutput, ModuleError> {
         // Search from the progress made so far: a path may pass a viewpoint twice.
-        let Some(k) = self.current.iter().skip(self.progress).position(|v| *v == input.viewpoint).map(|k| k + self.progress) else {
+        let Some(k) =
+            self.current.iter().skip(self.progress).position(|v| *v == input.viewpoint).map(|k| k + self.progress)
+        else {
             return Err(ModuleError::failed(format!(
                 "oracle planner: `{}` left its reference path at `{}`",
                 self.instr_id, input.viewpoint
@@ -171,7 +188,14 @@ mod tests {
             detections: vec![],
             candidates: candidates
                 .iter()
-                .map(|c| Candidate { viewpoint: c.to_string(), heading_rad: 0.0, distance_m: 1.0, rise_m: 0.0, objects: vec![], further: vec![] })
+                .map(|c| Candidate {
+                    viewpoint: c.to_string(),
+                    heading_rad: 0.0,
+                    distance_m: 1.0,
+                    rise_m: 0.0,
+                    objects: vec![],
+                    further: vec![],
+                })
                 .collect(),
             visited: visited.iter().map(|s| s.to_string()).collect(),
             reason: PlanReason::Start,

@@ -29,8 +29,31 @@ pub fn canonical_head(word: &str) -> &str {
 /// Canonical heads so common in Matterport houses that seeing one says little about where the
 /// agent is (REVERIE's most frequent object names, and doors where a table lists them).
 pub const UBIQUITOUS_HEADS: &[&str] = &[
-    "door", "picture", "chair", "window", "pillow", "lamp", "cabinet", "curtain", "plant", "decoration", "towel", "shelf", "frame",
-    "vent", "box", "book", "cushion", "decor", "vase", "switch", "clock", "blind", "basket", "bottle", "container",
+    "door",
+    "picture",
+    "chair",
+    "window",
+    "pillow",
+    "lamp",
+    "cabinet",
+    "curtain",
+    "plant",
+    "decoration",
+    "towel",
+    "shelf",
+    "frame",
+    "vent",
+    "box",
+    "book",
+    "cushion",
+    "decor",
+    "vase",
+    "switch",
+    "clock",
+    "blind",
+    "basket",
+    "bottle",
+    "container",
 ];
 
 /// The last word of a phrase.
@@ -42,7 +65,9 @@ pub fn head_of(phrase: &str) -> &str {
 pub fn room_cues(phrase: &str) -> &'static [&'static str] {
     match phrase {
         "kitchen" => &["refrigerator", "stove", "oven", "microwave", "kitchen counter", "kitchen cabinet", "counter"],
-        "bathroom" | "restroom" | "toilet" | "washroom" | "powder room" => &["toilet", "bathtub", "shower", "towel", "sink"],
+        "bathroom" | "restroom" | "toilet" | "washroom" | "powder room" => {
+            &["toilet", "bathtub", "shower", "towel", "sink"]
+        }
         "bedroom" | "master bedroom" | "guest room" => &["bed", "nightstand", "pillow", "wardrobe"],
         "living room" | "lounge" | "family room" | "sitting room" | "tv room" | "den" => {
             &["sofa", "couch", "coffee table", "tv", "fireplace", "armchair"]

@@ -6,9 +6,13 @@ use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;
 
 use vlnbound_agent::planner::{LandmarkConfig, LandmarkPlanner, OraclePlanner, RandomWalkConfig, RandomWalkPlanner};
-use vlnbound_agent::{EpisodeRecord, IdealPerception, LoopConfig, LoopWorkspace, Modules, NormalizingMapper, Scene, SkillNavigator};
+use vlnbound_agent::{
+    EpisodeRecord, IdealPerception, LoopConfig, LoopWorkspace, Modules, NormalizingMapper, Scene, SkillNavigator,
+};
 use vlnbound_core::metrics::{EpisodeMetrics, Summary, score_episode, validate_trajectory};
-use vlnbound_core::{EpisodeContext, ModuleError, Observation, Perception, PerceptionInput, Planner, Split, VocabularyMapper};
+use vlnbound_core::{
+    EpisodeContext, ModuleError, Observation, Perception, PerceptionInput, Planner, Split, VocabularyMapper,
+};
 use vlnbound_r2r::Dataset;
 use vlnbound_r2r::objects::{ObjectSources, TableOptions};
 
@@ -66,7 +70,12 @@ impl Kind {
         self.build_with(world, landmark, Arc::new(NormalizingMapper))
     }
 
-    pub fn build_with(self, world: &World, landmark: LandmarkConfig, mapper: Arc<dyn VocabularyMapper>) -> Box<dyn Planner> {
+    pub fn build_with(
+        self,
+        world: &World,
+        landmark: LandmarkConfig,
+        mapper: Arc<dyn VocabularyMapper>,
+    ) -> Box<dyn Planner> {
         match self {
             Kind::Landmark => Box::new(LandmarkPlanner::new(landmark, mapper).expect("config")),
             Kind::RandomWalk => Box::new(RandomWalkPlanner::new(RandomWalkConfig::default())),
@@ -88,7 +97,12 @@ impl Perception for Blind {
 }
 
 /// Runs `planner` over `contexts` with ideal perception; returns the records.
-pub fn run_all(world: &World, contexts: &[EpisodeContext], planner: &mut dyn Planner, config: &LoopConfig) -> Vec<EpisodeRecord> {
+pub fn run_all(
+    world: &World,
+    contexts: &[EpisodeContext],
+    planner: &mut dyn Planner,
+    config: &LoopConfig,
+) -> Vec<EpisodeRecord> {
     run_all_with(world, contexts, planner, &mut IdealPerception::default(), &NormalizingMapper, config)
 }
 

@@ -87,7 +87,13 @@ fn canonical_cmp(a: &OrientedBox, b: &OrientedBox) -> Ordering {
 /// with half extents `h_b`; the first box has centre `t`, axes the columns of `r` and half
 /// extents `h_a`. Conservative: reports separation only with a margin of `eps`, so touching
 /// or nearly touching boxes go on to the exact clipping.
-fn separated(r: &Matrix3<f64>, t: &nalgebra::Vector3<f64>, h_a: &nalgebra::Vector3<f64>, h_b: &nalgebra::Vector3<f64>, eps: f64) -> bool {
+fn separated(
+    r: &Matrix3<f64>,
+    t: &nalgebra::Vector3<f64>,
+    h_a: &nalgebra::Vector3<f64>,
+    h_b: &nalgebra::Vector3<f64>,
+    eps: f64,
+) -> bool {
     // r[(i, j)] = e_i . a_j. The 1e-12 keeps near-parallel edge pairs from creating a
     // spurious separating axis out of a nearly zero cross product.
     let abs_r = r.map(|v| v.abs() + 1e-12);

@@ -60,7 +60,10 @@ fn check_monte_carlo(name: &str, a: &OrientedBox, b: &OrientedBox, seed: u64) {
     let iou_hat = i_hat / (va + vb - i_hat);
     eprintln!("{name}: exact IoU {exact_iou:.6}, MC {iou_hat:.6} +- {sd_iou:.2e}");
     assert!((i_hat - exact_i).abs() <= 3.0 * sd_i + 1e-12 * va, "{name}: I exact {exact_i}, MC {i_hat} (sd {sd_i})");
-    assert!((iou_hat - exact_iou).abs() <= 3.0 * sd_iou + 1e-12, "{name}: IoU exact {exact_iou}, MC {iou_hat} (sd {sd_iou})");
+    assert!(
+        (iou_hat - exact_iou).abs() <= 3.0 * sd_iou + 1e-12,
+        "{name}: IoU exact {exact_iou}, MC {iou_hat} (sd {sd_iou})"
+    );
 }
 
 fn yaw(rad: f64) -> Rotation3<f64> {
@@ -96,7 +99,11 @@ fn monte_carlo_touching_face_to_face() {
     let r = Rotation3::from_euler_angles(0.9, -0.4, 2.1);
     let a = obb([0.0, 0.0, 0.0], [1.0, 1.0, 1.0], r);
     // b shares a's +x face: centre moved by (0.5 + 0.75) along a's x axis, same orientation.
-    let b = OrientedBox { center: a.center + r * Vector3::new(1.25, 0.2, -0.1), size: Vector3::new(1.5, 1.0, 1.0), rotation: r };
+    let b = OrientedBox {
+        center: a.center + r * Vector3::new(1.25, 0.2, -0.1),
+        size: Vector3::new(1.5, 1.0, 1.0),
+        rotation: r,
+    };
     check_monte_carlo("touching", &a, &b, 4);
     // Exactly zero, not a sliver: vertices within the plane tolerance count as on the plane.
     assert_eq!(intersection_volume(&a, &b), 0.0);
@@ -136,10 +143,22 @@ fn monte_carlo_yaw_30_vs_minus_15() {
 #[test]
 fn monte_carlo_full_rotations() {
     let cases = [
-        (obb([0.0, 0.0, 0.0], [1.0, 2.0, 3.0], Rotation3::from_euler_angles(0.3, 0.8, -1.2)), obb([0.3, -0.2, 0.4], [2.0, 1.0, 1.5], Rotation3::from_euler_angles(-1.1, 0.4, 2.5))),
-        (obb([0.0, 0.0, 0.0], [0.5, 0.5, 4.0], Rotation3::from_euler_angles(1.2, 0.0, 0.0)), obb([0.0, 0.1, 0.0], [0.5, 0.5, 4.0], Rotation3::from_euler_angles(0.0, 1.2, 0.0))),
-        (obb([1.0, 1.0, 1.0], [1.0, 1.0, 1.0], Rotation3::from_euler_angles(0.6, 0.6, 0.6)), obb([1.2, 1.3, 0.9], [0.8, 1.4, 0.6], Rotation3::from_euler_angles(2.0, -0.5, 0.1))),
-        (obb([0.0, 0.0, 0.0], [3.0, 0.2, 1.0], Rotation3::from_euler_angles(0.1, 0.2, 0.3)), obb([0.5, 0.0, 0.0], [0.3, 3.0, 1.0], Rotation3::from_euler_angles(-0.2, 0.1, 0.9))),
+        (
+            obb([0.0, 0.0, 0.0], [1.0, 2.0, 3.0], Rotation3::from_euler_angles(0.3, 0.8, -1.2)),
+            obb([0.3, -0.2, 0.4], [2.0, 1.0, 1.5], Rotation3::from_euler_angles(-1.1, 0.4, 2.5)),
+        ),
+        (
+            obb([0.0, 0.0, 0.0], [0.5, 0.5, 4.0], Rotation3::from_euler_angles(1.2, 0.0, 0.0)),
+            obb([0.0, 0.1, 0.0], [0.5, 0.5, 4.0], Rotation3::from_euler_angles(0.0, 1.2, 0.0)),
+        ),
+        (
+            obb([1.0, 1.0, 1.0], [1.0, 1.0, 1.0], Rotation3::from_euler_angles(0.6, 0.6, 0.6)),
+            obb([1.2, 1.3, 0.9], [0.8, 1.4, 0.6], Rotation3::from_euler_angles(2.0, -0.5, 0.1)),
+        ),
+        (
+            obb([0.0, 0.0, 0.0], [3.0, 0.2, 1.0], Rotation3::from_euler_angles(0.1, 0.2, 0.3)),
+            obb([0.5, 0.0, 0.0], [0.3, 3.0, 1.0], Rotation3::from_euler_angles(-0.2, 0.1, 0.9)),
+        ),
     ];
     for (i, (a, b)) in cases.iter().enumerate() {
         assert!(iou(a, b) > 0.0, "case {i} should overlap");
@@ -191,10 +210,11 @@ fn contained_face_and_shared_faces() {
 }
 
 fn arb_box() -> impl Strategy<Value = OrientedBox> {
-    (prop::array::uniform3(-1.0f64..1.0), prop::array::uniform3(0.05f64..3.0), prop::array::uniform4(-1.0f64..1.0)).prop_map(|(c, s, q)| {
-        let quat = nalgebra::Quaternion::new(q[0], q[1], q[2], q[3] + 1e-3);
-        obb(c, s, UnitQuaternion::from_quaternion(quat).to_rotation_matrix())
-    })
+    (prop::array::uniform3(-1.0f64..1.0), prop::array::uniform3(0.05f64..3.0), prop::array::uniform4(-1.0f64..1.0))
+        .prop_map(|(c, s, q)| {
+            let quat = nalgebra::Quaternion::new(q[0], q[1], q[2], q[3] + 1e-3);
+            obb(c, s, UnitQuaternion::from_quaternion(quat).to_rotation_matrix())
+        })
 }
 
 fn arb_motion() -> impl Strategy<Value = Isometry3<f64>> {

@@ -9,9 +9,9 @@
 
 mod clip;
 mod iou;
-mod obb;
 #[cfg(test)]
 mod iou_tests;
+mod obb;
 
 pub use iou::{intersection_volume, iou};
 pub use obb::{Aabb, OrientedBox};

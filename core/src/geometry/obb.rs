@@ -89,7 +89,10 @@ impl OrientedBox {
         let m = self.rotation.matrix();
         let ortho = (m.transpose() * m - Matrix3::identity()).norm();
         if ortho > 1e-6 || (m.determinant() - 1.0).abs() > 1e-6 {
-            return Err(CoreError::Invalid { what: "box".into(), detail: "rotation is not a proper rotation matrix".into() });
+            return Err(CoreError::Invalid {
+                what: "box".into(),
+                detail: "rotation is not a proper rotation matrix".into(),
+            });
         }
         Ok(())
     }

@@ -7,7 +7,8 @@ use crate::graph::NavGraph;
 
 /// Viewpoints a..f every 2 m along x, each joined to the next.
 fn corridor() -> NavGraph {
-    let vps = (0..6).map(|i| (format!("{}", (b'a' + i as u8) as char), Point3::new(2.0 * i as f64, 0.0, 0.0))).collect();
+    let vps =
+        (0..6).map(|i| (format!("{}", (b'a' + i as u8) as char), Point3::new(2.0 * i as f64, 0.0, 0.0))).collect();
     NavGraph::new("corridor", vps, (0..5).map(|i| (i, i + 1))).unwrap()
 }
 

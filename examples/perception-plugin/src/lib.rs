@@ -42,7 +42,11 @@ impl Params {
             return Err(bad_param(NAME, "k", "must be at least 1"));
         }
         if !(self.max_distance_m.is_finite() && self.max_distance_m > 0.0) {
-            return Err(bad_param(NAME, "max_distance_m", format!("must be a positive number, got {}", self.max_distance_m)));
+            return Err(bad_param(
+                NAME,
+                "max_distance_m",
+                format!("must be a positive number, got {}", self.max_distance_m),
+            ));
         }
         Ok(())
     }
@@ -65,10 +69,24 @@ impl NearestK {
 
 impl PluginInfo for NearestK {
     fn manifest() -> Manifest {
-        Manifest::new(NAME, env!("CARGO_PKG_VERSION"), "The k ideal objects nearest to the camera, optionally of some categories only.")
-            .param(ParamSpec::new("k", ParamType::Integer, default_k(), "How many objects to keep (at least 1)."))
-            .param(ParamSpec::new("max_distance_m", ParamType::Float, default_max_distance_m(), "Drop objects farther than this from the camera, metres."))
-            .param(ParamSpec::new("categories", ParamType::List, Vec::<String>::new(), "Keep only these mpcat40 categories; empty keeps all."))
+        Manifest::new(
+            NAME,
+            env!("CARGO_PKG_VERSION"),
+            "The k ideal objects nearest to the camera, optionally of some categories only.",
+        )
+        .param(ParamSpec::new("k", ParamType::Integer, default_k(), "How many objects to keep (at least 1)."))
+        .param(ParamSpec::new(
+            "max_distance_m",
+            ParamType::Float,
+            default_max_distance_m(),
+            "Drop objects farther than this from the camera, metres.",
+        ))
+        .param(ParamSpec::new(
+            "categories",
+            ParamType::List,
+            Vec::<String>::new(),
+            "Keep only these mpcat40 categories; empty keeps all.",
+        ))
     }
 
     fn from_params(params: &serde_json::Value) -> Result<Self, ModuleError> {
@@ -87,7 +105,8 @@ impl Perception for NearestK {
         if self.episode.is_none() {
             return Err(ModuleError::failed(format!("plugin `{NAME}`: observe before reset")));
         }
-        let keep_category = |c: &str| self.params.categories.is_empty() || self.params.categories.iter().any(|k| k == c);
+        let keep_category =
+            |c: &str| self.params.categories.is_empty() || self.params.categories.iter().any(|k| k == c);
         let mut near: Vec<(f64, usize)> = input
             .ideal
             .iter()

@@ -44,7 +44,13 @@ fn keeps_the_k_nearest_in_range_of_the_chosen_categories() {
     let params = serde_json::json!({"k": 2, "max_distance_m": 2.5, "categories": ["chair", "door"]});
     let mut p = NearestK::from_params(&params).unwrap();
     p.reset(&ctx()).unwrap();
-    let objs = vec![object("a", "chair", 2.0), object("b", "table", 0.5), object("c", "door", 1.0), object("d", "chair", 1.5), object("e", "chair", 3.0)];
+    let objs = vec![
+        object("a", "chair", 2.0),
+        object("b", "table", 0.5),
+        object("c", "door", 1.0),
+        object("d", "chair", 1.5),
+        object("e", "chair", 3.0),
+    ];
     let obs = p.observe(&input(objs)).unwrap();
     let ids: Vec<_> = obs.detections.iter().map(|d| d.object_id.clone().unwrap()).collect();
     assert_eq!(ids, ["c", "d"]);

@@ -14,7 +14,9 @@
 
 use serde::Deserialize;
 use vlnbound_plugin_sdk::core::modules::{PlanOutput, PlanUsage};
-use vlnbound_plugin_sdk::core::{Candidate, Decision, EpisodeContext, ModuleError, Planner, PlannerInput, Skill, Subgoal};
+use vlnbound_plugin_sdk::core::{
+    Candidate, Decision, EpisodeContext, ModuleError, Planner, PlannerInput, Skill, Subgoal,
+};
 use vlnbound_plugin_sdk::{Manifest, ParamSpec, ParamType, PluginInfo, bad_param, export_planner, parse_params};
 
 /// The plugin's name in manifests, experiment files and errors.
@@ -62,7 +64,11 @@ impl Params {
             return Err(bad_param(NAME, "max_hops", format!("must be in [1, 8], got {}", self.max_hops)));
         }
         if !(self.max_turn_error_deg.is_finite() && self.max_turn_error_deg > 0.0 && self.max_turn_error_deg <= 180.0) {
-            return Err(bad_param(NAME, "max_turn_error_deg", format!("must be in (0, 180], got {}", self.max_turn_error_deg)));
+            return Err(bad_param(
+                NAME,
+                "max_turn_error_deg",
+                format!("must be in (0, 180], got {}", self.max_turn_error_deg),
+            ));
         }
         Ok(())
     }
@@ -148,29 +154,50 @@ impl FollowDirections {
             .map(|c| (c, turn_deg(input.heading_rad, c.heading_rad) - dir.turn_deg()))
             .map(|(c, e)| (c, turn_deg(0.0, e.to_radians()).abs()))
             .filter(|(_, e)| *e <= max_error_deg)
-            .min_by(|(a, ea), (b, eb)| (visited(a), *ea).partial_cmp(&(visited(b), *eb)).unwrap_or(std::cmp::Ordering::Equal))
+            .min_by(|(a, ea), (b, eb)| {
+                (visited(a), *ea).partial_cmp(&(visited(b), *eb)).unwrap_or(std::cmp::Ordering::Equal)
+            })
             .map(|(c, _)| c)
     }
 
     fn go(&self, c: &Candidate) -> Decision {
         let further = &c.further[..c.further.len().min(self.params.max_hops - 1)];
         let target = further.last().unwrap_or(&c.viewpoint).clone();
-        Decision::Go(Subgoal { skill: Skill::MoveTo, target_label: None, target_viewpoint: Some(target), stop_after: false })
+        Decision::Go(Subgoal {
+            skill: Skill::MoveTo,
+            target_label: None,
+            target_viewpoint: Some(target),
+            stop_after: false,
+        })
     }
 }
 
 impl PluginInfo for FollowDirections {
     fn manifest() -> Manifest {
-        Manifest::new(NAME, env!("CARGO_PKG_VERSION"), "Follows the instruction's direction words, one multi-hop move per word.")
-            .param(ParamSpec::new("max_hops", ParamType::Integer, default_max_hops() as u64, "Graph hops one subgoal may cover, 1 to 8."))
-            .param(ParamSpec::new(
-                "max_turn_error_deg",
-                ParamType::Float,
-                default_max_turn_error_deg(),
-                "Largest heading error accepted for a word's turn, degrees; otherwise go straight and keep the word.",
-            ))
-            .param(ParamSpec::new("straight_after", ParamType::Integer, default_straight_after(), "Subgoals straight on after the last word, then stop."))
-            .param(ParamSpec::new("prefer_unvisited", ParamType::Bool, true, "Prefer candidates not visited yet."))
+        Manifest::new(
+            NAME,
+            env!("CARGO_PKG_VERSION"),
+            "Follows the instruction's direction words, one multi-hop move per word.",
+        )
+        .param(ParamSpec::new(
+            "max_hops",
+            ParamType::Integer,
+            default_max_hops() as u64,
+            "Graph hops one subgoal may cover, 1 to 8.",
+        ))
+        .param(ParamSpec::new(
+            "max_turn_error_deg",
+            ParamType::Float,
+            default_max_turn_error_deg(),
+            "Largest heading error accepted for a word's turn, degrees; otherwise go straight and keep the word.",
+        ))
+        .param(ParamSpec::new(
+            "straight_after",
+            ParamType::Integer,
+            default_straight_after(),
+            "Subgoals straight on after the last word, then stop.",
+        ))
+        .param(ParamSpec::new("prefer_unvisited", ParamType::Bool, true, "Prefer candidates not visited yet."))
     }
 
     fn from_params(params: &serde_json::Value) -> Result<Self, ModuleError> {
@@ -205,7 +232,8 @@ impl Planner for FollowDirections {
                     // Nothing that way yet: straight on (or the closest), the word kept.
                     None => {
                         self.deferred += 1;
-                        let c = self.pick(input, Direction::Straight, tolerance).or_else(|| self.pick(input, word, 180.0));
+                        let c =
+                            self.pick(input, Direction::Straight, tolerance).or_else(|| self.pick(input, word, 180.0));
                         c.map_or(Decision::Stop, |c| self.go(c))
                     }
                 }

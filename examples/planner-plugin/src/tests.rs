@@ -38,7 +38,12 @@ fn input(heading_deg: f64, visited: &[&str]) -> PlannerInput {
         heading_rad: heading_deg.to_radians(),
         graph: TemporalObjectGraph::new(),
         detections: vec![],
-        candidates: vec![cand("n", 0.0, &["n2", "n3", "n4"]), cand("e", 90.0, &["e2"]), cand("s", 180.0, &[]), cand("w", -90.0, &[])],
+        candidates: vec![
+            cand("n", 0.0, &["n2", "n3", "n4"]),
+            cand("e", 90.0, &["e2"]),
+            cand("s", 180.0, &[]),
+            cand("w", -90.0, &[]),
+        ],
         visited: visited.iter().map(|s| s.to_string()).collect(),
         reason: PlanReason::SubgoalDone,
     }
@@ -58,7 +63,9 @@ fn planner(params: serde_json::Value) -> FollowDirections {
 #[test]
 fn direction_words_in_order_without_locations() {
     use Direction::*;
-    let d = directions("Walk forward past the sofa. Turn left, then right at the door on your left. Turn around; the lamp is to the right of the bed.");
+    let d = directions(
+        "Walk forward past the sofa. Turn left, then right at the door on your left. Turn around; the lamp is to the right of the bed.",
+    );
     assert_eq!(d, [Straight, Left, Right, Around]);
     assert!(directions("Stop at the table.").is_empty());
 }
@@ -129,7 +136,10 @@ fn parameters_are_strict_and_documented() {
     assert_eq!(names, ["max_hops", "max_turn_error_deg", "straight_after", "prefer_unvisited"]);
     assert_eq!(m.params[0].ty, ParamType::Integer);
     // The documented defaults are the ones used.
-    assert_eq!(FollowDirections::from_params(&serde_json::Value::Null).unwrap().params, planner(json!(m.defaults())).params);
+    assert_eq!(
+        FollowDirections::from_params(&serde_json::Value::Null).unwrap().params,
+        planner(json!(m.defaults())).params
+    );
 }
 
 #[test]

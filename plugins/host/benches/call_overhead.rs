@@ -106,7 +106,14 @@ fn main() {
     assert_eq!(input.ideal.len(), 30);
     // Every object kept: the response carries 30 detections.
     let params = json!({"k": 30, "max_distance_m": 100.0});
-    let ctx = EpisodeContext { instr_id: "1_0".into(), scan: scene.table.scan().into(), instruction: "go".into(), start_viewpoint: "all".into(), heading_rad: 0.0, seed: 1 };
+    let ctx = EpisodeContext {
+        instr_id: "1_0".into(),
+        scan: scene.table.scan().into(),
+        instruction: "go".into(),
+        start_viewpoint: "all".into(),
+        heading_rad: 0.0,
+        seed: 1,
+    };
 
     let mut native = NearestK::from_params(&params).expect("params");
     native.reset(&ctx).expect("reset");
@@ -156,15 +163,25 @@ fn main() {
             let mut n = NearestK::from_params(&params2).expect("params");
             p.reset(&ctx2).expect("reset");
             n.reset(&ctx2).expect("reset");
-            measure(&mut [&mut || drop(black_box(n.observe(black_box(&input2)))), &mut || drop(black_box(p.try_observe(black_box(&input2))))])
+            measure(&mut [&mut || drop(black_box(n.observe(black_box(&input2)))), &mut || {
+                drop(black_box(p.try_observe(black_box(&input2))))
+            }])
         })
         .expect("job");
 
-    println!("call_overhead: observe with 30 objects in, 30 detections out; median of {RUNS} interleaved runs x {CALLS} calls");
+    println!(
+        "call_overhead: observe with 30 objects in, 30 detections out; median of {RUNS} interleaved runs x {CALLS} calls"
+    );
     println!("  {:<34} {:>10} {:>10} {:>8} {:>14}", "variant", "wall us", "cpu us", "ratio", "overhead us");
     let report = |name: &str, s: &Samples, base: &Samples| {
         let (w, c, bc) = (Samples::median(&s.wall), Samples::median(&s.cpu), Samples::median(&base.cpu));
-        println!("  {name:<34} {:>10.2} {:>10.2} {:>7.2}x {:>14.2}", us(w), us(c), c.as_secs_f64() / bc.as_secs_f64(), us(c) - us(bc));
+        println!(
+            "  {name:<34} {:>10.2} {:>10.2} {:>7.2}x {:>14.2}",
+            us(w),
+            us(c),
+            c.as_secs_f64() / bc.as_secs_f64(),
+            us(c) - us(bc)
+        );
     };
     report("in-process (baseline)", &calls[0], &calls[0]);
     report("plugin, revisit (target <= 10 us)", &calls[1], &calls[0]);
@@ -172,5 +189,9 @@ fn main() {
     report("in-process, on a worker", &armed[0], &armed[0]);
     report("plugin, revisit, deadline armed", &armed[1], &armed[0]);
     let [eq, a, b, c, d] = [0, 1, 2, 3, 4].map(|i| us(Samples::median(&steps[i].cpu)));
-    println!("  steps (cpu us): revisit check (objects equal) {eq:.2}; postcard: encode request {a:.2} ({} B), decode request {b:.2}, encode response {c:.2} ({} B), decode response {d:.2}", req.len(), resp.len());
+    println!(
+        "  steps (cpu us): revisit check (objects equal) {eq:.2}; postcard: encode request {a:.2} ({} B), decode request {b:.2}, encode response {c:.2} ({} B), decode response {d:.2}",
+        req.len(),
+        resp.len()
+    );
 }

@@ -172,9 +172,10 @@ impl HostError {
     pub fn plugin(&self) -> Option<&str> {
         use HostError::*;
         match self {
-            Open { library, .. } | MissingSymbol { library, .. } | AbiMismatch { library, .. } | BadDescriptor { library, .. } => {
-                Some(library)
-            }
+            Open { library, .. }
+            | MissingSymbol { library, .. }
+            | AbiMismatch { library, .. }
+            | BadDescriptor { library, .. } => Some(library),
             WrongKind { plugin, .. }
             | NotFound { plugin, .. }
             | ParamsSyntax { plugin, .. }

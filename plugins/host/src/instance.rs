@@ -52,13 +52,25 @@ unsafe impl Send for RawInstance {}
 
 impl RawInstance {
     /// Creates an instance of `library` from its parameter table.
-    pub(crate) fn create(library: &PluginLibrary, params: &serde_json::Value, options: &InstanceOptions) -> Result<Self, HostError> {
+    pub(crate) fn create(
+        library: &PluginLibrary,
+        params: &serde_json::Value,
+        options: &InstanceOptions,
+    ) -> Result<Self, HostError> {
         let plugin = library.name().to_string();
         let request = CreateRequest {
-            host: Hello { abi_version: vlnbound_plugin_sdk::abi::ABI_VERSION, version: env!("CARGO_PKG_VERSION").into(), features: HOST_FEATURES.iter().map(|s| s.to_string()).collect() },
+            host: Hello {
+                abi_version: vlnbound_plugin_sdk::abi::ABI_VERSION,
+                version: env!("CARGO_PKG_VERSION").into(),
+                features: HOST_FEATURES.iter().map(|s| s.to_string()).collect(),
+            },
             params: params.clone(),
         };
-        let bytes = serde_json::to_vec(&request).map_err(|e| HostError::Rejected { plugin: plugin.clone(), method: CREATE, detail: format!("cannot encode parameters: {e}") })?;
+        let bytes = serde_json::to_vec(&request).map_err(|e| HostError::Rejected {
+            plugin: plugin.clone(),
+            method: CREATE,
+            detail: format!("cannot encode parameters: {e}"),
+        })?;
         let plugin_id = u64::from(watch::intern(&plugin)) << 32;
         let vt = library.vtable();
         let mut out = FfiBuffer::empty();
@@ -76,9 +88,19 @@ impl RawInstance {
         unsafe { (vt.free_buffer)(out) };
         result?;
         if ptr.is_null() {
-            return Err(HostError::Malformed { plugin, method: CREATE, detail: "success status but a null instance".into() });
+            return Err(HostError::Malformed {
+                plugin,
+                method: CREATE,
+                detail: "success status but a null instance".into(),
+            });
         }
-        Ok(Self { library: library.clone(), ptr, plugin_id, call_timeout: options.call_timeout, abandoned: AtomicBool::new(false) })
+        Ok(Self {
+            library: library.clone(),
+            ptr,
+            plugin_id,
+            call_timeout: options.call_timeout,
+            abandoned: AtomicBool::new(false),
+        })
     }
 
     /// The plugin's name.
@@ -92,18 +114,30 @@ impl RawInstance {
     }
 
     /// Calls `method` with exclusive access (the stateful kinds).
-    pub(crate) fn call<Req: Serialize, Resp: DeserializeOwned>(&mut self, method: Method, request: &Req) -> Result<Resp, HostError> {
+    pub(crate) fn call<Req: Serialize, Resp: DeserializeOwned>(
+        &mut self,
+        method: Method,
+        request: &Req,
+    ) -> Result<Resp, HostError> {
         self.call_shared(method, request)
     }
 
     /// Calls `method` through a shared reference: only sound for plugins whose method takes
     /// `&self` on a `Sync` type (the vocabulary kind), which the wrappers guarantee.
-    pub(crate) fn call_shared<Req: Serialize, Resp: DeserializeOwned>(&self, method: Method, request: &Req) -> Result<Resp, HostError> {
+    pub(crate) fn call_shared<Req: Serialize, Resp: DeserializeOwned>(
+        &self,
+        method: Method,
+        request: &Req,
+    ) -> Result<Resp, HostError> {
         let name = method.name();
         if self.abandoned.load(Ordering::Acquire) {
             return Err(HostError::Abandoned { plugin: self.plugin().into(), method: name });
         }
-        let bytes = encode(request).map_err(|detail| HostError::Rejected { plugin: self.plugin().into(), method: name, detail })?;
+        let bytes = encode(request).map_err(|detail| HostError::Rejected {
+            plugin: self.plugin().into(),
+            method: name,
+            detail,
+        })?;
         let vt = self.library.vtable();
         let mut out = FfiBuffer::empty();
         let armed = watch::arm(self.plugin_id | u64::from(method as u32), self.call_timeout);
@@ -139,7 +173,12 @@ impl Drop for RawInstance {
 ///
 /// # Safety
 /// None beyond the bytes being the library's answer; kept `unsafe` to mark the FFI origin.
-unsafe fn interpret<Resp: DeserializeOwned>(code: i32, bytes: &[u8], plugin: &str, method: &'static str) -> Result<Resp, HostError> {
+unsafe fn interpret<Resp: DeserializeOwned>(
+    code: i32,
+    bytes: &[u8],
+    plugin: &str,
+    method: &'static str,
+) -> Result<Resp, HostError> {
     let plugin = plugin.to_string();
     let text = || String::from_utf8_lossy(bytes).into_owned();
     match code {

@@ -47,18 +47,29 @@ impl PluginLibrary {
         let err_path = || path.to_path_buf();
         // SAFETY: loading a library runs its initialisers; plugins are trusted code, and the
         // rest of the ABI is checked before use.
-        let library = unsafe { Library::new(path) }
-            .map_err(|e| HostError::Open { library: library_name.clone(), reason: e.to_string(), path: err_path() })?;
+        let library = unsafe { Library::new(path) }.map_err(|e| HostError::Open {
+            library: library_name.clone(),
+            reason: e.to_string(),
+            path: err_path(),
+        })?;
 
-        let missing = |symbol: String| HostError::MissingSymbol { library: library_name.clone(), symbol, path: err_path() };
+        let missing =
+            |symbol: String| HostError::MissingSymbol { library: library_name.clone(), symbol, path: err_path() };
         let abi_symbol = abi::abi_symbol(name);
         // SAFETY: the symbol's type is fixed by every ABI version: `extern "C" fn() -> u32`.
         let found = unsafe {
-            let f = library.get::<extern "C" fn() -> u32>(abi_symbol.as_bytes()).map_err(|_| missing(abi_symbol.clone()))?;
+            let f = library
+                .get::<extern "C" fn() -> u32>(abi_symbol.as_bytes())
+                .map_err(|_| missing(abi_symbol.clone()))?;
             f()
         };
         if found != ABI_VERSION {
-            return Err(HostError::AbiMismatch { library: library_name, found, expected: ABI_VERSION, path: err_path() });
+            return Err(HostError::AbiMismatch {
+                library: library_name,
+                found,
+                expected: ABI_VERSION,
+                path: err_path(),
+            });
         }
         let vtable_symbol = abi::vtable_symbol(name);
         // SAFETY: this ABI version fixes the vtable symbol's type; the table is 'static in the
@@ -74,11 +85,14 @@ impl PluginLibrary {
             *table
         };
         if vtable.abi_version != ABI_VERSION {
-            let detail = format!("vtable ABI version {} differs from the exported version {ABI_VERSION}", vtable.abi_version);
+            let detail =
+                format!("vtable ABI version {} differs from the exported version {ABI_VERSION}", vtable.abi_version);
             return Err(bad(&library_name, path, detail));
         }
         let descriptor = describe(&vtable, &library_name, path)?;
-        Ok(Self { inner: Arc::new(Inner { path: path.to_path_buf(), library_name, descriptor, vtable, _library: library }) })
+        Ok(Self {
+            inner: Arc::new(Inner { path: path.to_path_buf(), library_name, descriptor, vtable, _library: library }),
+        })
     }
 
     /// The plugin's name (from its manifest).
@@ -121,13 +135,21 @@ impl PluginLibrary {
         if self.kind() == kind {
             return Ok(());
         }
-        Err(HostError::WrongKind { plugin: self.name().into(), found: self.kind().to_string(), expected: kind.to_string() })
+        Err(HostError::WrongKind {
+            plugin: self.name().into(),
+            found: self.kind().to_string(),
+            expected: kind.to_string(),
+        })
     }
 }
 
 impl std::fmt::Debug for PluginLibrary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("PluginLibrary").field("name", &self.name()).field("kind", &self.kind()).field("path", &self.path()).finish()
+        f.debug_struct("PluginLibrary")
+            .field("name", &self.name())
+            .field("kind", &self.kind())
+            .field("path", &self.path())
+            .finish()
     }
 }
 
@@ -152,7 +174,8 @@ fn describe(vtable: &PluginVTable, library: &str, path: &Path) -> Result<PluginD
     };
     let descriptor = parsed.map_err(|detail| bad(library, path, format!("describe (status {code}): {detail}")))?;
     if descriptor.hello.abi_version != ABI_VERSION {
-        let detail = format!("hello says ABI version {}, the library exports {ABI_VERSION}", descriptor.hello.abi_version);
+        let detail =
+            format!("hello says ABI version {}, the library exports {ABI_VERSION}", descriptor.hello.abi_version);
         return Err(bad(library, path, detail));
     }
     check_manifest(&descriptor.manifest).map_err(|detail| bad(library, path, detail))?;
@@ -164,7 +187,10 @@ pub fn check_manifest(m: &Manifest) -> Result<(), String> {
     let name_ok = !m.name.is_empty()
         && m.name.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-' || c == '_' || c == '.');
     if !name_ok {
-        return Err(format!("plugin name `{}` must be non-empty lowercase ASCII letters, digits, `-`, `_` or `.`", m.name));
+        return Err(format!(
+            "plugin name `{}` must be non-empty lowercase ASCII letters, digits, `-`, `_` or `.`",
+            m.name
+        ));
     }
     let prefix = format!("plugin `{}`: manifest", m.name);
     if m.version.trim().is_empty() {

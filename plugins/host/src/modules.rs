@@ -16,8 +16,8 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use vlnbound_core::modules::{NavigatorInput, NavigatorOutput, PlanOutput};
 use vlnbound_core::{
-    EpisodeContext, ModuleError, Navigator, Observation, Perception, PerceptionInput, Planner, PlannerInput, SceneObject,
-    VocabularyMapper,
+    EpisodeContext, ModuleError, Navigator, Observation, Perception, PerceptionInput, Planner, PlannerInput,
+    SceneObject, VocabularyMapper,
 };
 use vlnbound_plugin_sdk::PluginKind;
 use vlnbound_plugin_sdk::abi::Method;
@@ -149,7 +149,11 @@ impl InputCache {
 impl PluginPerception {
     /// Creates an instance of `library` (which must be a perception plugin) from its parameter
     /// table, validated strictly by the plugin.
-    pub fn new(library: &PluginLibrary, params: &serde_json::Value, options: &InstanceOptions) -> Result<Self, HostError> {
+    pub fn new(
+        library: &PluginLibrary,
+        params: &serde_json::Value,
+        options: &InstanceOptions,
+    ) -> Result<Self, HostError> {
         library.require_kind(PluginKind::Perception)?;
         Ok(Self { inner: RawInstance::create(library, params, options)?, cache: InputCache::default() })
     }
@@ -212,7 +216,11 @@ unsafe impl Sync for PluginVocabulary {}
 
 impl PluginVocabulary {
     /// Creates an instance of `library` (which must be a vocabulary plugin).
-    pub fn new(library: &PluginLibrary, params: &serde_json::Value, options: &InstanceOptions) -> Result<Self, HostError> {
+    pub fn new(
+        library: &PluginLibrary,
+        params: &serde_json::Value,
+        options: &InstanceOptions,
+    ) -> Result<Self, HostError> {
         library.require_kind(PluginKind::Vocabulary)?;
         Ok(Self { inner: RawInstance::create(library, params, options)?, failures: AtomicU64::new(0) })
     }

@@ -22,7 +22,8 @@ pub fn params_from_toml_str(plugin: &str, text: &str) -> Result<serde_json::Valu
             Err(_) => Err(first),
         }
     });
-    let table = table.map_err(|e| HostError::ParamsSyntax { plugin: plugin.into(), detail: e.to_string().trim().to_string() })?;
+    let table = table
+        .map_err(|e| HostError::ParamsSyntax { plugin: plugin.into(), detail: e.to_string().trim().to_string() })?;
     Ok(params_from_toml(&table))
 }
 

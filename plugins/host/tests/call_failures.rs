@@ -16,7 +16,14 @@ fn misbehaving() -> PluginLibrary {
 }
 
 fn episode() -> EpisodeContext {
-    EpisodeContext { instr_id: "7_0".into(), scan: "conformance-room".into(), instruction: "go".into(), start_viewpoint: "all".into(), heading_rad: 0.0, seed: 3 }
+    EpisodeContext {
+        instr_id: "7_0".into(),
+        scan: "conformance-room".into(),
+        instruction: "go".into(),
+        start_viewpoint: "all".into(),
+        heading_rad: 0.0,
+        seed: 3,
+    }
 }
 
 fn instance(params: serde_json::Value) -> Result<PluginPerception, HostError> {
@@ -51,7 +58,10 @@ fn a_module_error_keeps_its_kind_across_the_boundary() {
     let e = instance(json!({"output": "echo", "colour": "red"})).err().unwrap();
     match &e {
         HostError::Module { plugin, method, error } => {
-            assert_eq!((plugin.as_str(), *method, error.kind), ("misbehaving", "create", ModuleErrorKind::BadParameters));
+            assert_eq!(
+                (plugin.as_str(), *method, error.kind),
+                ("misbehaving", "create", ModuleErrorKind::BadParameters)
+            );
             assert!(error.message.contains("unknown field `colour`"), "{}", error.message);
         }
         other => panic!("expected Module, got {other}"),
@@ -97,7 +107,11 @@ fn a_hanging_call_fails_its_job_and_the_run_goes_on() {
         .collect();
     let started = Instant::now();
     let results = exec.run_all(jobs);
-    assert!(started.elapsed() < Duration::from_millis(1_500), "the run did not wait for the hang: {:?}", started.elapsed());
+    assert!(
+        started.elapsed() < Duration::from_millis(1_500),
+        "the run did not wait for the hang: {:?}",
+        started.elapsed()
+    );
     for (i, r) in results.iter().enumerate() {
         match (i, r) {
             (2, Err(HostError::Timeout { plugin, method, elapsed })) => {
@@ -120,7 +134,11 @@ fn the_timeout_is_configurable_per_instance() {
     let lib = misbehaving();
     // The same 100 ms call passes with a 5 s deadline.
     let r = exec.run(move || -> Result<usize, HostError> {
-        let mut p = PluginPerception::new(&lib, &json!({"observe_sleep_ms": 100}), &InstanceOptions { call_timeout: Duration::from_secs(5) })?;
+        let mut p = PluginPerception::new(
+            &lib,
+            &json!({"observe_sleep_ms": 100}),
+            &InstanceOptions { call_timeout: Duration::from_secs(5) },
+        )?;
         p.try_reset(&episode())?;
         Ok(p.try_observe(&Scene::room(3).input(0, 0, 0.0))?.detections.len())
     });

@@ -80,7 +80,11 @@ fn panics_and_hangs_fail_checks_without_stopping_the_suite() {
     assert_eq!(failed(&report), ["lifecycle", "determinism", "inside-scene", "timing"], "{report}");
     assert!(report.get("lifecycle").unwrap().detail.contains("panicked in observe"), "{report}");
 
-    let report = check_with_timeout("vlnbound_fixture_misbehaving", json!({"observe_sleep_ms": 5_000}), Duration::from_millis(200));
+    let report = check_with_timeout(
+        "vlnbound_fixture_misbehaving",
+        json!({"observe_sleep_ms": 5_000}),
+        Duration::from_millis(200),
+    );
     assert_eq!(failed(&report), ["lifecycle", "determinism", "inside-scene", "timing"], "{report}");
     assert!(report.get("timing").unwrap().detail.contains("observe timed out"), "{report}");
 }

@@ -8,8 +8,13 @@ use std::sync::Arc;
 use nalgebra::Point3;
 use serde_json::json;
 use vlnbound_core::modules::{NavigableViewpoint, NavigatorInput, NavigatorOutput, PlanReason};
-use vlnbound_core::{Candidate, Decision, EpisodeContext, Navigator, Planner, PlannerInput, Skill, Subgoal, TemporalObjectGraph, VocabularyMapper};
-use vlnbound_plugin_host::{HostError, InstanceOptions, PluginKind, PluginLibrary, PluginNavigator, PluginPlanner, PluginVocabulary};
+use vlnbound_core::{
+    Candidate, Decision, EpisodeContext, Navigator, Planner, PlannerInput, Skill, Subgoal, TemporalObjectGraph,
+    VocabularyMapper,
+};
+use vlnbound_plugin_host::{
+    HostError, InstanceOptions, PluginKind, PluginLibrary, PluginNavigator, PluginPlanner, PluginVocabulary,
+};
 
 /// The misbehaving library copied under the file name of one of its personalities.
 fn personality(test: &str, lib_name: &str) -> PluginLibrary {
@@ -20,7 +25,14 @@ fn personality(test: &str, lib_name: &str) -> PluginLibrary {
 }
 
 fn ctx() -> EpisodeContext {
-    EpisodeContext { instr_id: "4_0".into(), scan: "s".into(), instruction: "go".into(), start_viewpoint: "a".into(), heading_rad: 0.0, seed: 1 }
+    EpisodeContext {
+        instr_id: "4_0".into(),
+        scan: "s".into(),
+        instruction: "go".into(),
+        start_viewpoint: "a".into(),
+        heading_rad: 0.0,
+        seed: 1,
+    }
 }
 
 #[test]
@@ -30,7 +42,14 @@ fn a_planner_plugin_plans_and_keeps_its_state_between_calls() {
     let mut p = PluginPlanner::new(&lib, &json!({}), &InstanceOptions::default()).unwrap();
     p.reset(&ctx()).unwrap();
     p.reset(&ctx()).unwrap();
-    let candidate = Candidate { viewpoint: "b".into(), heading_rad: 1.0, distance_m: 2.0, rise_m: 0.0, objects: vec!["door".into()], further: vec![] };
+    let candidate = Candidate {
+        viewpoint: "b".into(),
+        heading_rad: 1.0,
+        distance_m: 2.0,
+        rise_m: 0.0,
+        objects: vec!["door".into()],
+        further: vec![],
+    };
     let mut input = PlannerInput {
         t: 0,
         viewpoint: "a".into(),
@@ -60,7 +79,12 @@ fn a_navigator_plugin_steps() {
     n.reset(&ctx()).unwrap();
     let here = NavigableViewpoint { viewpoint: "a".into(), position_in_world: Point3::new(0.0, 0.0, 1.5), hops: 0 };
     let there = NavigableViewpoint { viewpoint: "b".into(), position_in_world: Point3::new(2.0, 0.0, 1.5), hops: 1 };
-    let subgoal = |to: &str| Subgoal { skill: Skill::MoveTo, target_label: None, target_viewpoint: Some(to.into()), stop_after: false };
+    let subgoal = |to: &str| Subgoal {
+        skill: Skill::MoveTo,
+        target_label: None,
+        target_viewpoint: Some(to.into()),
+        stop_after: false,
+    };
     let mut input = NavigatorInput {
         t: 1,
         viewpoint: "a".into(),
@@ -71,7 +95,10 @@ fn a_navigator_plugin_steps() {
         navigable: vec![here, there],
         route: vec![],
     };
-    assert_eq!(n.step(&input).unwrap(), NavigatorOutput::Move { to: "b".into(), skill: Skill::MoveTo, target_point: None, subgoal_done: true });
+    assert_eq!(
+        n.step(&input).unwrap(),
+        NavigatorOutput::Move { to: "b".into(), skill: Skill::MoveTo, target_point: None, subgoal_done: true }
+    );
     input.subgoal = Some(subgoal("far-away"));
     assert_eq!(n.step(&input).unwrap(), NavigatorOutput::NeedPlan(PlanReason::Infeasible));
 }

@@ -83,5 +83,9 @@ fn discovery_reports_every_library_and_find_skips_the_broken_ones() {
     assert!(found[0].library.is_ok() && found[1].library.is_err());
     assert_eq!(search.find("nearest-k").unwrap().path(), dir.join("libvlnbound_nearest_k.so"));
     let e = search.find("no-such-plugin").unwrap_err();
-    assert!(e.to_string().contains("plugin `no-such-plugin` not found") && e.to_string().contains(&dir.display().to_string()), "{e}");
+    assert!(
+        e.to_string().contains("plugin `no-such-plugin` not found")
+            && e.to_string().contains(&dir.display().to_string()),
+        "{e}"
+    );
 }

@@ -24,14 +24,28 @@ fn a_plugin_logs_through_the_host_callback_into_tracing() {
     }
     let capture = Capture::default();
     let writer = capture.clone();
-    let subscriber = tracing_subscriber::fmt().with_max_level(tracing::Level::DEBUG).with_ansi(false).with_writer(move || writer.clone()).finish();
+    let subscriber = tracing_subscriber::fmt()
+        .with_max_level(tracing::Level::DEBUG)
+        .with_ansi(false)
+        .with_writer(move || writer.clone())
+        .finish();
     tracing::subscriber::with_default(subscriber, || {
         let lib = PluginLibrary::load(&support::cdylib("vlnbound_nearest_k")).unwrap();
         let mut p = PluginPerception::new(&lib, &json!({}), &InstanceOptions::default()).unwrap();
-        let ctx = EpisodeContext { instr_id: "42_1".into(), scan: "s".into(), instruction: "".into(), start_viewpoint: "all".into(), heading_rad: 0.0, seed: 1 };
+        let ctx = EpisodeContext {
+            instr_id: "42_1".into(),
+            scan: "s".into(),
+            instruction: "".into(),
+            start_viewpoint: "all".into(),
+            heading_rad: 0.0,
+            seed: 1,
+        };
         p.reset(&ctx).unwrap();
     });
     let text = String::from_utf8(capture.0.lock().unwrap().clone()).unwrap();
-    let line = text.lines().find(|l| l.contains("reset for episode 42_1")).unwrap_or_else(|| panic!("no plugin log line in:\n{text}"));
+    let line = text
+        .lines()
+        .find(|l| l.contains("reset for episode 42_1"))
+        .unwrap_or_else(|| panic!("no plugin log line in:\n{text}"));
     assert!(line.contains("DEBUG") && line.contains("plugin=nearest-k"), "{line}");
 }

@@ -14,10 +14,19 @@ fn the_loaded_plugin_matches_the_in_process_type_on_every_viewpoint() {
     let lib = PluginLibrary::load(&support::cdylib("vlnbound_nearest_k")).unwrap();
     assert_eq!(lib.manifest(), &NearestK::manifest());
     assert_eq!(lib.hello().abi_version, vlnbound_plugin_sdk::abi::ABI_VERSION);
-    let params = params_from_toml_str("nearest-k", "k = 4, max_distance_m = 4.0, categories = [\"chair\", \"door\", \"bed\"]").unwrap();
+    let params =
+        params_from_toml_str("nearest-k", "k = 4, max_distance_m = 4.0, categories = [\"chair\", \"door\", \"bed\"]")
+            .unwrap();
     let mut loaded = PluginPerception::new(&lib, &params, &InstanceOptions::default()).unwrap();
     let mut native = NearestK::from_params(&params).unwrap();
-    let ctx = EpisodeContext { instr_id: "1_2".into(), scan: "conformance-room".into(), instruction: "go".into(), start_viewpoint: "vp0".into(), heading_rad: 0.0, seed: 9 };
+    let ctx = EpisodeContext {
+        instr_id: "1_2".into(),
+        scan: "conformance-room".into(),
+        instruction: "go".into(),
+        start_viewpoint: "vp0".into(),
+        heading_rad: 0.0,
+        seed: 9,
+    };
     loaded.reset(&ctx).unwrap();
     native.reset(&ctx).unwrap();
     let scene = Scene::room(30);
@@ -38,7 +47,10 @@ fn strict_parameters_are_enforced_through_the_library() {
     let lib = PluginLibrary::load(&support::cdylib("vlnbound_nearest_k")).unwrap();
     let e = PluginPerception::new(&lib, &json!({"k": 3, "radius": 2.0}), &InstanceOptions::default()).err().unwrap();
     let msg = e.to_string();
-    assert!(msg.starts_with("plugin `nearest-k`: create: plugin `nearest-k`: parameter `radius`: unknown field `radius`"), "{msg}");
+    assert!(
+        msg.starts_with("plugin `nearest-k`: create: plugin `nearest-k`: parameter `radius`: unknown field `radius`"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -48,7 +60,14 @@ fn a_library_stays_mapped_while_an_instance_lives() {
         PluginPerception::new(&lib, &json!({}), &InstanceOptions::default()).unwrap()
     };
     // Every handle to the library is gone except the instance's own.
-    let ctx = EpisodeContext { instr_id: "1_0".into(), scan: "s".into(), instruction: "".into(), start_viewpoint: "all".into(), heading_rad: 0.0, seed: 1 };
+    let ctx = EpisodeContext {
+        instr_id: "1_0".into(),
+        scan: "s".into(),
+        instruction: "".into(),
+        start_viewpoint: "all".into(),
+        heading_rad: 0.0,
+        seed: 1,
+    };
     p.reset(&ctx).unwrap();
     let mut native = NearestK::from_params(&json!({})).unwrap();
     native.reset(&ctx).unwrap();
@@ -66,7 +85,14 @@ fn revisits_and_changed_objects_answer_as_in_process() {
     let params = json!({"k": 30, "max_distance_m": 100.0});
     let mut loaded = PluginPerception::new(&lib, &params, &InstanceOptions::default()).unwrap();
     let mut native = NearestK::from_params(&params).unwrap();
-    let ctx = EpisodeContext { instr_id: "3_1".into(), scan: "conformance-room".into(), instruction: "go".into(), start_viewpoint: "vp0".into(), heading_rad: 0.0, seed: 2 };
+    let ctx = EpisodeContext {
+        instr_id: "3_1".into(),
+        scan: "conformance-room".into(),
+        instruction: "go".into(),
+        start_viewpoint: "vp0".into(),
+        heading_rad: 0.0,
+        seed: 2,
+    };
     loaded.reset(&ctx).unwrap();
     native.reset(&ctx).unwrap();
     let scene = Scene::room(30);

@@ -23,10 +23,23 @@ fn random_boxes(n: usize) -> Vec<OrientedBox> {
     let mut rng = ChaCha8Rng::seed_from_u64(2024);
     (0..n)
         .map(|_| {
-            let q = nalgebra::Quaternion::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0) + 1e-3);
+            let q = nalgebra::Quaternion::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0) + 1e-3,
+            );
             OrientedBox {
-                center: Point3::new(rng.random_range(-20.0..20.0), rng.random_range(-20.0..20.0), rng.random_range(0.0..3.0)),
-                size: Vector3::new(rng.random_range(0.05..5.0), rng.random_range(0.05..5.0), rng.random_range(0.05..5.0)),
+                center: Point3::new(
+                    rng.random_range(-20.0..20.0),
+                    rng.random_range(-20.0..20.0),
+                    rng.random_range(0.0..3.0),
+                ),
+                size: Vector3::new(
+                    rng.random_range(0.05..5.0),
+                    rng.random_range(0.05..5.0),
+                    rng.random_range(0.05..5.0),
+                ),
                 rotation: UnitQuaternion::from_quaternion(q).to_rotation_matrix(),
             }
         })
@@ -49,8 +62,14 @@ fn objects_per_s(n: usize, mut f: impl FnMut() -> f64) -> f64 {
 fn main() {
     let boxes = random_boxes(OBJECTS);
     let ids: Vec<String> = (0..OBJECTS).map(|i| format!("obj{i}")).collect();
-    let signs: Vec<Vector3<f64>> = (0..OBJECTS).map(|i| Vector3::from_fn(|j, _| if (i >> j) & 1 == 1 { 1.0 } else { -1.0 })).collect();
-    let drifted: Vec<OrientedBox> = boxes.iter().zip(&signs).enumerate().map(|(i, (b, s))| drift_box(b, s, DriftAxes::World, PHIS[i % PHIS.len()]).bbox).collect();
+    let signs: Vec<Vector3<f64>> =
+        (0..OBJECTS).map(|i| Vector3::from_fn(|j, _| if (i >> j) & 1 == 1 { 1.0 } else { -1.0 })).collect();
+    let drifted: Vec<OrientedBox> = boxes
+        .iter()
+        .zip(&signs)
+        .enumerate()
+        .map(|(i, (b, s))| drift_box(b, s, DriftAxes::World, PHIS[i % PHIS.len()]).bbox)
+        .collect();
 
     let calibrate = |axes: DriftAxes| {
         objects_per_s(OBJECTS, || {
@@ -81,11 +100,17 @@ fn main() {
         acc
     });
 
-    println!("ideal-drift calibration, {OBJECTS} random boxes (sizes 0.05-5 m, random 3D rotations), median of {RUNS} runs, one core");
+    println!(
+        "ideal-drift calibration, {OBJECTS} random boxes (sizes 0.05-5 m, random 3D rotations), median of {RUNS} runs, one core"
+    );
     println!("  calibrate, world axes         {:>8.2} M objects/s", world / 1e6);
     println!("  calibrate, box axes           {:>8.2} M objects/s", boxed / 1e6);
     println!("  sign draw + calibrate (world) {:>8.2} M objects/s", with_signs / 1e6);
     println!("  baseline: one general IoU     {:>8.2} M objects/s", baseline / 1e6);
-    println!("  ratio calibrate(world) / general IoU: {:.1}x; sign draw + calibrate / general IoU: {:.1}x", world / baseline, with_signs / baseline);
+    println!(
+        "  ratio calibrate(world) / general IoU: {:.1}x; sign draw + calibrate / general IoU: {:.1}x",
+        world / baseline,
+        with_signs / baseline
+    );
     println!("  target >= 1 M objects/s: {}", if world >= 1e6 && with_signs >= 1e6 { "met" } else { "NOT met" });
 }

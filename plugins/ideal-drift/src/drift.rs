@@ -1,7 +1,9 @@
 //! The `ideal-drift` perception module: every ideal box translated to a target IoU.
 
 use nalgebra::Vector3;
-use vlnbound_plugin_sdk::core::{Detection, EpisodeContext, ModuleError, Observation, OrientedBox, Perception, PerceptionInput};
+use vlnbound_plugin_sdk::core::{
+    Detection, EpisodeContext, ModuleError, Observation, OrientedBox, Perception, PerceptionInput,
+};
 use vlnbound_plugin_sdk::{Manifest, PluginInfo};
 
 use crate::calibrate::calibrate;

@@ -66,9 +66,23 @@ pub fn manifest() -> Manifest {
         env!("CARGO_PKG_VERSION"),
         "Ideal boxes translated by a per-object +-1 sign vector, scaled so that IoU(noisy, ideal) equals the target.",
     )
-    .param(ParamSpec::required("target_iou", ParamType::Float, "Target IoU phi in [0, 1]; 1 = no drift, 0 = boxes just touch."))
-    .param(ParamSpec::new("axes", ParamType::String, "world", "Axes of the sign vector: \"world\" or \"box\" (the box's own axes)."))
-    .param(ParamSpec::new("seed", ParamType::Integer, 0, "Seed of the per-object directions, combined with the episode seed."))
+    .param(ParamSpec::required(
+        "target_iou",
+        ParamType::Float,
+        "Target IoU phi in [0, 1]; 1 = no drift, 0 = boxes just touch.",
+    ))
+    .param(ParamSpec::new(
+        "axes",
+        ParamType::String,
+        "world",
+        "Axes of the sign vector: \"world\" or \"box\" (the box's own axes).",
+    ))
+    .param(ParamSpec::new(
+        "seed",
+        ParamType::Integer,
+        0,
+        "Seed of the per-object directions, combined with the episode seed.",
+    ))
 }
 
 #[cfg(test)]

@@ -11,7 +11,13 @@ use vlnbound_plugin_sdk::core::seed::stable_hash;
 
 /// The sign vector of object `object_id` in scan `scan`.
 pub fn drift_signs(scan: &str, object_id: &str, plugin_seed: u64, episode_seed: u64) -> Vector3<f64> {
-    let key = stable_hash(&[b"ideal-drift", scan.as_bytes(), object_id.as_bytes(), &plugin_seed.to_le_bytes(), &episode_seed.to_le_bytes()]);
+    let key = stable_hash(&[
+        b"ideal-drift",
+        scan.as_bytes(),
+        object_id.as_bytes(),
+        &plugin_seed.to_le_bytes(),
+        &episode_seed.to_le_bytes(),
+    ]);
     let bits = ChaCha8Rng::seed_from_u64(key).next_u32();
     Vector3::from_fn(|i, _| if bits >> i & 1 == 1 { 1.0 } else { -1.0 })
 }

@@ -9,10 +9,12 @@ use vlnbound_plugin_sdk::core::geometry::iou;
 const PHI_GRID: [f64; 7] = [0.05, 0.2, 0.4, 0.6, 0.8, 0.95, 1.0];
 
 fn arb_box() -> impl Strategy<Value = OrientedBox> {
-    (prop::array::uniform3(-20.0f64..20.0), prop::array::uniform3(0.05f64..5.0), prop::array::uniform4(-1.0f64..1.0)).prop_map(|(c, s, q)| {
-        let rotation = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0] + 1e-3, q[1], q[2], q[3])).to_rotation_matrix();
-        OrientedBox { center: Point3::from(c), size: Vector3::from(s), rotation }
-    })
+    (prop::array::uniform3(-20.0f64..20.0), prop::array::uniform3(0.05f64..5.0), prop::array::uniform4(-1.0f64..1.0))
+        .prop_map(|(c, s, q)| {
+            let rotation = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0] + 1e-3, q[1], q[2], q[3]))
+                .to_rotation_matrix();
+            OrientedBox { center: Point3::from(c), size: Vector3::from(s), rotation }
+        })
 }
 
 fn arb_signs() -> impl Strategy<Value = Vector3<f64>> {
@@ -26,7 +28,14 @@ fn check(ideal: &OrientedBox, signs: &Vector3<f64>, axes: DriftAxes, phi: f64) -
     let general = iou(&d.bbox, ideal);
     let achieved = d.achieved_iou.ok_or_else(|| TestCaseError::fail("no achieved IoU"))?;
     prop_assert!((general - phi).abs() <= 1e-6, "{:?} phi {}: general IoU {}", axes, phi, general);
-    prop_assert!((achieved - general).abs() <= 1e-9, "{:?} phi {}: closed form {} vs general {}", axes, phi, achieved, general);
+    prop_assert!(
+        (achieved - general).abs() <= 1e-9,
+        "{:?} phi {}: closed form {} vs general {}",
+        axes,
+        phi,
+        achieved,
+        general
+    );
     prop_assert_eq!(d.bbox.size, ideal.size);
     prop_assert_eq!(d.bbox.rotation, ideal.rotation);
     let along = match axes {
@@ -36,7 +45,9 @@ fn check(ideal: &OrientedBox, signs: &Vector3<f64>, axes: DriftAxes, phi: f64) -
     // delta = t * along with t >= 0.
     let t = d.delta_in_world.dot(&along) / along.norm_squared();
     prop_assert!(t >= 0.0 && (d.delta_in_world - along * t).norm() <= 1e-12 * (1.0 + t));
-    prop_assert!((d.bbox.center - ideal.center - d.delta_in_world).norm() <= 1e-12 * (1.0 + ideal.center.coords.norm()));
+    prop_assert!(
+        (d.bbox.center - ideal.center - d.delta_in_world).norm() <= 1e-12 * (1.0 + ideal.center.coords.norm())
+    );
     if phi == 1.0 {
         prop_assert_eq!(d.delta_in_world, Vector3::zeros());
     }

@@ -19,7 +19,11 @@ fn passes_conformance_for_both_axes_and_several_targets() {
     assert_eq!(lib.manifest().name, "ideal-drift");
     for axes in ["world", "box"] {
         for target_iou in [1.0, 0.6, 0.2, 0.0] {
-            let options = CheckOptions { params: json!({"target_iou": target_iou, "axes": axes, "seed": 3}), timing_calls: 20, ..CheckOptions::default() };
+            let options = CheckOptions {
+                params: json!({"target_iou": target_iou, "axes": axes, "seed": 3}),
+                timing_calls: 20,
+                ..CheckOptions::default()
+            };
             let report = check_perception(&lib, &options).unwrap();
             assert!(report.passed(), "{axes} {target_iou}: {report}");
             assert_eq!(report.results.len(), 7, "{report}");

@@ -1,7 +1,6 @@
 //! The `ideal-drift` module end to end: parameters, order, determinism, degenerate boxes, and
 //! the annotated boxes of the real scan when `VLNBOUND_DATA` is set.
 
-
 use nalgebra::{Point3, Vector3};
 use serde_json::json;
 use vlnbound_ideal_drift::IdealDrift;
@@ -10,22 +9,49 @@ use vlnbound_plugin_sdk::core::geometry::iou;
 use vlnbound_plugin_sdk::core::{BoxProvenance, EpisodeContext, OrientedBox, Perception, PerceptionInput, SceneObject};
 
 fn object(id: &str, name: &str, bbox: OrientedBox) -> SceneObject {
-    SceneObject { id: id.into(), raw_name: name.into(), category: name.into(), nyu40: None, bbox, provenance: BoxProvenance::Synthetic, visible_from: Vec::new() }
+    SceneObject {
+        id: id.into(),
+        raw_name: name.into(),
+        category: name.into(),
+        nyu40: None,
+        bbox,
+        provenance: BoxProvenance::Synthetic,
+        visible_from: Vec::new(),
+    }
 }
 
 fn input(scan: &str, viewpoint: &str, objects: Vec<SceneObject>) -> PerceptionInput {
-    PerceptionInput { scan: scan.into(), viewpoint: viewpoint.into(), t: 0, position_in_world: Point3::origin(), heading_rad: 0.0, ideal: objects, frames: Vec::new() }
+    PerceptionInput {
+        scan: scan.into(),
+        viewpoint: viewpoint.into(),
+        t: 0,
+        position_in_world: Point3::origin(),
+        heading_rad: 0.0,
+        ideal: objects,
+        frames: Vec::new(),
+    }
 }
 
 fn ctx(seed: u64) -> EpisodeContext {
-    EpisodeContext { instr_id: "1_0".into(), scan: "s".into(), instruction: String::new(), start_viewpoint: "v0".into(), heading_rad: 0.0, seed }
+    EpisodeContext {
+        instr_id: "1_0".into(),
+        scan: "s".into(),
+        instruction: String::new(),
+        start_viewpoint: "v0".into(),
+        heading_rad: 0.0,
+        seed,
+    }
 }
 
 fn scene() -> Vec<SceneObject> {
     (0..12)
         .map(|i| {
             let f = f64::from(i);
-            let bbox = OrientedBox::from_yaw(Point3::new(f, -f * 0.5, 0.3 * f), Vector3::new(0.4 + 0.1 * f, 1.5 - 0.1 * f, 0.7), 0.37 * f);
+            let bbox = OrientedBox::from_yaw(
+                Point3::new(f, -f * 0.5, 0.3 * f),
+                Vector3::new(0.4 + 0.1 * f, 1.5 - 0.1 * f, 0.7),
+                0.37 * f,
+            );
             object(&format!("obj{i}"), if i % 2 == 0 { "chair" } else { "sliding door" }, bbox)
         })
         .collect()
@@ -68,7 +94,10 @@ fn an_object_drifts_the_same_way_at_every_viewpoint() {
         let same = first.detections.iter().find(|e| e.object_id == d.object_id).unwrap();
         assert_eq!(same.bbox, d.bbox);
     }
-    assert_eq!(second.detections.iter().map(|d| d.object_id.clone().unwrap()).collect::<Vec<_>>(), subset.iter().map(|o| o.id.clone()).collect::<Vec<_>>());
+    assert_eq!(
+        second.detections.iter().map(|d| d.object_id.clone().unwrap()).collect::<Vec<_>>(),
+        subset.iter().map(|o| o.id.clone()).collect::<Vec<_>>()
+    );
 }
 
 #[test]
@@ -76,7 +105,12 @@ fn seeds_change_directions_and_phi_one_changes_nothing() {
     let objects = scene();
     let centres = |m: &mut IdealDrift, seed: u64| {
         m.reset(&ctx(seed)).unwrap();
-        m.observe(&input("s", "v1", objects.clone())).unwrap().detections.iter().map(|d| d.bbox.center).collect::<Vec<_>>()
+        m.observe(&input("s", "v1", objects.clone()))
+            .unwrap()
+            .detections
+            .iter()
+            .map(|d| d.bbox.center)
+            .collect::<Vec<_>>()
     };
     let mut a = module(json!({"target_iou": 0.5, "seed": 1}));
     let mut b = module(json!({"target_iou": 0.5, "seed": 2}));
@@ -96,7 +130,8 @@ fn seeds_change_directions_and_phi_one_changes_nothing() {
 
 #[test]
 fn degenerate_boxes_stay_put_without_nan() {
-    let flat = object("flat", "picture", OrientedBox::from_yaw(Point3::new(1.0, 2.0, 1.5), Vector3::new(0.8, 0.0, 0.6), 0.4));
+    let flat =
+        object("flat", "picture", OrientedBox::from_yaw(Point3::new(1.0, 2.0, 1.5), Vector3::new(0.8, 0.0, 0.6), 0.4));
     let mut nan_box = object("nan", "lamp", OrientedBox::axis_aligned(Point3::origin(), Vector3::new(1.0, 1.0, 1.0)));
     nan_box.bbox.size.y = f64::NAN;
     let mut m = module(json!({"target_iou": 0.3, "axes": "box"}));

@@ -7,7 +7,10 @@ use vlnbound_plugin_sdk::core::text::singular_tokens;
 use vlnbound_plugin_sdk::core::{Detection, EpisodeContext, ModuleError, Observation, Perception, PerceptionInput};
 use vlnbound_plugin_sdk::{Manifest, PluginInfo};
 
-use crate::order::{category_tokens, distance_order, instruction_first_order_by, kept_count, mentioned_tokens, name_tokens, random_key, random_order};
+use crate::order::{
+    category_tokens, distance_order, instruction_first_order_by, kept_count, mentioned_tokens, name_tokens, random_key,
+    random_order,
+};
 use crate::params::{MaskOrder, MaskingParams};
 
 /// Ideal perception with missed detections.
@@ -34,7 +37,13 @@ impl IdealMasking {
     /// A module with checked parameters.
     pub fn new(params: MaskingParams) -> Result<Self, ModuleError> {
         params.validate()?;
-        Ok(Self { params, instruction_tokens: Vec::new(), episode_seed: 0, mentions: RefCell::new(HashMap::new()), tokens: RefCell::new((HashMap::new(), HashMap::new())) })
+        Ok(Self {
+            params,
+            instruction_tokens: Vec::new(),
+            episode_seed: 0,
+            mentions: RefCell::new(HashMap::new()),
+            tokens: RefCell::new((HashMap::new(), HashMap::new())),
+        })
     }
 
     /// The parameters.
@@ -65,7 +74,10 @@ impl IdealMasking {
                 })
             }
             MaskOrder::Distance => distance_order(&input.ideal, &input.position_in_world),
-            MaskOrder::Random => random_order(&input.ideal, random_key(&input.scan, &input.viewpoint, self.params.seed, self.episode_seed)),
+            MaskOrder::Random => random_order(
+                &input.ideal,
+                random_key(&input.scan, &input.viewpoint, self.params.seed, self.episode_seed),
+            ),
         }
     }
 

@@ -74,13 +74,21 @@ pub fn distance_order(objects: &[SceneObject], camera_in_world: &Point3<f64>) ->
 
 /// Indices of `objects`: those the instruction mentions first, then the rest, each group by
 /// distance, ties by id.
-pub fn instruction_first_order(objects: &[SceneObject], camera_in_world: &Point3<f64>, instruction_tokens: &[String]) -> Vec<usize> {
+pub fn instruction_first_order(
+    objects: &[SceneObject],
+    camera_in_world: &Point3<f64>,
+    instruction_tokens: &[String],
+) -> Vec<usize> {
     instruction_first_order_by(objects, camera_in_world, |o| mentioned(o, instruction_tokens))
 }
 
 /// [`instruction_first_order`] with the mention test given as a function (so callers can
 /// memoise it per object).
-pub fn instruction_first_order_by(objects: &[SceneObject], camera_in_world: &Point3<f64>, mut is_mentioned: impl FnMut(&SceneObject) -> bool) -> Vec<usize> {
+pub fn instruction_first_order_by(
+    objects: &[SceneObject],
+    camera_in_world: &Point3<f64>,
+    mut is_mentioned: impl FnMut(&SceneObject) -> bool,
+) -> Vec<usize> {
     let distance: Vec<f64> = objects.iter().map(|o| (o.bbox.center - camera_in_world).norm()).collect();
     let unmentioned: Vec<bool> = objects.iter().map(|o| !is_mentioned(o)).collect();
     sorted_indices(objects, |a, b| unmentioned[a].cmp(&unmentioned[b]).then(distance[a].total_cmp(&distance[b])))
@@ -97,7 +105,13 @@ pub fn random_order(objects: &[SceneObject], key: u64) -> Vec<usize> {
 /// The RNG seed of the random order at one viewpoint: a stable hash of the scan, the
 /// viewpoint, the plugin's seed and the episode's seed.
 pub fn random_key(scan: &str, viewpoint: &str, plugin_seed: u64, episode_seed: u64) -> u64 {
-    stable_hash(&[b"ideal-masking", scan.as_bytes(), viewpoint.as_bytes(), &plugin_seed.to_le_bytes(), &episode_seed.to_le_bytes()])
+    stable_hash(&[
+        b"ideal-masking",
+        scan.as_bytes(),
+        viewpoint.as_bytes(),
+        &plugin_seed.to_le_bytes(),
+        &episode_seed.to_le_bytes(),
+    ])
 }
 
 /// Indices sorted by `primary`, then by object id, then by position.
@@ -118,7 +132,22 @@ mod tests {
 
     #[test]
     fn kept_count_matches_hand_rounding() {
-        let table = [(0.15, 10, 2), (0.35, 10, 4), (0.25, 10, 3), (0.45, 10, 5), (0.05, 10, 1), (0.29, 100, 29), (0.7, 10, 7), (0.1, 3, 0), (0.5, 1, 1), (0.5, 3, 2), (0.01, 50, 1), (0.0, 9, 0), (1.0, 9, 9), (0.3, 0, 0)];
+        let table = [
+            (0.15, 10, 2),
+            (0.35, 10, 4),
+            (0.25, 10, 3),
+            (0.45, 10, 5),
+            (0.05, 10, 1),
+            (0.29, 100, 29),
+            (0.7, 10, 7),
+            (0.1, 3, 0),
+            (0.5, 1, 1),
+            (0.5, 3, 2),
+            (0.01, 50, 1),
+            (0.0, 9, 0),
+            (1.0, 9, 9),
+            (0.3, 0, 0),
+        ];
         for (rho, n, k) in table {
             assert_eq!(kept_count(rho, n), k, "rho {rho} N {n}");
         }
@@ -141,8 +170,16 @@ mod tests {
     #[test]
     fn pre_tokenised_mention_test_agrees_with_mentioned() {
         use vlnbound_plugin_sdk::core::{BoxProvenance, OrientedBox};
-        let instruction = singular_tokens("Walk past the sliding doors and the Kitchen Counter, then stop by the misc chairs.");
-        let cases = [("sliding#door", "door"), ("counter", "kitchen counter"), ("stool", "misc"), ("chair_2", "chair"), ("lamp", "lighting"), ("objects", "objects")];
+        let instruction =
+            singular_tokens("Walk past the sliding doors and the Kitchen Counter, then stop by the misc chairs.");
+        let cases = [
+            ("sliding#door", "door"),
+            ("counter", "kitchen counter"),
+            ("stool", "misc"),
+            ("chair_2", "chair"),
+            ("lamp", "lighting"),
+            ("objects", "objects"),
+        ];
         for (raw, category) in cases {
             let o = SceneObject {
                 id: raw.into(),
@@ -153,7 +190,11 @@ mod tests {
                 provenance: BoxProvenance::Estimated,
                 visible_from: Vec::new(),
             };
-            assert_eq!(mentioned_tokens(&name_tokens(raw), &category_tokens(category), &instruction), mentioned(&o, &instruction), "{raw} / {category}");
+            assert_eq!(
+                mentioned_tokens(&name_tokens(raw), &category_tokens(category), &instruction),
+                mentioned(&o, &instruction),
+                "{raw} / {category}"
+            );
         }
     }
 }

@@ -70,9 +70,23 @@ pub fn manifest() -> Manifest {
         env!("CARGO_PKG_VERSION"),
         "The ideal objects of each viewpoint in a fixed order, truncated to K = round(rho N) (missed detections).",
     )
-    .param(ParamSpec::required("retention", ParamType::Float, "Retention ratio rho in [0, 1]; K = round(rho N), halves away from zero."))
-    .param(ParamSpec::new("order", ParamType::String, "instruction-first", "Fixed order: \"instruction-first\", \"distance\" or \"random\"."))
-    .param(ParamSpec::new("seed", ParamType::Integer, 0, "Seed of the random order, combined with the episode seed."))
+    .param(ParamSpec::required(
+        "retention",
+        ParamType::Float,
+        "Retention ratio rho in [0, 1]; K = round(rho N), halves away from zero.",
+    ))
+    .param(ParamSpec::new(
+        "order",
+        ParamType::String,
+        "instruction-first",
+        "Fixed order: \"instruction-first\", \"distance\" or \"random\".",
+    ))
+    .param(ParamSpec::new(
+        "seed",
+        ParamType::Integer,
+        0,
+        "Seed of the random order, combined with the episode seed.",
+    ))
 }
 
 #[cfg(test)]
@@ -94,7 +108,10 @@ mod tests {
         assert_eq!(p, MaskingParams { retention: 0.5, order: MaskOrder::InstructionFirst, seed: 0 });
         let p = MaskingParams::from_table(&json!({"retention": 0, "order": "random", "seed": 3})).unwrap();
         assert_eq!(p, MaskingParams { retention: 0.0, order: MaskOrder::Random, seed: 3 });
-        assert_eq!(MaskingParams::from_table(&json!({"retention": 1, "order": "distance"})).unwrap().order, MaskOrder::Distance);
+        assert_eq!(
+            MaskingParams::from_table(&json!({"retention": 1, "order": "distance"})).unwrap().order,
+            MaskOrder::Distance
+        );
     }
 
     #[test]

@@ -19,7 +19,11 @@ fn passes_conformance_for_every_order_and_retention() {
     assert_eq!(lib.manifest().name, "ideal-masking");
     for order in ["instruction-first", "distance", "random"] {
         for retention in [0.0, 0.3, 1.0] {
-            let options = CheckOptions { params: json!({"retention": retention, "order": order, "seed": 3}), timing_calls: 20, ..CheckOptions::default() };
+            let options = CheckOptions {
+                params: json!({"retention": retention, "order": order, "seed": 3}),
+                timing_calls: 20,
+                ..CheckOptions::default()
+            };
             let report = check_perception(&lib, &options).unwrap();
             assert!(report.passed(), "{order} {retention}: {report}");
             assert_eq!(report.results.len(), 7, "{report}");

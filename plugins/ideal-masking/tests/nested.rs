@@ -34,7 +34,10 @@ fn ids(input: &PerceptionInput, m: &mut vlnbound_ideal_masking::IdealMasking) ->
 /// Checks every property at one viewpoint under one instruction.
 fn check_viewpoint(input: &PerceptionInput, instruction: &str, seed: u64) -> Result<(), TestCaseError> {
     let all: BTreeSet<&str> = input.ideal.iter().map(|o| o.id.as_str()).collect();
-    let rhos = [0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95, 1.0];
+    let rhos = [
+        0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95,
+        1.0,
+    ];
     for order in ORDERS {
         let mut previous: Vec<String> = Vec::new();
         for rho in rhos {
@@ -43,7 +46,14 @@ fn check_viewpoint(input: &PerceptionInput, instruction: &str, seed: u64) -> Res
             let kept = ids(input, &mut m);
             prop_assert_eq!(kept.len(), kept_count(rho, input.ideal.len()));
             // Nested: the previous (smaller rho) output is a prefix of this one.
-            prop_assert!(kept.starts_with(&previous), "{} rho {}: {:?} does not extend {:?}", order, rho, kept, previous);
+            prop_assert!(
+                kept.starts_with(&previous),
+                "{} rho {}: {:?} does not extend {:?}",
+                order,
+                rho,
+                kept,
+                previous
+            );
             // Same parameters and seed: same output, also from a fresh instance.
             let mut again = module(json!({"retention": rho, "order": order, "seed": seed}));
             again.reset(&ctx(instruction, 7)).unwrap();
@@ -85,12 +95,22 @@ fn check_instruction_first(input: &PerceptionInput, instruction: &str, full: &[S
 
 fn arb_scene() -> impl Strategy<Value = (Vec<SceneObject>, Point3<f64>, String)> {
     let obj = (0..NAMES.len(), prop::array::uniform3(-6.0f64..6.0), 0u32..40);
-    (prop::collection::vec(obj, 0..25), prop::array::uniform3(-3.0f64..3.0), prop::collection::vec(0..NAMES.len(), 0..4)).prop_map(|(objs, cam, words)| {
-        // Ids may repeat the distance of another object (same centre): ties go by id.
-        let objects = objs.iter().enumerate().map(|(i, (n, c, d))| object(&format!("o{d}-{i}"), NAMES[*n].0, NAMES[*n].1, Point3::from(*c))).collect();
-        let instruction = words.iter().map(|w| format!("walk past the {}s and turn", NAMES[*w].0)).collect::<Vec<_>>().join(". ");
-        (objects, Point3::from(cam), instruction)
-    })
+    (
+        prop::collection::vec(obj, 0..25),
+        prop::array::uniform3(-3.0f64..3.0),
+        prop::collection::vec(0..NAMES.len(), 0..4),
+    )
+        .prop_map(|(objs, cam, words)| {
+            // Ids may repeat the distance of another object (same centre): ties go by id.
+            let objects = objs
+                .iter()
+                .enumerate()
+                .map(|(i, (n, c, d))| object(&format!("o{d}-{i}"), NAMES[*n].0, NAMES[*n].1, Point3::from(*c)))
+                .collect();
+            let instruction =
+                words.iter().map(|w| format!("walk past the {}s and turn", NAMES[*w].0)).collect::<Vec<_>>().join(". ");
+            (objects, Point3::from(cam), instruction)
+        })
 }
 
 proptest! {
@@ -104,10 +124,12 @@ proptest! {
 
 #[test]
 fn random_order_differs_between_viewpoints() {
-    let objects: Vec<SceneObject> = (0..10).map(|i| object(&format!("o{i}"), "chair", "chair", Point3::new(f64::from(i), 0.0, 0.0))).collect();
+    let objects: Vec<SceneObject> =
+        (0..10).map(|i| object(&format!("o{i}"), "chair", "chair", Point3::new(f64::from(i), 0.0, 0.0))).collect();
     let mut m = module(json!({"retention": 1.0, "order": "random", "seed": 4}));
     m.reset(&ctx("", 0)).unwrap();
-    let perms: BTreeSet<Vec<String>> = (0..50).map(|v| ids(&input("s", &format!("vp{v}"), Point3::origin(), objects.clone()), &mut m)).collect();
+    let perms: BTreeSet<Vec<String>> =
+        (0..50).map(|v| ids(&input("s", &format!("vp{v}"), Point3::origin(), objects.clone()), &mut m)).collect();
     assert_eq!(perms.len(), 50, "viewpoints share a permutation");
     // Revisiting a viewpoint, or a new instance with the same seeds, repeats it.
     let first = ids(&input("s", "vp0", Point3::origin(), objects.clone()), &mut m);
@@ -148,7 +170,12 @@ fn real_scans_keep_nested_subsets() {
     let mut reordered = 0;
     for scan in [SCAN, "zsNo4HB9uLZ", "2azQ1b91cZZ"] {
         let real = real_scan(&dir, scan);
-        assert!(real.table.objects().len() > 50 && real.episodes.len() >= 7, "{scan}: {} objects, {} episodes", real.table.objects().len(), real.episodes.len());
+        assert!(
+            real.table.objects().len() > 50 && real.episodes.len() >= 7,
+            "{scan}: {} objects, {} episodes",
+            real.table.objects().len(),
+            real.episodes.len()
+        );
         for (k, episode) in real.episodes.iter().enumerate().step_by(15) {
             for (t, vp) in episode.path.iter().enumerate() {
                 let inp = real.input(vp, t as u32);

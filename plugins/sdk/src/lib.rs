@@ -65,9 +65,9 @@ pub mod manifest;
 pub mod shim;
 pub mod wire;
 
-pub use vlnbound_core as core;
 /// The linear-algebra crate of the core types (points, rotations), at the same version.
 pub use nalgebra;
+pub use vlnbound_core as core;
 
 pub use manifest::{CreateRequest, Hello, Manifest, ParamSpec, ParamType, PluginDescriptor, PluginKind};
 pub use manifest::{bad_param, parse_params};

@@ -253,9 +253,7 @@ impl<T: Perception> PerceptionInstance<T> {
     fn observe(&mut self, request: ObserveRequest) -> Result<Vec<u8>, Failure> {
         let input = match request {
             ObserveRequest::Full(input) => return resp(&module(self.plugin.observe(&input))?),
-            ObserveRequest::Store { slot, input } => {
-                &*slot_mut(&mut self.slots, slot)?.insert(input)
-            }
+            ObserveRequest::Store { slot, input } => &*slot_mut(&mut self.slots, slot)?.insert(input),
             ObserveRequest::Cached { slot, t, position_in_world, heading_rad, frames } => {
                 let empty = || Failure::BadRequest(format!("cache slot {slot} is empty"));
                 let stored = slot_mut(&mut self.slots, slot)?.as_mut().ok_or_else(empty)?;

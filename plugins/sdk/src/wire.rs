@@ -171,12 +171,16 @@ mod tests {
         };
         let full: ObserveRequest = decode(&encode(&ObserveRequestRef::Full(&input)).unwrap()).unwrap();
         assert_eq!(full, ObserveRequest::Full(input.clone()));
-        let store: ObserveRequest = decode(&encode(&ObserveRequestRef::Store { slot: 4, input: &input }).unwrap()).unwrap();
+        let store: ObserveRequest =
+            decode(&encode(&ObserveRequestRef::Store { slot: 4, input: &input }).unwrap()).unwrap();
         assert_eq!(store, ObserveRequest::Store { slot: 4, input: input.clone() });
         let p = Point3::new(0.0, -1.0, 2.0);
         let cached = ObserveRequestRef::Cached { slot: 4, t: 9, position_in_world: &p, heading_rad: 1.5, frames: &[] };
         let back: ObserveRequest = decode(&encode(&cached).unwrap()).unwrap();
-        assert_eq!(back, ObserveRequest::Cached { slot: 4, t: 9, position_in_world: p, heading_rad: 1.5, frames: vec![] });
+        assert_eq!(
+            back,
+            ObserveRequest::Cached { slot: 4, t: 9, position_in_world: p, heading_rad: 1.5, frames: vec![] }
+        );
     }
 
     #[test]

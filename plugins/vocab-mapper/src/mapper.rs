@@ -13,7 +13,8 @@ pub const PLUGIN_NAME: &str = "vocab-mapper";
 pub const TABLE_VOCABULARIES: [&str; 5] = ["scannet20", "scannet200", "nyu40", "mpcat40", "matterport-raw"];
 
 /// Every vocabulary name the mapper knows.
-pub const VOCABULARIES: [&str; 7] = ["scannet20", "scannet200", "nyu40", "mpcat40", "matterport-raw", "instruction", "nav"];
+pub const VOCABULARIES: [&str; 7] =
+    ["scannet20", "scannet200", "nyu40", "mpcat40", "matterport-raw", "instruction", "nav"];
 
 /// What to do with a label no table or alias rule knows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
@@ -73,7 +74,8 @@ pub struct VocabMapper {
 impl VocabMapper {
     /// A mapper with the given parameters.
     pub fn new(params: Params) -> Result<Self, ModuleError> {
-        let tables = Tables::embedded().map_err(|e| ModuleError::failed(format!("plugin `{PLUGIN_NAME}`: embedded table: {e}")))?;
+        let tables = Tables::embedded()
+            .map_err(|e| ModuleError::failed(format!("plugin `{PLUGIN_NAME}`: embedded table: {e}")))?;
         Ok(Self { params, tables })
     }
 

@@ -178,7 +178,11 @@ impl Tables {
     /// words (before the first connector word) that is one. `None` when nothing applies.
     pub fn by_alias(&self, k: &str) -> Option<Verdict<'_>> {
         let judge = |s: &str| {
-            if self.dropped.contains(s) { Some(Verdict::Dropped) } else { self.aliases.get(s).map(|t| Verdict::Term(t.as_str())) }
+            if self.dropped.contains(s) {
+                Some(Verdict::Dropped)
+            } else {
+                self.aliases.get(s).map(|t| Verdict::Term(t.as_str()))
+            }
         };
         if let Some(v) = judge(k) {
             return Some(v);
@@ -207,7 +211,10 @@ fn rows<'a>(file: &str, text: &'a str, min_fields: usize) -> Result<Vec<(usize, 
         }
         let fields: Vec<&str> = line.split('\t').collect();
         if fields.len() < min_fields || fields[0].trim().is_empty() {
-            return Err(format!("{file}:{}: expected {min_fields} tab-separated fields with a label, got `{line}`", i + 1));
+            return Err(format!(
+                "{file}:{}: expected {min_fields} tab-separated fields with a label, got `{line}`",
+                i + 1
+            ));
         }
         out.push((i + 1, fields));
     }

@@ -12,7 +12,13 @@ fn mapper() -> VocabMapper {
 }
 
 fn dropped_labels(m: &VocabMapper, vocabulary: &str) -> Vec<String> {
-    m.tables().table(vocabulary).unwrap().into_iter().filter(|(_, v)| *v == Verdict::Dropped).map(|(k, _)| k.to_string()).collect()
+    m.tables()
+        .table(vocabulary)
+        .unwrap()
+        .into_iter()
+        .filter(|(_, v)| *v == Verdict::Dropped)
+        .map(|(k, _)| k.to_string())
+        .collect()
 }
 
 #[test]
@@ -44,7 +50,10 @@ fn every_mpcat40_category_maps_or_is_deliberately_dropped() {
     assert_eq!(table.len(), 42, "all 42 mpcat40 names, void and unlabeled included");
     let mut dropped = dropped_labels(&m, "mpcat40");
     dropped.sort();
-    assert_eq!(dropped, ["appliance", "beam", "ceiling", "floor", "furniture", "misc", "object", "unlabeled", "void", "wall"]);
+    assert_eq!(
+        dropped,
+        ["appliance", "beam", "ceiling", "floor", "furniture", "misc", "object", "unlabeled", "void", "wall"]
+    );
     assert_eq!(m.map("mpcat40", "chest_of_drawers").as_deref(), Some("dresser"));
     assert_eq!(m.map("mpcat40", "tv_monitor").as_deref(), Some("tv"));
     assert_eq!(m.map("mpcat40", "cushion").as_deref(), Some("pillow"));
@@ -178,7 +187,10 @@ fn derived_rows_agree_with_the_runtime_alias_rules() {
                     let expected = if nav.is_empty() { Verdict::Dropped } else { Verdict::Term(nav) };
                     assert_eq!(runtime, Some(expected), "{vocabulary} `{label}` ({rule})");
                 }
-                _ => assert_eq!(runtime, None, "{vocabulary} `{label}` ({rule}): the alias rules now apply; rerun the script"),
+                _ => assert_eq!(
+                    runtime, None,
+                    "{vocabulary} `{label}` ({rule}): the alias rules now apply; rerun the script"
+                ),
             }
             checked += 1;
         }

@@ -40,6 +40,9 @@ fn maps_across_the_abi_as_in_process() {
 #[test]
 fn bad_parameters_fail_creation_naming_the_key() {
     let lib = library();
-    let e = PluginVocabulary::new(&lib, &json!({"unknown": "maybe"}), &InstanceOptions::default()).err().unwrap().to_string();
+    let e = PluginVocabulary::new(&lib, &json!({"unknown": "maybe"}), &InstanceOptions::default())
+        .err()
+        .unwrap()
+        .to_string();
     assert!(e.contains("vocab-mapper") && e.contains("unknown") && e.contains("maybe"), "{e}");
 }

@@ -31,14 +31,20 @@ fn embedded_tables_have_a_row_for_every_label_of_the_data() {
     let m = VocabMapper::new(Params::default()).unwrap();
     let t = m.tables();
     let lists = json(data.join("labels/label_lists.json"));
-    let names = |v: &serde_json::Value| v.as_array().unwrap().iter().map(|s| s.as_str().unwrap().to_string()).collect::<Vec<_>>();
+    let names = |v: &serde_json::Value| {
+        v.as_array().unwrap().iter().map(|s| s.as_str().unwrap().to_string()).collect::<Vec<_>>()
+    };
     let checks = [
         ("scannet20", names(&lists["scannet_seg20_mmdet3d_esam"]["classes"])),
         ("scannet200", names(&lists["scannet200_official"]["CLASS_LABELS_200"])),
         ("mpcat40", names(&lists["mpcat40"]["names"])),
         (
             "nyu40",
-            std::fs::read_to_string(data.join("labels/nyu_40_classes_enumerated.txt")).unwrap().lines().map(str::to_string).collect(),
+            std::fs::read_to_string(data.join("labels/nyu_40_classes_enumerated.txt"))
+                .unwrap()
+                .lines()
+                .map(str::to_string)
+                .collect(),
         ),
         ("matterport-raw", tsv_column(data.join("labels/matterport_category_mappings.tsv"), "raw_category")),
     ];
@@ -68,7 +74,8 @@ fn most_reverie_objects_of_val_unseen_map_to_a_navigation_term() {
     let Some(data) = data_dir() else { return };
     let m = VocabMapper::new(Params::default()).unwrap();
     let episodes = json(data.join("r2r/R2R_val_unseen.json"));
-    let scans: BTreeSet<String> = episodes.as_array().unwrap().iter().map(|e| e["scan"].as_str().unwrap().to_string()).collect();
+    let scans: BTreeSet<String> =
+        episodes.as_array().unwrap().iter().map(|e| e["scan"].as_str().unwrap().to_string()).collect();
     assert_eq!(scans.len(), 11);
     let (mut objects, mut mapped) = (0usize, 0usize);
     let mut unmapped: BTreeMap<String, usize> = BTreeMap::new();
@@ -127,8 +134,9 @@ fn val_unseen_instructions_mention_navigation_terms() {
             let mut terms = BTreeSet::new();
             let mut i = 0;
             while i < words.len() {
-                let hit =
-                    (1..=3.min(words.len() - i)).rev().find_map(|n| m.tables().alias(&key(&words[i..i + n].join(" "))).map(|t| (n, t)));
+                let hit = (1..=3.min(words.len() - i))
+                    .rev()
+                    .find_map(|n| m.tables().alias(&key(&words[i..i + n].join(" "))).map(|t| (n, t)));
                 match hit {
                     Some((n, t)) => {
                         terms.insert(t.to_string());

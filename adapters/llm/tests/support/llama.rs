@@ -23,9 +23,9 @@ pub struct LlamaServer {
 }
 
 fn cache_dir() -> PathBuf {
-    std::env::var_os("VLNBOUND_CACHE").map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(std::env::var_os("HOME").unwrap_or_default()).join(".cache").join("vlnbound")
-    })
+    std::env::var_os("VLNBOUND_CACHE")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(std::env::var_os("HOME").unwrap_or_default()).join(".cache").join("vlnbound"))
 }
 
 fn required() -> bool {

@@ -88,7 +88,8 @@ impl ScriptedServer {
                 // Pick the reply in arrival order, then answer on a thread so a slow reply
                 // does not hold up the next connection.
                 rec.lock().unwrap().push(req);
-                let reply = script.lock().unwrap().pop_front().unwrap_or_else(|| Reply::status(500, "script exhausted"));
+                let reply =
+                    script.lock().unwrap().pop_front().unwrap_or_else(|| Reply::status(500, "script exhausted"));
                 thread::spawn(move || write_reply(stream, reply));
             }
         });
@@ -213,9 +214,30 @@ pub fn planner_input() -> PlannerInput {
         graph,
         detections: vec![det("door", 1.0, 2.0), det("sofa", -1.0, 1.0), det("table", 2.0, 0.0), det("chair", 2.5, 0.5)],
         candidates: vec![
-            Candidate { viewpoint: "vp1".into(), heading_rad: 3.4, distance_m: 2.1, rise_m: 0.0, objects: vec!["picture".into()], further: vec![] },
-            Candidate { viewpoint: "vp3".into(), heading_rad: 0.4, distance_m: 1.8, rise_m: 0.0, objects: vec!["door".into()], further: vec![] },
-            Candidate { viewpoint: "vp4".into(), heading_rad: 1.9, distance_m: 2.6, rise_m: 0.0, objects: vec!["table".into(), "chair".into()], further: vec![] },
+            Candidate {
+                viewpoint: "vp1".into(),
+                heading_rad: 3.4,
+                distance_m: 2.1,
+                rise_m: 0.0,
+                objects: vec!["picture".into()],
+                further: vec![],
+            },
+            Candidate {
+                viewpoint: "vp3".into(),
+                heading_rad: 0.4,
+                distance_m: 1.8,
+                rise_m: 0.0,
+                objects: vec!["door".into()],
+                further: vec![],
+            },
+            Candidate {
+                viewpoint: "vp4".into(),
+                heading_rad: 1.9,
+                distance_m: 2.6,
+                rise_m: 0.0,
+                objects: vec!["table".into(), "chair".into()],
+                further: vec![],
+            },
         ],
         visited: vec!["vp0".into(), "vp1".into(), "vp2".into()],
         reason: PlanReason::SubgoalDone,

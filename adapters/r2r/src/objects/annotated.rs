@@ -67,16 +67,18 @@ pub fn read_vla3d_objects(path: &Path) -> Result<Vec<AnnotatedObject>, R2rError>
         if fields.len() > header.len() || fields.len() < needed {
             return Err(R2rError::invalid(
                 path,
-                format!("line {line}: {} fields, but the header has {} and the box needs the first {needed}", fields.len(), header.len()),
+                format!(
+                    "line {line}: {} fields, but the header has {} and the box needs the first {needed}",
+                    fields.len(),
+                    header.len()
+                ),
             ));
         }
         let num = |k: usize| -> Result<f64, R2rError> {
             let s = fields[cols[k]];
-            s.trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| R2rError::invalid(path, format!("line {line}: column `{}`: `{s}` is not a finite number", names[k])))
+            s.trim().parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
+                R2rError::invalid(path, format!("line {line}: column `{}`: `{s}` is not a finite number", names[k]))
+            })
         };
         let center = Point3::new(num(2)?, num(3)?, num(4)?);
         let size = Vector3::new(num(5)?, num(6)?, num(7)?);
@@ -113,7 +115,10 @@ pub fn unlisted_objects(
     let mut out = Vec::new();
     for o in annotated {
         let category = labels.mpcat40_of(&o.raw_label);
-        if listed.contains(o.id.as_str()) || labels.is_structural(&o.raw_label) || GENERIC_CATEGORIES.contains(&category) {
+        if listed.contains(o.id.as_str())
+            || labels.is_structural(&o.raw_label)
+            || GENERIC_CATEGORIES.contains(&category)
+        {
             continue;
         }
         let visible_from: Vec<String> = cameras
@@ -182,7 +187,11 @@ impl SizePriors {
 
     /// The size for an object: its raw name's median, else its category's, else the global one.
     pub fn size_of(&self, raw_name: &str, category: &str) -> Vector3<f64> {
-        self.by_name.get(&normalize_label(raw_name)).or_else(|| self.by_category.get(category)).copied().unwrap_or(self.global)
+        self.by_name
+            .get(&normalize_label(raw_name))
+            .or_else(|| self.by_category.get(category))
+            .copied()
+            .unwrap_or(self.global)
     }
 
     /// The global median size.
@@ -212,7 +221,8 @@ mod tests {
     #[test]
     fn distance_to_a_rotated_box() {
         // 2 m x 0.2 m box rotated by 90 degrees: its long side runs along world y.
-        let b = OrientedBox::from_yaw(Point3::new(1.0, 1.0, 0.0), Vector3::new(2.0, 0.2, 1.0), std::f64::consts::FRAC_PI_2);
+        let b =
+            OrientedBox::from_yaw(Point3::new(1.0, 1.0, 0.0), Vector3::new(2.0, 0.2, 1.0), std::f64::consts::FRAC_PI_2);
         assert_eq!(distance_to_box(&Point3::new(1.0, 1.9, 0.0), &b), 0.0);
         assert!((distance_to_box(&Point3::new(1.5, 1.0, 0.0), &b) - 0.4).abs() < 1e-12);
         assert!((distance_to_box(&Point3::new(1.0, 3.0, 0.0), &b) - 1.0).abs() < 1e-12);

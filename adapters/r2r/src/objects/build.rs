@@ -9,7 +9,9 @@ use vlnbound_core::{BoxProvenance, ObjectTable, OrientedBox, SceneObject};
 
 use super::TableStats;
 use super::annotated::{AnnotatedObject, SizePriors, median, unlisted_objects};
-use super::estimate::{DEFAULT_DISTANCE_M, Sighting, assign_distances, bearing_heading_rad, estimate_box, group_navgpt};
+use super::estimate::{
+    DEFAULT_DISTANCE_M, Sighting, assign_distances, bearing_heading_rad, estimate_box, group_navgpt,
+};
 use super::sources::{Camera, NavgptFile, ReverieFile};
 use super::views::bearing_of_boxes;
 use crate::R2rError;
@@ -47,7 +49,8 @@ pub(crate) fn build_table(inp: &ScanInputs<'_>) -> Result<(ObjectTable, TableSta
         if all.is_empty() { DEFAULT_DISTANCE_M } else { median(all) }
     });
     let mut stats = TableStats { scan: inp.scan.to_string(), ..TableStats::default() };
-    let annotated: Option<BTreeMap<&str, OrientedBox>> = inp.annotated.map(|a| a.iter().map(|o| (o.id.as_str(), o.bbox)).collect());
+    let annotated: Option<BTreeMap<&str, OrientedBox>> =
+        inp.annotated.map(|a| a.iter().map(|o| (o.id.as_str(), o.bbox)).collect());
     for (vp, listings) in inp.reverie {
         let camera = inp.cameras.get(vp).map(|c| c.position).ok_or_else(|| {
             R2rError::invalid(
@@ -107,8 +110,9 @@ pub(crate) fn build_table(inp: &ScanInputs<'_>) -> Result<(ObjectTable, TableSta
             Some(b) => (*b, BoxProvenance::Annotated),
             None => {
                 let size = inp.sizes.size_of(&raw_name, &category);
-                let b = estimate_box(&a.sightings, fallback_m, size)
-                    .ok_or_else(|| R2rError::invalid(inp.reverie_path, format!("object `{id}`: no sighting to estimate a box from")))?;
+                let b = estimate_box(&a.sightings, fallback_m, size).ok_or_else(|| {
+                    R2rError::invalid(inp.reverie_path, format!("object `{id}`: no sighting to estimate a box from"))
+                })?;
                 (b, BoxProvenance::Estimated)
             }
         };

@@ -42,7 +42,9 @@ pub fn group_navgpt(sectors: &[BTreeMap<String, NavgptEntry>]) -> BTreeMap<Strin
             let objects = out.entry(normalize_label(name)).or_default();
             match objects.iter_mut().find(|o| o.distance_m == e.distance) {
                 Some(o) => o.headings_rad.push(e.heading.to_radians()),
-                None => objects.push(NavgptObject { distance_m: e.distance, headings_rad: vec![e.heading.to_radians()] }),
+                None => {
+                    objects.push(NavgptObject { distance_m: e.distance, headings_rad: vec![e.heading.to_radians()] })
+                }
             }
         }
     }
@@ -61,7 +63,8 @@ pub fn assign_distances(candidate_headings_rad: &[f64], objects: &[NavgptObject]
     let mut pairs: Vec<(f64, usize, usize)> = Vec::with_capacity(candidate_headings_rad.len() * objects.len());
     for (i, &h) in candidate_headings_rad.iter().enumerate() {
         for (g, o) in objects.iter().enumerate() {
-            let cost = o.headings_rad.iter().map(|x| wrap_pi(x - h).abs()).sum::<f64>() / o.headings_rad.len().max(1) as f64;
+            let cost =
+                o.headings_rad.iter().map(|x| wrap_pi(x - h).abs()).sum::<f64>() / o.headings_rad.len().max(1) as f64;
             pairs.push((cost, i, g));
         }
     }
@@ -101,8 +104,9 @@ pub fn centroid(sightings: &[Sighting], fallback_m: f64) -> Option<Point3<f64>> 
     if sightings.is_empty() {
         return None;
     }
-    let sum =
-        sightings.iter().fold(Vector3::zeros(), |acc, s| acc + s.camera_in_world.coords + s.bearing * s.distance_m.unwrap_or(fallback_m));
+    let sum = sightings.iter().fold(Vector3::zeros(), |acc, s| {
+        acc + s.camera_in_world.coords + s.bearing * s.distance_m.unwrap_or(fallback_m)
+    });
     Some(Point3::from(sum / sightings.len() as f64))
 }
 

@@ -128,7 +128,12 @@ impl ObjectSources {
     }
 
     /// Builds the table of `scan` from the real data (ignores `objects/<scan>.json`).
-    pub fn build(&self, data_dir: &Path, scan: &str, options: &TableOptions) -> Result<(ObjectTable, TableStats), R2rError> {
+    pub fn build(
+        &self,
+        data_dir: &Path,
+        scan: &str,
+        options: &TableOptions,
+    ) -> Result<(ObjectTable, TableStats), R2rError> {
         let rpath = reverie_path(data_dir, scan);
         let reverie = read_reverie(&rpath)?;
         let npath = navgpt_path(data_dir, scan);
@@ -136,7 +141,8 @@ impl ObjectSources {
         let cpath = connectivity_path(data_dir, scan);
         let cameras = read_cameras(&cpath)?;
         let apath = vla3d_csv_path(data_dir, scan);
-        let annotated = if options.annotated_boxes && apath.exists() { Some(read_vla3d_objects(&apath)?) } else { None };
+        let annotated =
+            if options.annotated_boxes && apath.exists() { Some(read_vla3d_objects(&apath)?) } else { None };
         build_table(&ScanInputs {
             scan,
             reverie_path: &rpath,
@@ -152,7 +158,12 @@ impl ObjectSources {
     }
 
     /// The table of `scan`: `objects/<scan>.json` if present, else built from the real data.
-    pub fn table(&self, data_dir: &Path, scan: &str, options: &TableOptions) -> Result<(ObjectTable, TableStats), R2rError> {
+    pub fn table(
+        &self,
+        data_dir: &Path,
+        scan: &str,
+        options: &TableOptions,
+    ) -> Result<(ObjectTable, TableStats), R2rError> {
         match read_table_file(data_dir, scan)? {
             Some(t) => Ok(stats_of_file(t)),
             None => self.build(data_dir, scan, options),
@@ -195,7 +206,10 @@ pub fn load_table(data_dir: &Path, scan: &str) -> Result<ObjectTable, R2rError> 
 
 /// The object tables of every scan, sorted by scan id, with their stats. Scans are loaded in
 /// parallel (up to 8 threads); [`ObjectSources::build`] in a loop is the single-threaded path.
-pub fn load_all_tables_with_stats(data_dir: &Path, options: &TableOptions) -> Result<Vec<(ObjectTable, TableStats)>, R2rError> {
+pub fn load_all_tables_with_stats(
+    data_dir: &Path,
+    options: &TableOptions,
+) -> Result<Vec<(ObjectTable, TableStats)>, R2rError> {
     let scans = scan_ids(data_dir)?;
     let needs_sources = scans.iter().any(|s| !table_path(data_dir, s).exists());
     let sources = if needs_sources { Some(ObjectSources::load(data_dir)?) } else { None };

@@ -46,14 +46,22 @@ pub fn read_reverie(path: &Path) -> Result<ReverieFile, R2rError> {
             if o.visible_pos.len() != o.bbox2d.len() {
                 return Err(R2rError::invalid(
                     path,
-                    format!("{}: {} views in `visible_pos` but {} boxes in `bbox2d`", at(), o.visible_pos.len(), o.bbox2d.len()),
+                    format!(
+                        "{}: {} views in `visible_pos` but {} boxes in `bbox2d`",
+                        at(),
+                        o.visible_pos.len(),
+                        o.bbox2d.len()
+                    ),
                 ));
             }
             if let Some(k) = o.visible_pos.iter().find(|&&k| k >= VIEW_COUNT) {
                 return Err(R2rError::invalid(path, format!("{}: view index {k} is not in 0..{VIEW_COUNT}", at())));
             }
             if let Some(b) = o.bbox2d.iter().find(|b| b.iter().any(|v| !v.is_finite()) || b[2] < 0.0 || b[3] < 0.0) {
-                return Err(R2rError::invalid(path, format!("{}: box {b:?} is not finite with non-negative size", at())));
+                return Err(R2rError::invalid(
+                    path,
+                    format!("{}: box {b:?} is not finite with non-negative size", at()),
+                ));
             }
         }
     }
@@ -119,7 +127,10 @@ pub fn read_cameras(path: &Path) -> Result<BTreeMap<String, Camera>, R2rError> {
         if r.pose.len() != 16 || r.pose.iter().any(|v| !v.is_finite()) {
             return Err(R2rError::invalid(path, format!("viewpoint `{}`: pose must be 16 finite numbers", r.image_id)));
         }
-        out.insert(r.image_id, Camera { position: Point3::new(r.pose[3], r.pose[7], r.pose[11]), included: r.included });
+        out.insert(
+            r.image_id,
+            Camera { position: Point3::new(r.pose[3], r.pose[7], r.pose[11]), included: r.included },
+        );
     }
     Ok(out)
 }

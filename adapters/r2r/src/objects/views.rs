@@ -103,7 +103,8 @@ pub fn bearing_of_boxes(boxes: impl IntoIterator<Item = (u32, [f64; 4])>) -> Opt
             z_hi = z_hi.max(d.z);
         }
     }
-    reference.map(|_| direction(0.5 * (h_lo + h_hi), 0.5 * (z_lo.clamp(-1.0, 1.0).asin() + z_hi.clamp(-1.0, 1.0).asin())))
+    reference
+        .map(|_| direction(0.5 * (h_lo + h_hi), 0.5 * (z_lo.clamp(-1.0, 1.0).asin() + z_hi.clamp(-1.0, 1.0).asin())))
 }
 
 #[cfg(test)]

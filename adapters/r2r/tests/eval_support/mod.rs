@@ -72,7 +72,10 @@ pub fn path_record(path_id: u64, scan: &str, path: &[&str], instructions: usize,
 
 /// The paths of the crafted val_unseen split: 1 = a,b,c (4 m); 2 = a,b,c,d (7 m).
 pub fn tiny_paths() -> Vec<Value> {
-    vec![path_record(1, "tiny", &["a", "b", "c"], 3, Some(4.0)), path_record(2, "tiny", &["a", "b", "c", "d"], 3, Some(7.0))]
+    vec![
+        path_record(1, "tiny", &["a", "b", "c"], 3, Some(4.0)),
+        path_record(2, "tiny", &["a", "b", "c", "d"], 3, Some(7.0)),
+    ]
 }
 
 /// Writes the crafted world (connectivity of `tiny`, val_unseen and test splits) into a fresh

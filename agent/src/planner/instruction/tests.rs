@@ -24,7 +24,9 @@ fn stairs_give_vertical_but_halls_do_not() {
     let p = parse("Go down the stairs and stop facing into a bathroom.");
     assert_eq!(p.clauses[0].vertical, Some(Vertical::Down));
     assert!(p.clauses[1].stop);
-    let p = parse("Leave the bathroom and go down the hall. Take the first left into a bedroom. Stop just inside the door.");
+    let p = parse(
+        "Leave the bathroom and go down the hall. Take the first left into a bedroom. Stop just inside the door.",
+    );
     assert_eq!(p.clauses.len(), 4, "{p:#?}");
     assert_eq!(p.clauses[1].vertical, None);
     assert_eq!(p.clauses[1].landmarks, ["hall"]);
@@ -50,7 +52,8 @@ fn and_between_nouns_does_not_split() {
 
 #[test]
 fn on_your_left_is_not_a_turn() {
-    let p = parse("With the widescreen display on your left, move forward towards the full height windows and turn right.");
+    let p =
+        parse("With the widescreen display on your left, move forward towards the full height windows and turn right.");
     let first = &p.clauses[0];
     assert_eq!(first.turn, Some(Turn::Left));
     assert!(!first.turn_explicit);

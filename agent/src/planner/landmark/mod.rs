@@ -177,7 +177,10 @@ impl std::fmt::Debug for PlanCache {
 
 impl std::fmt::Debug for LandmarkPlanner {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("LandmarkPlanner").field("config", &self.config).field("cached_plans", &self.cached_plans()).finish()
+        f.debug_struct("LandmarkPlanner")
+            .field("config", &self.config)
+            .field("cached_plans", &self.cached_plans())
+            .finish()
     }
 }
 
@@ -192,9 +195,20 @@ impl LandmarkPlanner {
     /// the same cache (the harness gives one to all arms with the same planner parameters and
     /// mapper, so an instruction is parsed once per run, not once per arm). A shared plan is
     /// rebound to this planner's label ids, so planners never see each other's ids.
-    pub fn with_plan_cache(config: LandmarkConfig, mapper: Arc<dyn VocabularyMapper>, shared: PlanCache) -> Result<Self, AgentError> {
+    pub fn with_plan_cache(
+        config: LandmarkConfig,
+        mapper: Arc<dyn VocabularyMapper>,
+        shared: PlanCache,
+    ) -> Result<Self, AgentError> {
         config.validate()?;
-        Ok(Self { config, vocabulary: Vocabulary::new(mapper), last: None, shared, detection_ids: Vec::new(), progress: None })
+        Ok(Self {
+            config,
+            vocabulary: Vocabulary::new(mapper),
+            last: None,
+            shared,
+            detection_ids: Vec::new(),
+            progress: None,
+        })
     }
 
     /// The parameters.
@@ -264,7 +278,9 @@ impl LandmarkPlanner {
                 continue;
             }
             let seen = |door: bool| {
-                let k = det.iter().position(|&l| if door { c.toward.matches_door(l, labels) } else { c.toward.matches(l, labels) })?;
+                let k = det
+                    .iter()
+                    .position(|&l| if door { c.toward.matches_door(l, labels) } else { c.toward.matches(l, labels) })?;
                 Some(input.detections[k].label.as_str())
             };
             let box_target = if p.box_failed {
@@ -288,7 +304,11 @@ impl LandmarkPlanner {
             // Through only a door in the direction the clause goes: with several doors in view,
             // the nearest may lead off the path.
             let box_target = match box_target {
-                Some((Skill::Through, label)) if cfg.through_ahead_only && !best_cand.is_some_and(|b| b.objects.iter().any(|o| o == label)) => None,
+                Some((Skill::Through, label))
+                    if cfg.through_ahead_only && !best_cand.is_some_and(|b| b.objects.iter().any(|o| o == label)) =>
+                {
+                    None
+                }
                 other => other,
             };
             if box_target.is_none() && c.clause.stop && (c.toward.is_empty() || used >= cfg.stop_search_moves) {
@@ -313,7 +333,11 @@ impl LandmarkPlanner {
 
 impl Planner for LandmarkPlanner {
     fn reset(&mut self, ctx: &EpisodeContext) -> Result<(), ModuleError> {
-        let cached = self.last.as_ref().filter(|(id, p)| *id == ctx.instr_id && p.instruction == ctx.instruction).map(|(_, p)| Arc::clone(p));
+        let cached = self
+            .last
+            .as_ref()
+            .filter(|(id, p)| *id == ctx.instr_id && p.instruction == ctx.instruction)
+            .map(|(_, p)| Arc::clone(p));
         let plan = match cached {
             Some(p) => p,
             None => {

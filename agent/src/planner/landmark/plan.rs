@@ -45,7 +45,8 @@ impl TermSet {
     /// The same terms with ids from `labels` (ids are per interner; only membership is used,
     /// so a rebound set behaves exactly like one built with `labels`).
     pub fn rebind(&self, labels: &mut LabelIds) -> TermSet {
-        let mut set = TermSet { terms: self.terms.clone(), term_ids: Vec::with_capacity(self.terms.len()), head_ids: Vec::new() };
+        let mut set =
+            TermSet { terms: self.terms.clone(), term_ids: Vec::with_capacity(self.terms.len()), head_ids: Vec::new() };
         for term in &self.terms {
             let id = labels.id(term);
             let head = labels.canon(id);
@@ -93,7 +94,12 @@ impl InstructionPlan {
             clauses: self
                 .clauses
                 .iter()
-                .map(|c| PlanClause { clause: c.clause.clone(), toward: c.toward.rebind(labels), away: c.away.rebind(labels), budget: c.budget })
+                .map(|c| PlanClause {
+                    clause: c.clause.clone(),
+                    toward: c.toward.rebind(labels),
+                    away: c.away.rebind(labels),
+                    budget: c.budget,
+                })
                 .collect(),
             uses_stairs: self.uses_stairs,
             goal_clause: self.goal_clause,

@@ -37,7 +37,12 @@ pub struct Position<'a> {
 /// candidate's direction (current clause, the next two, the goal clause), minus `away_weight`
 /// for what the clause leaves behind; up/down agreement from the candidate's rise; minus
 /// `visited_penalty` for a viewpoint already visited.
-pub fn best_candidate<'a>(input: &'a PlannerInput, at: &Position<'_>, cfg: &LandmarkConfig, labels: &mut LabelIds) -> Option<&'a Candidate> {
+pub fn best_candidate<'a>(
+    input: &'a PlannerInput,
+    at: &Position<'_>,
+    cfg: &LandmarkConfig,
+    labels: &mut LabelIds,
+) -> Option<&'a Candidate> {
     let c: &PlanClause = &at.plan.clauses[at.clause];
     let next = at.plan.clauses.get(at.clause + 1);
     let after = at.plan.clauses.get(at.clause + 2);
@@ -61,7 +66,9 @@ pub fn best_candidate<'a>(input: &'a PlannerInput, at: &Position<'_>, cfg: &Land
             end |= goal.is_some_and(|g| g.toward.matches(id, labels));
         }
         let bonus = |on: bool, w: f64| if on { w } else { 0.0 };
-        s += bonus(here, cfg.landmark_weight) + bonus(soon, cfg.next_landmark_weight) + bonus(later, 0.5 * cfg.next_landmark_weight)
+        s += bonus(here, cfg.landmark_weight)
+            + bonus(soon, cfg.next_landmark_weight)
+            + bonus(later, 0.5 * cfg.next_landmark_weight)
             + bonus(end, cfg.goal_weight)
             - bonus(leaving, cfg.away_weight);
         let rise = (cand.rise_m / 0.5).clamp(-1.0, 1.0);

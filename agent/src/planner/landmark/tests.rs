@@ -5,7 +5,9 @@ use std::sync::Arc;
 
 use nalgebra::{Point3, Vector3};
 use vlnbound_core::modules::{PlanReason, PlannerInput};
-use vlnbound_core::{Candidate, Decision, Detection, EpisodeContext, OrientedBox, Planner, Skill, Subgoal, TemporalObjectGraph};
+use vlnbound_core::{
+    Candidate, Decision, Detection, EpisodeContext, OrientedBox, Planner, Skill, Subgoal, TemporalObjectGraph,
+};
 
 use super::*;
 use crate::mapper::NormalizingMapper;
@@ -68,7 +70,12 @@ fn target(d: &Decision) -> Option<&str> {
 
 /// Ahead, right, behind, left.
 fn compass() -> Vec<Candidate> {
-    vec![cand("ahead", 0.0, 0.0, &[]), cand("right", 90.0, 0.0, &[]), cand("behind", 180.0, 0.0, &[]), cand("left", 270.0, 0.0, &[])]
+    vec![
+        cand("ahead", 0.0, 0.0, &[]),
+        cand("right", 90.0, 0.0, &[]),
+        cand("behind", 180.0, 0.0, &[]),
+        cand("left", 270.0, 0.0, &[]),
+    ]
 }
 
 #[test]
@@ -92,9 +99,15 @@ fn stairs_follow_the_rise() {
     let cands = vec![cand("flat", 0.0, 0.0, &[]), cand("up", 60.0, 1.2, &[]), cand("down", -60.0, -1.2, &[])];
     let mut p = planner();
     p.reset(&ctx("1_0", "Go up the stairs and wait at the top.")).unwrap();
-    assert_eq!(target(&p.plan(&input(&["v0"], cands.clone(), vec![], PlanReason::Start)).unwrap().decision), Some("up"));
+    assert_eq!(
+        target(&p.plan(&input(&["v0"], cands.clone(), vec![], PlanReason::Start)).unwrap().decision),
+        Some("up")
+    );
     p.reset(&ctx("1_1", "Walk down the stairs and wait at the bottom.")).unwrap();
-    assert_eq!(target(&p.plan(&input(&["v0"], cands.clone(), vec![], PlanReason::Start)).unwrap().decision), Some("down"));
+    assert_eq!(
+        target(&p.plan(&input(&["v0"], cands.clone(), vec![], PlanReason::Start)).unwrap().decision),
+        Some("down")
+    );
     // No stairs in the instruction: changing floors is penalised, straight ahead wins.
     p.reset(&ctx("1_2", "Walk forward into the kitchen.")).unwrap();
     assert_eq!(target(&p.plan(&input(&["v0"], cands, vec![], PlanReason::Start)).unwrap().decision), Some("flat"));
@@ -106,7 +119,10 @@ fn landmarks_in_a_direction_and_what_is_left_behind_steer() {
     let cands = vec![cand("ahead", 0.0, 0.0, &[]), cand("couch side", 40.0, 0.0, &["sofa"])];
     let mut p = planner();
     p.reset(&ctx("2_0", "Walk towards the couch.")).unwrap();
-    assert_eq!(target(&p.plan(&input(&["v0"], cands, vec![], PlanReason::Start)).unwrap().decision), Some("couch side"));
+    assert_eq!(
+        target(&p.plan(&input(&["v0"], cands, vec![], PlanReason::Start)).unwrap().decision),
+        Some("couch side")
+    );
     // Leaving the bedroom: away from the bed even though it is straight ahead.
     let cands = vec![cand("bed", 0.0, 0.0, &["bed"]), cand("other", 40.0, 0.0, &[])];
     p.reset(&ctx("2_1", "Exit the bedroom.")).unwrap();
@@ -130,13 +146,16 @@ fn a_stop_clause_approaches_its_observed_landmark_or_stops() {
     let ids: Vec<String> = (0..=6).map(|k| format!("v{k}")).collect();
     let mut visited: Vec<&str> = vec!["v0"];
     for (k, id) in ids.iter().enumerate().take(6).skip(1) {
-        let out = p.plan(&input(&visited, compass(), vec![], if k == 1 { PlanReason::Start } else { PlanReason::SubgoalDone })).unwrap();
+        let out = p
+            .plan(&input(&visited, compass(), vec![], if k == 1 { PlanReason::Start } else { PlanReason::SubgoalDone }))
+            .unwrap();
         assert_eq!(target(&out.decision), Some("ahead"), "move {k}");
         visited.push(id);
     }
     // Fireplace observed: Approach it and stop there; the direction hint is where the clause
     // would walk (straight on).
-    let out = p.plan(&input(&visited, compass(), vec![det("chair"), det("fireplace")], PlanReason::SubgoalDone)).unwrap();
+    let out =
+        p.plan(&input(&visited, compass(), vec![det("chair"), det("fireplace")], PlanReason::SubgoalDone)).unwrap();
     assert_eq!(
         out.decision,
         Decision::Go(Subgoal {
@@ -170,7 +189,12 @@ fn through_a_door_ahead_once_then_walk_on() {
     let out = p.plan(&input(&["v0"], ahead.clone(), vec![det("doorway")], PlanReason::Start)).unwrap();
     assert_eq!(
         out.decision,
-        Decision::Go(Subgoal { skill: Skill::Through, target_label: Some("doorway".into()), target_viewpoint: Some("ahead".into()), stop_after: false })
+        Decision::Go(Subgoal {
+            skill: Skill::Through,
+            target_label: Some("doorway".into()),
+            target_viewpoint: Some("ahead".into()),
+            stop_after: false
+        })
     );
     // Done: the same door, still in view, is not traversed again; the clause walks on.
     let out = p.plan(&input(&["v0", "v1"], ahead, vec![det("doorway")], PlanReason::SubgoalDone)).unwrap();
@@ -184,7 +208,11 @@ fn a_goal_landmark_seen_late_ends_the_walk_early() {
     let visited = ["v0", "v1", "v2", "v3", "v4"];
     // After goal_min_moves = 4 moves, a refrigerator in view makes the stop clause current.
     let out = p.plan(&input(&visited, compass(), vec![det("refrigerator")], PlanReason::SubgoalDone)).unwrap();
-    assert!(matches!(out.decision, Decision::Go(Subgoal { skill: Skill::Approach, stop_after: true, .. })), "{:?}", out.decision);
+    assert!(
+        matches!(out.decision, Decision::Go(Subgoal { skill: Skill::Approach, stop_after: true, .. })),
+        "{:?}",
+        out.decision
+    );
     // Before that, it does not.
     p.reset(&ctx("5_0", "Walk down the hall and turn left. Walk past the piano. Wait by the refrigerator.")).unwrap();
     let out = p.plan(&input(&visited[..3], compass(), vec![det("refrigerator")], PlanReason::SubgoalDone)).unwrap();
@@ -198,7 +226,10 @@ fn max_moves_and_an_exhausted_chain_stop() {
     let visited: Vec<&str> = vec!["a", "b", "c", "d", "e", "f"];
     // Five moves made: the single clause's budget (5) is used up, the chain is exhausted.
     assert_eq!(p.plan(&input(&visited, compass(), vec![], PlanReason::SubgoalDone)).unwrap().decision, Decision::Stop);
-    assert_eq!(p.plan(&input(&visited[..5], vec![], vec![], PlanReason::SubgoalDone)).unwrap().decision, Decision::Stop);
+    assert_eq!(
+        p.plan(&input(&visited[..5], vec![], vec![], PlanReason::SubgoalDone)).unwrap().decision,
+        Decision::Stop
+    );
 }
 
 #[test]
@@ -229,10 +260,13 @@ fn turn_angles_are_clockwise() {
 #[test]
 fn shared_plans_are_rebound_to_each_planners_label_ids() {
     let cache = PlanCache::default();
-    let mut producer = LandmarkPlanner::with_plan_cache(LandmarkConfig::default(), Arc::new(NormalizingMapper), cache.clone()).unwrap();
+    let mut producer =
+        LandmarkPlanner::with_plan_cache(LandmarkConfig::default(), Arc::new(NormalizingMapper), cache.clone())
+            .unwrap();
     producer.reset(&ctx("2_0", "Walk towards the couch.")).unwrap();
     // The consumer interns other labels first, so its ids differ from the producer's.
-    let mut consumer = LandmarkPlanner::with_plan_cache(LandmarkConfig::default(), Arc::new(NormalizingMapper), cache).unwrap();
+    let mut consumer =
+        LandmarkPlanner::with_plan_cache(LandmarkConfig::default(), Arc::new(NormalizingMapper), cache).unwrap();
     consumer.reset(&ctx("9_0", "Go up the stairs past the refrigerator, the table and the chair.")).unwrap();
     consumer.reset(&ctx("2_0", "Walk towards the couch.")).unwrap();
     assert_eq!(consumer.cached_plans(), 2);

@@ -156,7 +156,14 @@ fn manifest_check(library: &PluginLibrary) -> CheckResult {
     let detail = match (crate::check_manifest(m), library.kind()) {
         (Err(e), _) => Err(e),
         (Ok(()), PluginKind::Perception) if m.description.trim().is_empty() => Err("empty description".to_string()),
-        (Ok(()), PluginKind::Perception) => Ok(format!("{} {} (ABI {}, SDK {}), {} parameters", m.name, m.version, library.hello().abi_version, library.hello().version, m.params.len())),
+        (Ok(()), PluginKind::Perception) => Ok(format!(
+            "{} {} (ABI {}, SDK {}), {} parameters",
+            m.name,
+            m.version,
+            library.hello().abi_version,
+            library.hello().version,
+            m.params.len()
+        )),
         (Ok(()), other) => Err(format!("a {other} plugin, not a perception plugin")),
     };
     CheckResult { name: "manifest", passed: detail.is_ok(), detail: detail.unwrap_or_else(|e| e) }
@@ -192,7 +199,9 @@ fn strict_params(c: &Ctx) -> Result<String, String> {
     params.insert(UNKNOWN_KEY.into(), serde_json::Value::Bool(true));
     match c.instance(&serde_json::Value::Object(params)) {
         Ok(_) => Err(format!("accepted the unknown parameter `{UNKNOWN_KEY}`")),
-        Err(HostError::Module { error, .. }) if error.kind == ModuleErrorKind::BadParameters && error.message.contains(UNKNOWN_KEY) => {
+        Err(HostError::Module { error, .. })
+            if error.kind == ModuleErrorKind::BadParameters && error.message.contains(UNKNOWN_KEY) =>
+        {
             Ok(format!("refused: {}", error.message))
         }
         Err(e) => Err(format!("refused, but not as BadParameters naming `{UNKNOWN_KEY}`: {e}")),
@@ -221,11 +230,18 @@ fn determinism(c: &Ctx) -> Result<String, String> {
     let first = c.run_episode(&mut a).map_err(err)?;
     let other = c.run_episode(&mut b).map_err(err)?;
     if !same(&first, &other) {
-        return Err(format!("two instances with seed {} disagree at {}", c.options.seed, first_difference(&first, &other)));
+        return Err(format!(
+            "two instances with seed {} disagree at {}",
+            c.options.seed,
+            first_difference(&first, &other)
+        ));
     }
     let again = c.run_episode(&mut a).map_err(err)?;
     if !same(&first, &again) {
-        return Err(format!("a second reset with the same seed gives different output at {}", first_difference(&first, &again)));
+        return Err(format!(
+            "a second reset with the same seed gives different output at {}",
+            first_difference(&first, &again)
+        ));
     }
     Ok(format!("{} observations identical across instances and resets", first.len()))
 }
@@ -262,7 +278,10 @@ fn inside_scene(c: &Ctx) -> Result<String, String> {
                 problems.push(format!("{at}: {e}"));
             } else if !d.bbox.corners().iter().all(inside) {
                 let [x, y, z] = [d.bbox.center.x, d.bbox.center.y, d.bbox.center.z];
-                problems.push(format!("{at}: box centred at ({x:.2}, {y:.2}, {z:.2}) leaves the scene bounds + {} m", c.options.margin_m));
+                problems.push(format!(
+                    "{at}: box centred at ({x:.2}, {y:.2}, {z:.2}) leaves the scene bounds + {} m",
+                    c.options.margin_m
+                ));
             }
             if !(d.score.is_finite() && (0.0..=1.0).contains(&d.score)) {
                 problems.push(format!("{at}: score {} outside [0, 1]", d.score));
@@ -296,5 +315,11 @@ fn timing(c: &Ctx) -> Result<String, String> {
     times.sort();
     let t = Timing { calls: times.len(), median: times[times.len() / 2], max: times[times.len() - 1] };
     *c.timing.lock().unwrap_or_else(|p| p.into_inner()) = Some(t);
-    Ok(format!("{} calls with {} objects: median {:.1} us, max {:.1} us", t.calls, input.ideal.len(), t.median.as_secs_f64() * 1e6, t.max.as_secs_f64() * 1e6))
+    Ok(format!(
+        "{} calls with {} objects: median {:.1} us, max {:.1} us",
+        t.calls,
+        input.ideal.len(),
+        t.median.as_secs_f64() * 1e6,
+        t.max.as_secs_f64() * 1e6
+    ))
 }

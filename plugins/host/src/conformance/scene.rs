@@ -21,15 +21,27 @@ impl Scene {
     /// the objects within 4.5 m, and a viewpoint `all` at the centre that sees every object.
     /// Deterministic: the same `n` gives the same scene.
     pub fn room(n: usize) -> Self {
-        let viewpoints: Vec<(String, Point3<f64>)> = [("all", 6.0, 4.0), ("vp0", 2.0, 2.0), ("vp1", 6.0, 2.0), ("vp2", 10.0, 2.0), ("vp3", 4.0, 6.0), ("vp4", 8.0, 6.0)]
-            .into_iter()
-            .map(|(id, x, y)| (id.to_string(), Point3::new(x, y, 1.5)))
-            .collect();
+        let viewpoints: Vec<(String, Point3<f64>)> = [
+            ("all", 6.0, 4.0),
+            ("vp0", 2.0, 2.0),
+            ("vp1", 6.0, 2.0),
+            ("vp2", 10.0, 2.0),
+            ("vp3", 4.0, 6.0),
+            ("vp4", 8.0, 6.0),
+        ]
+        .into_iter()
+        .map(|(id, x, y)| (id.to_string(), Point3::new(x, y, 1.5)))
+        .collect();
         let objects = (0..n)
             .map(|i| {
                 let category = CATEGORIES[i % CATEGORIES.len()];
-                let center = Point3::new(0.6 + (i % 6) as f64 * 2.1, 0.6 + ((i / 6) % 5) as f64 * 1.7, 0.3 + (i % 3) as f64 * 0.4);
-                let size = Vector3::new(0.4 + 0.1 * (i % 3) as f64, 0.5 + 0.05 * (i % 4) as f64, 0.6 + 0.2 * (i % 2) as f64);
+                let center = Point3::new(
+                    0.6 + (i % 6) as f64 * 2.1,
+                    0.6 + ((i / 6) % 5) as f64 * 1.7,
+                    0.3 + (i % 3) as f64 * 0.4,
+                );
+                let size =
+                    Vector3::new(0.4 + 0.1 * (i % 3) as f64, 0.5 + 0.05 * (i % 4) as f64, 0.6 + 0.2 * (i % 2) as f64);
                 let bbox = OrientedBox::from_yaw(center, size, i as f64 * 0.3);
                 let mut visible_from: Vec<String> = viewpoints
                     .iter()
@@ -58,7 +70,8 @@ impl Scene {
 
     /// The bounds of everything in the scene: every object's box corners and every camera.
     pub fn bounds(&self) -> Aabb {
-        let points = self.table.objects().iter().flat_map(|o| o.bbox.corners()).chain(self.viewpoints.iter().map(|(_, p)| *p));
+        let points =
+            self.table.objects().iter().flat_map(|o| o.bbox.corners()).chain(self.viewpoints.iter().map(|(_, p)| *p));
         let mut bounds: Option<Aabb> = None;
         for p in points {
             bounds = Some(match bounds {

@@ -46,7 +46,9 @@ pub struct JobHandle<R> {
 impl<R> JobHandle<R> {
     /// Waits for the job: its value, or why it failed (timeout, panic).
     pub fn wait(self) -> Result<R, HostError> {
-        self.rx.recv().unwrap_or_else(|_| Err(HostError::Executor { detail: "the job was dropped without a result".into() }))
+        self.rx
+            .recv()
+            .unwrap_or_else(|_| Err(HostError::Executor { detail: "the job was dropped without a result".into() }))
     }
 
     /// The result if the job has finished.

@@ -40,7 +40,11 @@ impl Executor {
         let workers = options.workers.max(1);
         let (sender, receiver) = mpsc::channel::<Job>();
         let queue: Queue = Arc::new(Mutex::new(receiver));
-        let shared = Arc::new(Shared { shutdown: AtomicBool::new(false), replaced: AtomicUsize::new(0), spawned: AtomicUsize::new(0) });
+        let shared = Arc::new(Shared {
+            shutdown: AtomicBool::new(false),
+            replaced: AtomicUsize::new(0),
+            spawned: AtomicUsize::new(0),
+        });
         let mut live = Vec::with_capacity(workers);
         for _ in 0..workers {
             live.push(spawn_worker(&queue, &shared)?);

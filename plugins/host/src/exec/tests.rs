@@ -38,7 +38,15 @@ fn a_call_past_its_deadline_fails_the_job_and_the_pool_keeps_its_size() {
     assert!(started.elapsed() < Duration::from_millis(250), "reported before the call returned");
     // The pool still has two workers: two jobs that each wait for the other can both run.
     let barrier = Arc::new(std::sync::Barrier::new(2));
-    let jobs: Vec<_> = (0..2).map(|i| { let b = barrier.clone(); move || { b.wait(); i } }).collect();
+    let jobs: Vec<_> = (0..2)
+        .map(|i| {
+            let b = barrier.clone();
+            move || {
+                b.wait();
+                i
+            }
+        })
+        .collect();
     let results: Vec<_> = exec.run_all(jobs).into_iter().map(|r| r.unwrap()).collect();
     assert_eq!(results, [0, 1]);
     assert_eq!(exec.replaced_workers(), 1);
@@ -78,9 +86,12 @@ fn dropping_the_executor_runs_the_queued_jobs_first() {
         let exec = fast(2);
         for _ in 0..8 {
             let d = done.clone();
-            exec.submit(move || std::thread::sleep(Duration::from_millis(5)), move |_: Result<(), HostError>| {
-                d.fetch_add(1, Ordering::SeqCst);
-            });
+            exec.submit(
+                move || std::thread::sleep(Duration::from_millis(5)),
+                move |_: Result<(), HostError>| {
+                    d.fetch_add(1, Ordering::SeqCst);
+                },
+            );
         }
     }
     assert_eq!(done.load(Ordering::SeqCst), 8);

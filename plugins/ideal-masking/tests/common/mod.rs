@@ -8,7 +8,9 @@ use std::path::Path;
 use nalgebra::{Point3, Vector3};
 use vlnbound_ideal_masking::IdealMasking;
 use vlnbound_plugin_sdk::PluginInfo;
-use vlnbound_plugin_sdk::core::{BoxProvenance, Episode, EpisodeContext, NavGraph, ObjectTable, OrientedBox, PerceptionInput, SceneObject, Split};
+use vlnbound_plugin_sdk::core::{
+    BoxProvenance, Episode, EpisodeContext, NavGraph, ObjectTable, OrientedBox, PerceptionInput, SceneObject, Split,
+};
 use vlnbound_r2r::connectivity::load_graph;
 use vlnbound_r2r::episodes::{read_split, split_path};
 use vlnbound_r2r::objects::load_table;
@@ -21,16 +23,39 @@ pub fn module(table: serde_json::Value) -> IdealMasking {
 }
 
 pub fn ctx(instruction: &str, seed: u64) -> EpisodeContext {
-    EpisodeContext { instr_id: "1_0".into(), scan: SCAN.into(), instruction: instruction.into(), start_viewpoint: "v0".into(), heading_rad: 0.0, seed }
+    EpisodeContext {
+        instr_id: "1_0".into(),
+        scan: SCAN.into(),
+        instruction: instruction.into(),
+        start_viewpoint: "v0".into(),
+        heading_rad: 0.0,
+        seed,
+    }
 }
 
 pub fn input(scan: &str, viewpoint: &str, position: Point3<f64>, objects: Vec<SceneObject>) -> PerceptionInput {
-    PerceptionInput { scan: scan.into(), viewpoint: viewpoint.into(), t: 0, position_in_world: position, heading_rad: 0.0, ideal: objects, frames: Vec::new() }
+    PerceptionInput {
+        scan: scan.into(),
+        viewpoint: viewpoint.into(),
+        t: 0,
+        position_in_world: position,
+        heading_rad: 0.0,
+        ideal: objects,
+        frames: Vec::new(),
+    }
 }
 
 pub fn object(id: &str, raw_name: &str, category: &str, center: Point3<f64>) -> SceneObject {
     let bbox = OrientedBox::axis_aligned(center, Vector3::new(0.5, 0.5, 0.5));
-    SceneObject { id: id.into(), raw_name: raw_name.into(), category: category.into(), nyu40: None, bbox, provenance: BoxProvenance::Synthetic, visible_from: Vec::new() }
+    SceneObject {
+        id: id.into(),
+        raw_name: raw_name.into(),
+        category: category.into(),
+        nyu40: None,
+        bbox,
+        provenance: BoxProvenance::Synthetic,
+        visible_from: Vec::new(),
+    }
 }
 
 #[allow(unused_imports)]
@@ -61,7 +86,14 @@ pub fn real_scan(dir: &Path, scan: &str) -> RealScan {
 impl RealScan {
     /// The perception input at `viewpoint` (time step `t`), as the harness builds it.
     pub fn input(&self, viewpoint: &str, t: u32) -> PerceptionInput {
-        let position = self.graph.index_of(viewpoint).map(|i| self.graph.position(i)).unwrap_or_else(|| panic!("{viewpoint} not in the graph"));
-        PerceptionInput { t, ..input(self.table.scan(), viewpoint, position, self.table.visible_from(viewpoint).cloned().collect()) }
+        let position = self
+            .graph
+            .index_of(viewpoint)
+            .map(|i| self.graph.position(i))
+            .unwrap_or_else(|| panic!("{viewpoint} not in the graph"));
+        PerceptionInput {
+            t,
+            ..input(self.table.scan(), viewpoint, position, self.table.visible_from(viewpoint).cloned().collect())
+        }
     }
 }
