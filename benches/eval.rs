@@ -43,7 +43,7 @@ fn main() {
     write_predictions(&preds, &predictions).expect("write submission");
 
     let rust = || {
-        let mut c = Command::new(env!("CARGO_BIN_EXE_vlnbound"));
+        let mut c = Command::new(vlnbound_testkit::vlnbound_bin!());
         c.args(["eval", "--split", "val_unseen", "--preds"]).arg(&preds).arg("--data").arg(&data_dir);
         c
     };

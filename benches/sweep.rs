@@ -1,5 +1,5 @@
 //! Benchmark of the paper's full simulated sweep: val_unseen, 2349 instructions x (5 retention
-//! + 5 drift arms) = 23,490 episode runs with the landmark planner on all cores, end to end
+//! and 5 drift arms) = 23,490 episode runs with the landmark planner on all cores, end to end
 //! (process start, loading, episodes, analyses, writing every output). Also: resuming the
 //! finished 23,490-record run (reopen the journal, skip everything, rewrite the outputs).
 //! Baseline in the same run: the same sweep on one worker.
@@ -7,7 +7,7 @@
 //! `cargo build --release --workspace && cargo bench --bench sweep` (needs `VLNBOUND_DATA`;
 //! without it the sweep runs on the synthetic world instead and says so). Target: <= 2 s.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
@@ -16,7 +16,7 @@ const TARGET_S: f64 = 2.0;
 
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let exe = PathBuf::from(env!("CARGO_BIN_EXE_vlnbound"));
+    let exe = vlnbound_testkit::vlnbound_bin!();
     let plugins = exe.parent().expect("binary dir").join("libvlnbound_ideal_masking.so");
     if !plugins.exists() {
         println!("sweep bench: {} is missing; run `cargo build --release --workspace` first", plugins.display());

@@ -31,6 +31,9 @@ pub enum HarnessError {
     /// The data adapter failed.
     #[error(transparent)]
     Data(#[from] vlnbound_r2r::R2rError),
+    /// Reading, parsing or writing a file through the shared helpers failed (the error names it).
+    #[error(transparent)]
+    File(#[from] vlnbound_io::IoError),
     /// A plugin could not be loaded or instantiated.
     #[error("{0}")]
     Plugin(String),

@@ -6,7 +6,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn bin() -> PathBuf {
-    PathBuf::from(env!("CARGO_BIN_EXE_vlnbound"))
+    vlnbound_testkit::vlnbound_bin!()
 }
 
 fn require_plugins() {

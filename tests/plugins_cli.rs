@@ -46,7 +46,7 @@ fn perceived_ids(data: &Path, scan: &str, viewpoint: &str) -> Vec<String> {
 }
 
 fn exe_dir() -> PathBuf {
-    Path::new(env!("CARGO_BIN_EXE_vlnbound")).parent().expect("target/<profile>").to_path_buf()
+    vlnbound_testkit::vlnbound_bin!().parent().expect("target/<profile>").to_path_buf()
 }
 
 /// Fails with the command to run when a plugin library has not been built.
@@ -61,7 +61,7 @@ fn require_cdylib(lib_name: &str) {
 }
 
 fn vlnbound(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vlnbound")).args(args).env_remove("VLNBOUND_PLUGIN_PATH").output().unwrap()
+    Command::new(vlnbound_testkit::vlnbound_bin!()).args(args).env_remove("VLNBOUND_PLUGIN_PATH").output().unwrap()
 }
 
 fn ok_stdout(args: &[&str]) -> String {

@@ -8,7 +8,7 @@ use serde_json::{Value, json};
 use vlnbound_testkit::TempDir;
 
 fn vlnbound(args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_vlnbound")).args(args).output().unwrap();
+    let out = Command::new(vlnbound_testkit::vlnbound_bin!()).args(args).output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout).to_string();
     assert!(out.status.success(), "vlnbound {args:?} failed:\n{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     stdout
@@ -93,7 +93,7 @@ fn draw_writes_a_floor_plan_with_text() {
     assert_eq!(&png_bytes[..8], b"\x89PNG\r\n\x1a\n");
     assert!(png_bytes.len() > 20_000, "a plan with walls, rooms and labels: {} bytes", png_bytes.len());
     // An unknown episode is an error that lists real ones.
-    let out = Command::new(env!("CARGO_BIN_EXE_vlnbound"))
+    let out = Command::new(vlnbound_testkit::vlnbound_bin!())
         .args(["synth", "--draw", "--seed", "11", "--episode", "2999_0", "--out", s(&dir.0)])
         .output()
         .unwrap();

@@ -12,8 +12,8 @@ mod support;
 use std::sync::Arc;
 
 use vlnbound_agent::NormalizingMapper;
-use vlnbound_agent::navigator::angle_between;
 use vlnbound_agent::planner::landmark::Vocabulary;
+use vlnbound_core::heading::angle_between;
 use vlnbound_core::{Split, heading_of};
 
 #[derive(Default, Debug)]

@@ -15,7 +15,6 @@
 
 pub mod episode;
 mod error;
-pub mod fasthash;
 pub mod mapper;
 pub mod navigator;
 pub mod perception;

@@ -3,7 +3,7 @@
 use vlnbound_core::VocabularyMapper;
 use vlnbound_core::text::{normalize_label, singular};
 
-use crate::fasthash::FnvMap;
+use vlnbound_core::hash::FnvMap;
 
 /// A vocabulary mapper that only normalises text: every vocabulary maps onto itself after
 /// [`normalize_label`] and a per-word [`singular`] (`"Sliding#Doors"` -> `"sliding door"`).

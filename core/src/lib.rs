@@ -11,7 +11,9 @@
 //! - [`bipartite`]: the temporal-object bipartite graph and its matching scores (Algorithm 1).
 //! - [`metrics`]: the R2R metrics (NE, SR, OSR, TL, SPL, nDTW, SDTW, CLS).
 //! - [`text`]: label and instruction normalisation shared by every module.
-//! - [`seed`]: a stable hash for deriving RNG seeds from explicit inputs.
+//! - [`tsv`]: the tab-separated table reader (label tables, vocabulary tables).
+//! - [`hash`]: stable FNV-1a hashing (RNG seeds from explicit inputs, fast string-keyed maps).
+//! - [`heading`]: heading arithmetic in the Matterport convention (wrap-around, differences).
 //! - [`modules`]: the traits the system turns on: [`Perception`], [`Planner`], [`Navigator`],
 //!   [`VocabularyMapper`].
 //!
@@ -25,28 +27,24 @@ pub mod episode;
 mod error;
 pub mod geometry;
 pub mod graph;
+pub mod hash;
+pub mod heading;
 pub mod metrics;
 pub mod modules;
 pub mod objects;
 pub mod perception;
-pub mod seed;
 pub mod text;
+pub mod tsv;
 
 pub use bipartite::{MatchScores, TemporalObjectGraph};
 pub use episode::{Episode, Prediction, Split, Trajectory, TrajectoryPoint};
 pub use error::CoreError;
 pub use geometry::{Aabb, OrientedBox};
 pub use graph::NavGraph;
+pub use heading::heading_of;
 pub use modules::{
     Candidate, Decision, EpisodeContext, ModuleError, Navigator, NavigatorInput, NavigatorOutput, Perception, Planner,
     PlannerInput, Skill, Subgoal, VocabularyMapper,
 };
 pub use objects::{BoxProvenance, ObjectTable, SceneObject};
 pub use perception::{Detection, Observation, PerceptionInput, SensorFrame};
-
-/// Navigation heading of the vector `(dx, dy)` in the Matterport convention: radians clockwise
-/// from +y, in `[0, 2*pi)`.
-pub fn heading_of(dx: f64, dy: f64) -> f64 {
-    let h = dx.atan2(dy);
-    if h < 0.0 { h + std::f64::consts::TAU } else { h }
-}

@@ -7,7 +7,7 @@ use serde::Serialize;
 use vlnbound_core::Split;
 use vlnbound_core::metrics::Summary;
 use vlnbound_r2r::evaluate::{EpisodeResult, Evaluation, Ignored};
-use vlnbound_r2r::{Dataset, R2rError, evaluate, json, read_submission, resolve_data_dir};
+use vlnbound_r2r::{Dataset, R2rError, evaluate, read_submission, resolve_data_dir};
 
 /// Arguments of `vlnbound eval`.
 #[derive(clap::Args)]
@@ -68,7 +68,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
             unscored_instructions: evaluation.unscored_instructions,
             episodes: &evaluation.episodes,
         };
-        json::write_json_atomic(out, &output).with_context(|| "writing the --json output")?;
+        vlnbound_io::write_json_atomic(out, &output).with_context(|| "writing the --json output")?;
     }
     // The process ends here: freeing thousands of small allocations would only cost time.
     std::mem::forget(evaluation);
@@ -113,9 +113,9 @@ fn table(evaluation: &Evaluation, preds: &Path) -> String {
         ("SR (%)", pct(s.sr)),
         ("OSR (%)", pct(s.osr)),
         ("SPL (%)", pct(s.spl)),
-        ("NE (m)", m(s.ne_m)),
+        ("NE (m)", m(s.nav_error_m)),
         ("oracle error (m)", m(s.oracle_error_m)),
-        ("TL (m)", m(s.tl_m)),
+        ("TL (m)", m(s.trajectory_length_m)),
         ("nDTW (%)", pct(s.ndtw)),
         ("SDTW (%)", pct(s.sdtw)),
         ("CLS (%)", pct(s.cls)),

@@ -82,7 +82,7 @@ fn room_fill(kind: RoomKind) -> RGBColor {
 
 /// A stable colour per category (FNV-1a of the name into the palette).
 fn category_color(category: &str) -> RGBColor {
-    let h = category.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3));
+    let h = vlnbound_core::hash::fnv1a(category.as_bytes());
     palette((h % 10) as usize)
 }
 

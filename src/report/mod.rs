@@ -8,7 +8,7 @@ mod tables;
 
 use std::path::{Path, PathBuf};
 
-use vlnbound_r2r::json::{write_atomic, write_json_atomic};
+use vlnbound_io::{write_atomic, write_json_atomic};
 
 pub use chart::{Chart, Pt, Series, Style};
 pub use figures::figures;

@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use vlnbound_r2r::json::write_json_atomic;
+use vlnbound_io::write_json_atomic;
 
 use super::journal::{Journal, dedup_by_key};
 use super::output::{Lines, RunDir, canonical_order, write_outputs};

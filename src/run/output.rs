@@ -13,12 +13,12 @@
 //! ```
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use vlnbound_core::Prediction;
-use vlnbound_r2r::json::{write_atomic, write_json_atomic};
+use vlnbound_io::{write_atomic, write_json_atomic};
 
 use super::{ResultRecord, RunKey, TimingRecord};
 use crate::HarnessError;
@@ -207,12 +207,10 @@ pub fn write_outputs(
     lines: &Lines,
     analysis: &Analysis,
 ) -> Result<(), HarnessError> {
-    let io =
-        |p: &Path, e: vlnbound_r2r::R2rError| HarnessError::RunDir { path: p.to_path_buf(), message: e.to_string() };
     let bytes = lines_in_order(exp, episode_ids, results, &lines.results)?;
-    write_atomic(&dir.results(), &bytes).map_err(|e| io(&dir.results(), e))?;
+    write_atomic(&dir.results(), &bytes)?;
     let bytes = lines_in_order(exp, episode_ids, timings, &lines.timing)?;
-    write_atomic(&dir.timing(), &bytes).map_err(|e| io(&dir.timing(), e))?;
+    write_atomic(&dir.timing(), &bytes)?;
     for arm in &exp.arms {
         for &seed in &exp.seeds {
             let preds: Vec<Prediction> = episode_ids
@@ -223,8 +221,8 @@ pub fn write_outputs(
             let p = dir.predictions(&arm.name, seed);
             // Compact, as R2R submissions usually are (and several times faster to write).
             let bytes = serde_json::to_vec(&preds).map_err(|e| HarnessError::Other(e.to_string()))?;
-            write_atomic(&p, &bytes).map_err(|e| io(&p, e))?;
+            write_atomic(&p, &bytes)?;
         }
     }
-    write_json_atomic(&dir.summary(), analysis).map_err(|e| io(&dir.summary(), e))
+    Ok(write_json_atomic(&dir.summary(), analysis)?)
 }

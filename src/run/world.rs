@@ -22,7 +22,7 @@ use crate::HarnessError;
 use crate::config::DatasetSpec;
 
 /// The episodes of a run and their scenes.
-pub struct World {
+pub struct ExperimentEpisodes {
     /// Where the episodes come from, for reports (`r2r val_unseen`, `synthetic seed 7 x 12`).
     pub source: String,
     /// The split.
@@ -35,7 +35,7 @@ pub struct World {
     pub references: Vec<Vec<NodeIdx>>,
 }
 
-impl World {
+impl ExperimentEpisodes {
     /// Loads the world a dataset spec names; `data_dir` overrides the spec's directory.
     pub fn load(spec: &DatasetSpec, data_dir: Option<&Path>) -> Result<Self, HarnessError> {
         match spec {
@@ -58,6 +58,8 @@ impl World {
         }
     }
 
+    /// The R2R path: the split's loader (`vlnbound_r2r::Dataset`) checks the chosen episodes and
+    /// loads their scans' graphs; the object tables come from the data directory.
     fn from_dir(
         source: String,
         split: Split,
@@ -65,9 +67,13 @@ impl World {
         split_file: &Path,
         episodes: Vec<Episode>,
     ) -> Result<Self, HarnessError> {
+        let mut graphs =
+            vlnbound_r2r::Dataset::from_episodes(dir, split, split_file.to_path_buf(), episodes.clone())?.into_graphs();
         let mut sources: Option<ObjectSources> = None;
         Self::from_parts(source, split, split_file, episodes, |scan| {
-            let graph = vlnbound_r2r::connectivity::load_graph(dir, scan)?;
+            let graph = graphs
+                .remove(scan)
+                .ok_or_else(|| HarnessError::Other(format!("scan `{scan}`: no graph was loaded for it")))?;
             let table = match read_table_file(dir, scan)? {
                 Some(t) => t,
                 None => {

@@ -45,3 +45,13 @@ impl Drop for TempDir {
         let _ = std::fs::remove_dir_all(&self.0);
     }
 }
+
+/// The path of the `vlnbound` binary, for the root package's integration tests and benches:
+/// the one way tests start the CLI (`Command::new(vlnbound_testkit::vlnbound_bin!())`).
+/// A macro because `CARGO_BIN_EXE_vlnbound` exists only while the calling crate compiles.
+#[macro_export]
+macro_rules! vlnbound_bin {
+    () => {
+        ::std::path::PathBuf::from(env!("CARGO_BIN_EXE_vlnbound"))
+    };
+}

@@ -22,7 +22,7 @@ pub fn scratch_dir(name: &str) -> PathBuf {
 
 /// `vlnbound` with `args`, `VLNBOUND_DATA` removed from its environment.
 pub fn vlnbound(args: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_vlnbound"));
+    let mut c = Command::new(vlnbound_testkit::vlnbound_bin!());
     c.args(args).env_remove("VLNBOUND_DATA");
     c
 }

@@ -10,7 +10,7 @@ use vlnbound_core::metrics::validate_trajectory;
 use vlnbound_synth::{SynthConfig, World};
 
 pub fn bin() -> PathBuf {
-    PathBuf::from(env!("CARGO_BIN_EXE_vlnbound"))
+    vlnbound_testkit::vlnbound_bin!()
 }
 
 /// `vlnbound run <exp> --out <out> -q`; panics with stderr on failure.

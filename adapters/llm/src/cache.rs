@@ -7,9 +7,7 @@
 //! `<dir>/<key[..2]>/<key>.json`.
 
 use std::fs;
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde_json::Value;
 use sha2::{Digest, Sha256};
@@ -18,8 +16,6 @@ use crate::error::LlmError;
 
 /// Bump when the key derivation or the stored value changes meaning.
 const KEY_VERSION: &str = "vlnbound-llm-cache-v1";
-
-static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
 /// The on-disk cache.
 #[derive(Debug, Clone)]
@@ -74,20 +70,12 @@ impl ResponseCache {
             path: p.to_path_buf(),
         };
         fs::create_dir_all(parent).map_err(|e| err("cannot create directory", parent, e))?;
-        let n = TMP_COUNTER.fetch_add(1, Ordering::Relaxed);
-        let tmp = parent.join(format!(".{key}.{}.{n}.tmp", std::process::id()));
-        let write = || -> std::io::Result<()> {
-            let mut f = fs::File::create(&tmp)?;
-            f.write_all(raw_response.as_bytes())?;
-            f.sync_all()
-        };
-        if let Err(e) = write() {
-            let _ = fs::remove_file(&tmp);
-            return Err(err("cannot write", &tmp, e));
-        }
-        fs::rename(&tmp, &path).map_err(|e| {
-            let _ = fs::remove_file(&tmp);
-            err("cannot rename into place", &path, e)
+        vlnbound_io::write_atomic(&path, raw_response.as_bytes()).map_err(|e| {
+            let detail = match e {
+                vlnbound_io::IoError::Write { error, .. } => format!("cannot write ({error})"),
+                other => other.to_string(),
+            };
+            LlmError::Cache { detail, path: path.clone() }
         })
     }
 }

@@ -9,6 +9,7 @@
 //! fallbacks).
 
 use serde::{Deserialize, Serialize};
+use vlnbound_core::heading::angle_between;
 use vlnbound_core::modules::{PlanOutput, PlanUsage};
 use vlnbound_core::{Decision, EpisodeContext, ModuleError, Planner, PlannerInput, Skill, Subgoal};
 
@@ -197,10 +198,7 @@ pub fn to_decision(action: &OptionAction, input: &PlannerInput, max_move_hops: u
 /// The fallback: `go` to the unvisited candidate closest to straight ahead (any candidate if
 /// all were visited); Stop when there is none.
 pub fn fallback_decision(input: &PlannerInput, max_move_hops: usize) -> Decision {
-    let turn = |c: &vlnbound_core::Candidate| {
-        let d = (c.heading_rad - input.heading_rad).rem_euclid(std::f64::consts::TAU);
-        d.min(std::f64::consts::TAU - d)
-    };
+    let turn = |c: &vlnbound_core::Candidate| angle_between(c.heading_rad, input.heading_rad);
     let visited = |c: &vlnbound_core::Candidate| input.visited.iter().any(|v| v == &c.viewpoint);
     let best = input.candidates.iter().enumerate().min_by(|(ia, a), (ib, b)| {
         (visited(a), turn(a), *ia).partial_cmp(&(visited(b), turn(b), *ib)).unwrap_or(std::cmp::Ordering::Equal)

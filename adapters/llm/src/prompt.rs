@@ -11,6 +11,7 @@
 use std::collections::BTreeSet;
 use std::fmt::Write;
 
+use vlnbound_core::heading::wrap_deg;
 use vlnbound_core::{Candidate, PlannerInput};
 
 use crate::answer::{AnswerOptions, OptionAction};
@@ -112,12 +113,6 @@ pub fn direction_word(relative_rad: f64) -> &'static str {
         ["ahead", "ahead-right", "right", "back-right", "behind", "back-left", "left", "ahead-left"];
     let sector = (((deg + 22.5).rem_euclid(360.0)) / 45.0).floor() as usize % 8;
     WORDS[sector]
-}
-
-/// `deg` wrapped to `(-180, 180]`.
-fn wrap_deg(deg: f64) -> f64 {
-    let w = deg.rem_euclid(360.0);
-    if w > 180.0 { w - 360.0 } else { w }
 }
 
 /// The messages of one call.

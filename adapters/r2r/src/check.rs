@@ -10,7 +10,7 @@ use vlnbound_core::{BoxProvenance, NavGraph, Split};
 use crate::connectivity::{connectivity_path, load_graph};
 use crate::episodes::{read_split, split_path};
 use crate::objects::{ObjectSources, TableOptions, read_table_file, table_path};
-use crate::par;
+use vlnbound_io::par;
 
 /// The label files every data directory must have (under `labels/`).
 pub const LABEL_FILES: [&str; 7] = [

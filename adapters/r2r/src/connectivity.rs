@@ -14,7 +14,6 @@ use serde::{Deserialize, Serialize};
 use vlnbound_core::NavGraph;
 
 use crate::R2rError;
-use crate::json;
 
 /// One viewpoint record of a connectivity file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -91,7 +90,7 @@ pub fn read_records(path: &Path) -> Result<Vec<ViewpointRecord>, R2rError> {
 }
 
 fn parse_records<T: serde::de::DeserializeOwned + AsRow>(path: &Path) -> Result<Vec<T>, R2rError> {
-    let bytes = json::read_bytes(path)?;
+    let bytes = vlnbound_io::json::read_bytes(path)?;
     let records: Vec<T> = match serde_json::from_slice(&bytes) {
         Ok(r) => r,
         Err(e) => return Err(diagnose_parse_failure(path, &bytes, e)),
@@ -132,8 +131,8 @@ fn diagnose_parse_failure(path: &Path, bytes: &[u8], original: serde_json::Error
         image_id: String,
         pose: Vec<Option<f64>>,
     }
-    let tokens = json::find_non_finite(bytes);
-    let fixed = json::replace_non_finite(bytes, &tokens);
+    let tokens = vlnbound_io::json::find_non_finite(bytes);
+    let fixed = vlnbound_io::json::replace_non_finite(bytes, &tokens);
     if let Ok(records) = serde_json::from_slice::<Vec<LenientRecord>>(&fixed) {
         for r in records {
             if let Some(k) = r.pose.iter().position(Option::is_none) {

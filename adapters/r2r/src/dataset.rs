@@ -6,9 +6,10 @@ use std::path::{Path, PathBuf};
 use vlnbound_core::graph::NodeIdx;
 use vlnbound_core::{Episode, NavGraph, Split};
 
+use crate::R2rError;
 use crate::connectivity::{connectivity_path, load_graph};
 use crate::episodes::{read_split, scans_of, split_path};
-use crate::{R2rError, par};
+use vlnbound_io::par;
 
 /// The environment variable naming the data directory.
 pub const DATA_ENV: &str = "VLNBOUND_DATA";
@@ -47,6 +48,17 @@ impl Dataset {
     pub fn load(data_dir: &Path, split: Split) -> Result<Self, R2rError> {
         let split_file = split_path(data_dir, split);
         let episodes = read_split(&split_file)?;
+        Self::from_episodes(data_dir, split, split_file, episodes)
+    }
+
+    /// A chosen subset of a split (`episodes`, read from `split_file` and filtered by the
+    /// caller) with the graphs of exactly the scans it uses; the same checks as [`Dataset::load`].
+    pub fn from_episodes(
+        data_dir: &Path,
+        split: Split,
+        split_file: PathBuf,
+        episodes: Vec<Episode>,
+    ) -> Result<Self, R2rError> {
         let scans: Vec<String> = scans_of(&episodes).into_iter().collect();
         for scan in &scans {
             let connectivity = connectivity_path(data_dir, scan);
@@ -114,6 +126,11 @@ impl Dataset {
     /// of its scan's graph.
     pub fn reference(&self, i: usize) -> &[NodeIdx] {
         &self.references[i]
+    }
+
+    /// The graphs of the split's scans, by scan id, taken out of the dataset.
+    pub fn into_graphs(self) -> BTreeMap<String, NavGraph> {
+        self.graphs
     }
 
     /// The graphs of the split's scans, by scan id.

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use vlnbound_core::{Episode, Split};
 
-use crate::{R2rError, json};
+use crate::R2rError;
 
 /// The path of a split file under a data directory.
 pub fn split_path(data_dir: &Path, split: Split) -> PathBuf {
@@ -45,7 +45,7 @@ pub fn parse_instr_id(instr_id: &str) -> Option<(u64, usize)> {
 /// Errors name the file and the path_id: an empty `path`, no instructions, a path_id listed
 /// twice, a non-finite heading or distance.
 pub fn read_split(path: &Path) -> Result<Vec<Episode>, R2rError> {
-    let records: Vec<PathRecord> = json::read_json(path)?;
+    let records: Vec<PathRecord> = vlnbound_io::json::read_json(path)?;
     let mut seen = BTreeSet::new();
     let mut episodes = Vec::with_capacity(records.len() * 3);
     for r in records {

@@ -2,6 +2,7 @@ use std::path::PathBuf;
 
 use thiserror::Error;
 use vlnbound_core::CoreError;
+use vlnbound_io::IoError;
 
 /// Errors of the real-data adapter. Every variant names the file and, where there is one,
 /// the item (scan, viewpoint, instr_id) at fault.
@@ -10,6 +11,14 @@ pub enum R2rError {
     /// The file could not be read.
     #[error("cannot read {path}: {source}")]
     Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The file could not be written.
+    #[error("cannot write {path}: {source}")]
+    Write {
         /// The file.
         path: PathBuf,
         /// The I/O error.
@@ -107,11 +116,7 @@ pub enum R2rError {
 impl R2rError {
     /// Wraps a serde_json error with the file it came from.
     pub fn json(path: impl Into<PathBuf>, e: serde_json::Error) -> Self {
-        // serde_json appends " at line L column C"; the variant carries them already.
-        let full = e.to_string();
-        let suffix = format!(" at line {} column {}", e.line(), e.column());
-        let message = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
-        R2rError::Json { path: path.into(), line: e.line(), column: e.column(), message }
+        IoError::json(path, &e).into()
     }
 
     /// Wraps an I/O error with the file it came from.
@@ -122,5 +127,18 @@ impl R2rError {
     /// A semantic error in `path`.
     pub fn invalid(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
         R2rError::Invalid { path: path.into(), message: message.into() }
+    }
+}
+
+impl From<IoError> for R2rError {
+    fn from(e: IoError) -> Self {
+        match e {
+            IoError::Read { path, error } => R2rError::Io { path, source: error },
+            IoError::Write { path, error } => R2rError::Write { path, source: error },
+            IoError::Json { path, line, column, message } => R2rError::Json { path, line, column, message },
+            IoError::Serialize { path, message } => {
+                R2rError::Invalid { path, message: format!("cannot serialise JSON: {message}") }
+            }
+        }
     }
 }

@@ -18,10 +18,11 @@ use serde::Serialize;
 use vlnbound_core::metrics::{EpisodeMetrics, Summary, score_episode, validate_trajectory};
 use vlnbound_core::{Episode, Split};
 
+use crate::R2rError;
 use crate::dataset::Dataset;
 use crate::episodes::parse_instr_id;
 use crate::predictions::{Submission, SubmittedTrajectory};
-use crate::{R2rError, par};
+use vlnbound_io::par;
 
 /// Instructions per path that the official evaluation scores.
 pub const OFFICIAL_INSTRUCTIONS_PER_PATH: usize = 3;

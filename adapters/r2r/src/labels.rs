@@ -9,9 +9,10 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 use vlnbound_core::text::normalize_label;
+use vlnbound_core::tsv::{TsvRow, TsvTable};
 
 use crate::R2rError;
-use crate::json::read_json;
+use vlnbound_io::read_json;
 
 /// The mpcat40 categories that are structure, not landmarks: a navigator does not walk to a
 /// wall or a ceiling, and `void` / `unlabeled` carry no meaning. `floor` is not among them
@@ -69,14 +70,14 @@ impl MatterportLabels {
         let table = Tsv::parse(path, text)?;
         let cols = table.columns(&["raw_category", "category", "nyu40id", "nyu40class", "mpcat40index", "mpcat40"])?;
         let mut out = Self::default();
-        for row in &table.rows {
+        for row in table.rows() {
             let label = MatterportLabel {
-                raw_category: row.text(cols[0]).to_string(),
-                category: row.text(cols[1]).to_string(),
-                nyu40_id: row.number(&table, cols[2])?,
-                nyu40: row.optional(cols[3]),
-                mpcat40_index: row.number(&table, cols[4])?,
-                mpcat40: row.optional(cols[5]),
+                raw_category: row.field(cols[0]).to_string(),
+                category: row.field(cols[1]).to_string(),
+                nyu40_id: table.number(row, cols[2])?,
+                nyu40: Tsv::optional(row, cols[3]),
+                mpcat40_index: table.number(row, cols[4])?,
+                mpcat40: Tsv::optional(row, cols[5]),
             };
             if label.raw_category.is_empty() {
                 return Err(table.error(row.line, "empty `raw_category`"));
@@ -166,21 +167,21 @@ impl ScanNetLabels {
         let table = Tsv::parse(path, text)?;
         let cols = table.columns(&["id", "raw_category", "category", "nyu40id", "nyu40class", "mpcat40"])?;
         let mut out = Self::default();
-        for row in &table.rows {
-            let id = row.number(&table, cols[0])?.ok_or_else(|| table.error(row.line, "empty `id`"))?;
+        for row in table.rows() {
+            let id = table.number(row, cols[0])?.ok_or_else(|| table.error(row.line, "empty `id`"))?;
             let label = ScanNetLabel {
                 id,
-                raw_category: row.text(cols[1]).to_string(),
-                category: row.text(cols[2]).to_string(),
-                nyu40_id: row.number(&table, cols[3])?,
-                nyu40: row.optional(cols[4]),
-                mpcat40: row.optional(cols[5]),
+                raw_category: row.field(cols[1]).to_string(),
+                category: row.field(cols[2]).to_string(),
+                nyu40_id: table.number(row, cols[3])?,
+                nyu40: Tsv::optional(row, cols[4]),
+                mpcat40: Tsv::optional(row, cols[5]),
             };
             // Plural and variant spellings share their id (`towel`, `towels`; `couch cushion`, `cushion`).
             out.raws_by_id.entry(id).or_default().push(label.raw_category.clone());
             out.by_normalized.entry(normalize_label(&label.raw_category)).or_insert_with(|| label.raw_category.clone());
             if out.by_raw.insert(label.raw_category.clone(), label).is_some() {
-                return Err(table.error(row.line, format!("raw category `{}` appears twice", row.text(cols[1]))));
+                return Err(table.error(row.line, format!("raw category `{}` appears twice", row.field(cols[1]))));
             }
         }
         Ok(out)
@@ -317,50 +318,36 @@ impl LabelLists {
     }
 }
 
-/// A tab-separated table with a header line; `\r\n` line ends are accepted and missing
-/// trailing fields read as empty.
-struct Tsv {
+/// A label table of the data directory: the shared TSV reader ([`TsvTable`]) plus the file's
+/// name for errors and the field checks these tables need.
+struct Tsv<'a> {
     path: PathBuf,
-    header: Vec<String>,
-    rows: Vec<TsvRow>,
+    table: TsvTable<'a>,
 }
 
-struct TsvRow {
-    line: usize,
-    fields: Vec<String>,
-}
-
-impl Tsv {
-    fn parse(path: &Path, text: &str) -> Result<Self, R2rError> {
-        let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim_end_matches('\r')));
-        let header: Vec<String> = match lines.next() {
-            Some((_, l)) if !l.trim().is_empty() => l.split('\t').map(|s| s.trim().to_string()).collect(),
-            _ => return Err(R2rError::invalid(path, "line 1: missing header")),
-        };
-        let mut rows = Vec::new();
-        for (line, l) in lines {
-            if l.trim().is_empty() {
-                continue;
-            }
-            let fields: Vec<String> = l.split('\t').map(|s| s.trim().to_string()).collect();
-            if fields.len() > header.len() {
-                return Err(R2rError::invalid(
-                    path,
-                    format!("line {line}: {} fields, but the header has {}", fields.len(), header.len()),
-                ));
-            }
-            rows.push(TsvRow { line, fields });
+impl<'a> Tsv<'a> {
+    fn parse(path: &Path, text: &'a str) -> Result<Self, R2rError> {
+        let table = TsvTable::parse(text, None).map_err(|e| R2rError::invalid(path, e.to_string()))?;
+        let width = table.header.len();
+        if let Some(row) = table.rows.iter().find(|r| r.fields.len() > width) {
+            return Err(R2rError::invalid(
+                path,
+                format!("line {}: {} fields, but the header has {width}", row.line, row.fields.len()),
+            ));
         }
-        Ok(Self { path: path.to_path_buf(), header, rows })
+        Ok(Self { path: path.to_path_buf(), table })
+    }
+
+    fn rows(&self) -> &[TsvRow<'a>] {
+        &self.table.rows
     }
 
     fn columns(&self, names: &[&str]) -> Result<Vec<usize>, R2rError> {
         names
             .iter()
             .map(|n| {
-                self.header
-                    .iter()
-                    .position(|h| h == n)
+                self.table
+                    .column(n)
                     .ok_or_else(|| R2rError::invalid(&self.path, format!("line 1: the header has no column `{n}`")))
             })
             .collect()
@@ -369,24 +356,18 @@ impl Tsv {
     fn error(&self, line: usize, message: impl std::fmt::Display) -> R2rError {
         R2rError::invalid(&self.path, format!("line {line}: {message}"))
     }
-}
 
-impl TsvRow {
-    fn text(&self, col: usize) -> &str {
-        self.fields.get(col).map_or("", String::as_str)
+    fn optional(row: &TsvRow<'_>, col: usize) -> Option<String> {
+        Some(row.field(col)).filter(|s| !s.is_empty()).map(str::to_string)
     }
 
-    fn optional(&self, col: usize) -> Option<String> {
-        Some(self.text(col)).filter(|s| !s.is_empty()).map(str::to_string)
-    }
-
-    fn number(&self, table: &Tsv, col: usize) -> Result<Option<u32>, R2rError> {
-        let s = self.text(col);
+    fn number(&self, row: &TsvRow<'_>, col: usize) -> Result<Option<u32>, R2rError> {
+        let s = row.field(col);
         if s.is_empty() {
             return Ok(None);
         }
         s.parse::<u32>().map(Some).map_err(|_| {
-            table.error(self.line, format!("column `{}`: `{s}` is not a non-negative integer", table.header[col]))
+            self.error(row.line, format!("column `{}`: `{s}` is not a non-negative integer", self.table.header[col]))
         })
     }
 }

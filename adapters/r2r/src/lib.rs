@@ -11,7 +11,6 @@
 //! - [`dataset`]: a split with the graphs of its scans; [`resolve_data_dir`].
 //! - [`evaluate`](mod@evaluate): scoring a submission as the official evaluation does.
 //! - [`check`]: verifying a whole data directory.
-//! - [`json`]: JSON reading with `file:line:column` errors and atomic writes.
 //! - [`labels`]: the label tables (Matterport / ScanNet raw labels to NYU40 and mpcat40, class lists).
 //! - [`objects`]: per-scan object tables (the ideal observations).
 #![deny(missing_docs)]
@@ -22,10 +21,8 @@ pub mod dataset;
 pub mod episodes;
 mod error;
 pub mod evaluate;
-pub mod json;
 pub mod labels;
 pub mod objects;
-mod par;
 pub mod predictions;
 
 pub use dataset::{DATA_ENV, Dataset, resolve_data_dir};

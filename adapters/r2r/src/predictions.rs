@@ -14,11 +14,11 @@ use serde::Deserialize;
 use serde::de::{self, Deserializer, IgnoredAny, MapAccess, SeqAccess, Visitor};
 use vlnbound_core::Prediction;
 
-use crate::{R2rError, json};
+use crate::R2rError;
 
 /// Reads a predictions file into [`Prediction`]s (headings and elevations must be numbers).
 pub fn read_predictions(path: &Path) -> Result<Vec<Prediction>, R2rError> {
-    json::read_json(path)
+    Ok(vlnbound_io::json::read_json(path)?)
 }
 
 /// Writes predictions atomically in the submission format (compact JSON, as the official
@@ -26,7 +26,7 @@ pub fn read_predictions(path: &Path) -> Result<Vec<Prediction>, R2rError> {
 pub fn write_predictions(path: &Path, predictions: &[Prediction]) -> Result<(), R2rError> {
     let bytes =
         serde_json::to_vec(predictions).map_err(|e| R2rError::invalid(path, format!("cannot serialise JSON: {e}")))?;
-    json::write_atomic(path, &bytes)
+    Ok(vlnbound_io::write_atomic(path, &bytes)?)
 }
 
 /// A submission read the way the official evaluation reads it.
@@ -58,16 +58,16 @@ pub enum SubmittedTrajectory {
 
 /// Reads a submission file (see the module docs for how lenient it is).
 pub fn read_submission(path: &Path) -> Result<Submission, R2rError> {
-    let bytes = json::read_bytes(path)?;
+    let bytes = vlnbound_io::json::read_bytes(path)?;
     match serde_json::from_slice::<Vec<SubmissionEntry>>(&bytes) {
         Ok(entries) => Ok(Submission { entries }),
         Err(first) => {
             // Python's json accepts NaN and Infinity (e.g. a NaN heading): so do we.
-            let tokens = json::find_non_finite(&bytes);
+            let tokens = vlnbound_io::json::find_non_finite(&bytes);
             if tokens.is_empty() {
                 return Err(R2rError::json(path, first));
             }
-            let fixed = json::replace_non_finite(&bytes, &tokens);
+            let fixed = vlnbound_io::json::replace_non_finite(&bytes, &tokens);
             serde_json::from_slice::<Vec<SubmissionEntry>>(&fixed)
                 .map(|entries| Submission { entries })
                 .map_err(|_| R2rError::json(path, first))
@@ -272,8 +272,9 @@ mod tests {
     fn lenient_reading_classifies_odd_entries() {
         let text = br#"[{"instr_id": 3, "trajectory": [["a"]]}, {"instr_id": "1_0", "extra": {"x": [1]}},
                         {"instr_id": "1_1", "trajectory": "abc"}, {"instr_id": "1_2", "trajectory": [["a", NaN], [5]]}]"#;
-        let tokens = json::find_non_finite(text);
-        let entries: Vec<SubmissionEntry> = serde_json::from_slice(&json::replace_non_finite(text, &tokens)).unwrap();
+        let tokens = vlnbound_io::json::find_non_finite(text);
+        let entries: Vec<SubmissionEntry> =
+            serde_json::from_slice(&vlnbound_io::json::replace_non_finite(text, &tokens)).unwrap();
         assert_eq!(entries[0].instr_id, None);
         assert_eq!(entries[1].trajectory, SubmittedTrajectory::Missing);
         assert!(matches!(&entries[2].trajectory, SubmittedTrajectory::Malformed(w) if w.contains("a string")));

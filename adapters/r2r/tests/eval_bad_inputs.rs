@@ -34,8 +34,8 @@ fn crafted_world_loads_and_scores() {
     assert_eq!((g.len(), g.edge_count()), (5, 3));
     let ev = score(&dir, &submission_owned(&tiny_reference_entries())).unwrap();
     assert_eq!(ev.summary.episodes, 6);
-    assert_eq!((ev.summary.sr, ev.summary.spl, ev.summary.ne_m), (1.0, 1.0, 0.0));
-    assert!((ev.summary.tl_m - 5.5).abs() < 1e-12, "{}", ev.summary.tl_m);
+    assert_eq!((ev.summary.sr, ev.summary.spl, ev.summary.nav_error_m), (1.0, 1.0, 0.0));
+    assert!((ev.summary.trajectory_length_m - 5.5).abs() < 1e-12, "{}", ev.summary.trajectory_length_m);
 }
 
 #[test]

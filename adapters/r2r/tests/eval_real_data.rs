@@ -95,7 +95,7 @@ fn reference_path_agent_succeeds_everywhere_on_val_unseen() {
     let preds = predictions(&dataset, |i| dataset.episodes()[i].path.clone());
     let ev = evaluate(&dataset, Path::new("reference.json"), &Submission::from_predictions(&preds)).unwrap();
     let s = ev.summary;
-    assert_eq!((s.episodes, s.sr, s.osr, s.ne_m, s.oracle_error_m), (2349, 1.0, 1.0, 0.0, 0.0));
+    assert_eq!((s.episodes, s.sr, s.osr, s.nav_error_m, s.oracle_error_m), (2349, 1.0, 1.0, 0.0, 0.0));
     assert_eq!((s.spl_ref, s.ndtw, s.sdtw, s.cls), (1.0, 1.0, 1.0, 1.0));
     // Official SPL divides by the shortest path: it is 1 exactly where the reference path is a
     // shortest path, and d / L on the 8 detour paths (24 episodes).
@@ -123,7 +123,7 @@ fn shortest_path_agent_has_spl_one_on_val_unseen() {
     });
     let ev = evaluate(&dataset, Path::new("shortest.json"), &Submission::from_predictions(&preds)).unwrap();
     let s = ev.summary;
-    assert_eq!((s.sr, s.osr, s.ne_m), (1.0, 1.0, 0.0));
+    assert_eq!((s.sr, s.osr, s.nav_error_m), (1.0, 1.0, 0.0));
     assert!((s.spl - 1.0).abs() < 1e-12, "{}", s.spl);
 }
 

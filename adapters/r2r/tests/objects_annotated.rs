@@ -184,7 +184,7 @@ fn unlisted_annotated_objects_add_the_doors_reverie_leaves_out() {
         );
         for v in &o.visible_from {
             let camera = graph.position(graph.index_of(v).unwrap());
-            let d = vlnbound_r2r::objects::annotated::distance_to_box(&camera, &o.bbox);
+            let d = o.bbox.distance_to(&camera);
             assert!(d <= 2.0, "{} {}: viewpoint {v} is {d} m away", o.id, o.raw_name);
         }
     }

@@ -13,17 +13,9 @@ use crate::geometry::Colliders;
 /// Range of the ideal observation, metres (REVERIE's 3 m).
 pub const OBSERVATION_RANGE_M: f64 = 3.0;
 
-/// The point of `b` closest to `p`.
-pub fn closest_point(b: &OrientedBox, p: &Point3<f64>) -> Point3<f64> {
-    let local = b.rotation.inverse() * (p - b.center);
-    let h = b.half_size();
-    let clamped = local.zip_map(&h, |v, hv| v.clamp(-hv, hv));
-    b.center + b.rotation * clamped
-}
-
 /// Whether the camera at `camera` sees the object box `b` under the rule above.
 pub fn sees(walls: &Colliders, camera: &Point3<f64>, b: &OrientedBox) -> bool {
-    let near = closest_point(b, camera);
+    let near = b.closest_point(camera);
     if (near - camera).norm() > OBSERVATION_RANGE_M {
         return false;
     }
@@ -75,7 +67,7 @@ mod tests {
     #[test]
     fn closest_point_of_rotated_box() {
         let b = OrientedBox::from_yaw(Point3::origin(), Vector3::new(2.0, 1.0, 1.0), std::f64::consts::FRAC_PI_2);
-        let p = closest_point(&b, &Point3::new(5.0, 0.0, 0.0));
+        let p = b.closest_point(&Point3::new(5.0, 0.0, 0.0));
         assert!((p - Point3::new(0.5, 0.0, 0.0)).norm() < 1e-9);
     }
 }

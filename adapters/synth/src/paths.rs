@@ -9,7 +9,6 @@ use vlnbound_core::{Episode, NavGraph, ObjectTable, Split};
 
 use crate::geometry::HouseGeometry;
 use crate::instruct::{self, NodeFacts, PathFacts};
-use crate::observe::closest_point;
 use crate::rng::{SynthRng, index, q, uniform};
 
 /// Fewest viewpoints on a path.
@@ -86,7 +85,7 @@ fn landmark_at(h: &HouseView<'_>, v: u32, exclude: Option<&str>) -> Option<(usiz
             continue;
         }
         let flat = vlnbound_core::OrientedBox { center: Point3::new(o.bbox.center.x, o.bbox.center.y, 0.0), ..o.bbox };
-        let d = (closest_point(&flat, &here) - here).norm();
+        let d = (flat.closest_point(&here) - here).norm();
         if d > LANDMARK_RANGE_M {
             continue;
         }

@@ -54,10 +54,7 @@ fn overlap(a: &OrientedBox, b: &OrientedBox) -> bool {
 }
 
 fn closest_distance(b: &OrientedBox, p: &Point3<f64>) -> f64 {
-    let local = b.rotation.inverse() * (p - b.center);
-    let h = b.half_size();
-    let outside = Vector3::from_fn(|i, _| (local[i].abs() - h[i]).max(0.0));
-    outside.norm()
+    b.distance_to(p)
 }
 
 /// Landmark names (raw names, longest first) found as whole phrases in `text`.

@@ -23,8 +23,8 @@ use vlnbound_core::{Skill, heading_of};
 
 use super::LoopWorkspace;
 use super::workspace::next_stamp;
-use crate::navigator::angle_between;
 use crate::scene::Scene;
+use vlnbound_core::heading::angle_between;
 
 /// A rise above this is a floor change (stairs), metres.
 const FLOOR_CHANGE_M: f64 = 0.5;

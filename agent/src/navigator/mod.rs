@@ -27,6 +27,7 @@ mod tests;
 
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
+use vlnbound_core::heading::angle_between;
 use vlnbound_core::modules::{NavigatorOutput, PlanReason};
 use vlnbound_core::{Detection, EpisodeContext, ModuleError, Navigator, NavigatorInput, Skill, Subgoal, heading_of};
 
@@ -193,12 +194,6 @@ fn argmin<'a>(items: impl Iterator<Item = &'a Detection>, cost: impl Fn(&Detecti
         }
     }
     best.map(|b| b.0)
-}
-
-/// Absolute angle between two headings, in `[0, pi]`.
-pub fn angle_between(a_rad: f64, b_rad: f64) -> f64 {
-    let d = (a_rad - b_rad).rem_euclid(std::f64::consts::TAU);
-    d.min(std::f64::consts::TAU - d)
 }
 
 impl Navigator for SkillNavigator {

@@ -9,7 +9,7 @@ use vlnbound_core::modules::{PlanOutput, PlanUsage};
 use vlnbound_core::{Decision, EpisodeContext, ModuleError, Planner, PlannerInput, Skill, Subgoal};
 
 use crate::AgentError;
-use crate::fasthash::fnv1a;
+use vlnbound_core::hash::fnv1a;
 
 /// A MoveTo subgoal.
 pub(crate) fn move_to(viewpoint: &str, stop_after: bool) -> Decision {

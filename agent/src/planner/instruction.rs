@@ -27,7 +27,7 @@ use std::sync::LazyLock;
 use serde::{Deserialize, Serialize};
 use vlnbound_core::text::{singular, tokens};
 
-use crate::fasthash::FnvMap;
+use vlnbound_core::hash::FnvMap;
 
 /// A direction relative to the agent's heading.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

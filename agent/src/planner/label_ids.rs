@@ -1,7 +1,7 @@
 //! Interned labels: the landmark planner compares label ids, not strings, on its hot path.
 
 use super::lexicon::{UBIQUITOUS_HEADS, canonical_head, head_of};
-use crate::fasthash::FnvMap;
+use vlnbound_core::hash::FnvMap;
 
 /// Label interner: every distinct label (and canonical head word) gets a small id, and each id
 /// knows the id of its canonical head ([`canonical_head`] of its last word) and whether that

@@ -132,6 +132,22 @@ impl OrientedBox {
         (0..3).all(|i| local[i].abs() <= h[i])
     }
 
+    /// The point of the box (inside or on its boundary) closest to the world point `p`.
+    pub fn closest_point(&self, p: &Point3<f64>) -> Point3<f64> {
+        let local = self.rotation.inverse() * (p - self.center);
+        let h = self.half_size();
+        let clamped = local.zip_map(&h, |v, hv| v.clamp(-hv, hv));
+        self.center + self.rotation * clamped
+    }
+
+    /// Distance from the world point `p` to the nearest point of the box (0 inside), computed in
+    /// the box frame (per-axis excess over the half size).
+    pub fn distance_to(&self, p: &Point3<f64>) -> f64 {
+        let local = self.rotation.inverse() * (p - self.center);
+        let h = self.half_size();
+        Vector3::from_fn(|i, _| (local[i].abs() - h[i]).max(0.0)).norm()
+    }
+
     /// The smallest axis-aligned box that contains this box.
     pub fn aabb(&self) -> Aabb {
         let m = self.rotation.matrix().abs();
@@ -180,6 +196,20 @@ mod rotation_rows {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn closest_point_and_distance_of_a_rotated_box() {
+        let b = OrientedBox::from_yaw(Point3::origin(), Vector3::new(2.0, 1.0, 1.0), std::f64::consts::FRAC_PI_2);
+        // Rotated a quarter turn: the long side lies along world y, the half width along x is 0.5.
+        let p = Point3::new(5.0, 0.0, 0.0);
+        assert!((b.closest_point(&p) - Point3::new(0.5, 0.0, 0.0)).norm() < 1e-12);
+        assert!((b.distance_to(&p) - 4.5).abs() < 1e-12);
+        let inside = Point3::new(0.1, 0.6, 0.2);
+        assert!((b.closest_point(&inside) - inside).norm() < 1e-12);
+        assert_eq!(b.distance_to(&inside), 0.0);
+        let corner = Point3::new(1.5, 2.0, 1.5);
+        assert!((b.distance_to(&corner) - (b.closest_point(&corner) - corner).norm()).abs() < 1e-12);
+    }
 
     #[test]
     fn aabb_of_yawed_box_grows() {

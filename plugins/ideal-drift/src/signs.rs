@@ -7,7 +7,7 @@
 use nalgebra::Vector3;
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use vlnbound_plugin_sdk::core::seed::stable_hash;
+use vlnbound_plugin_sdk::core::hash::stable_hash;
 
 /// The sign vector of object `object_id` in scan `scan`.
 pub fn drift_signs(scan: &str, object_id: &str, plugin_seed: u64, episode_seed: u64) -> Vector3<f64> {

@@ -12,7 +12,7 @@ use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use vlnbound_plugin_sdk::core::SceneObject;
-use vlnbound_plugin_sdk::core::seed::stable_hash;
+use vlnbound_plugin_sdk::core::hash::stable_hash;
 use vlnbound_plugin_sdk::core::text::{contains_phrase, contains_tokens, normalize_label, singular_tokens};
 
 /// Category names that describe nothing, so an instruction word never "mentions" them.

@@ -7,6 +7,7 @@ use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::sync::OnceLock;
 
 use vlnbound_plugin_sdk::core::text::{normalize_label, singular};
+use vlnbound_plugin_sdk::core::tsv::TsvTable;
 
 /// The navigation vocabulary and its aliases (hand-written).
 const NAV_VOCABULARY: &str = include_str!("../data/nav_vocabulary.tsv");
@@ -195,28 +196,20 @@ impl Tables {
     }
 }
 
-/// The rows of an embedded TSV: lines that are neither empty nor `#` comments, after the header,
-/// each with at least `min_fields` tab-separated fields. Errors name `file:line`.
+/// The rows of an embedded TSV (the shared reader: `#` comments and blank lines skipped, a
+/// header first), each with at least `min_fields` tab-separated fields. Errors name `file:line`.
 fn rows<'a>(file: &str, text: &'a str, min_fields: usize) -> Result<Vec<(usize, Vec<&'a str>)>, String> {
-    let mut out = Vec::new();
-    let mut header_seen = false;
-    for (i, line) in text.lines().enumerate() {
-        let line = line.trim_end_matches('\r');
-        if line.trim().is_empty() || line.starts_with('#') {
-            continue;
-        }
-        if !header_seen {
-            header_seen = true;
-            continue;
-        }
-        let fields: Vec<&str> = line.split('\t').collect();
-        if fields.len() < min_fields || fields[0].trim().is_empty() {
+    let table = TsvTable::parse(text, Some("#")).map_err(|e| format!("{file}:{}: {}", e.line, e.message))?;
+    let mut out = Vec::with_capacity(table.rows.len());
+    for row in table.rows {
+        if row.fields.len() < min_fields || row.field(0).is_empty() {
+            let line = row.fields.join("\t");
             return Err(format!(
                 "{file}:{}: expected {min_fields} tab-separated fields with a label, got `{line}`",
-                i + 1
+                row.line
             ));
         }
-        out.push((i + 1, fields));
+        out.push((row.line, row.fields));
     }
     Ok(out)
 }

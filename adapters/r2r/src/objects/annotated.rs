@@ -123,7 +123,7 @@ pub fn unlisted_objects(
         }
         let visible_from: Vec<String> = cameras
             .iter()
-            .filter(|(_, c)| c.included && distance_to_box(&c.position, &o.bbox) <= UNLISTED_RANGE_M)
+            .filter(|(_, c)| c.included && o.bbox.distance_to(&c.position) <= UNLISTED_RANGE_M)
             .map(|(id, _)| id.clone())
             .collect();
         if visible_from.is_empty() {
@@ -140,13 +140,6 @@ pub fn unlisted_objects(
         });
     }
     out
-}
-
-/// Distance from a point to the nearest point of a box (0 inside).
-pub fn distance_to_box(p: &Point3<f64>, b: &OrientedBox) -> f64 {
-    let local = b.rotation.inverse() * (p - b.center);
-    let h = b.half_size();
-    Vector3::from_fn(|i, _| (local[i].abs() - h[i]).max(0.0)).norm()
 }
 
 /// Box size (long horizontal side, short horizontal side, height; metres) of an estimated box.
@@ -223,10 +216,10 @@ mod tests {
         // 2 m x 0.2 m box rotated by 90 degrees: its long side runs along world y.
         let b =
             OrientedBox::from_yaw(Point3::new(1.0, 1.0, 0.0), Vector3::new(2.0, 0.2, 1.0), std::f64::consts::FRAC_PI_2);
-        assert_eq!(distance_to_box(&Point3::new(1.0, 1.9, 0.0), &b), 0.0);
-        assert!((distance_to_box(&Point3::new(1.5, 1.0, 0.0), &b) - 0.4).abs() < 1e-12);
-        assert!((distance_to_box(&Point3::new(1.0, 3.0, 0.0), &b) - 1.0).abs() < 1e-12);
-        assert!((distance_to_box(&Point3::new(1.4, 2.3, 0.5), &b) - (0.3f64 * 0.3 + 0.3 * 0.3).sqrt()).abs() < 1e-12);
+        assert_eq!(b.distance_to(&Point3::new(1.0, 1.9, 0.0)), 0.0);
+        assert!((b.distance_to(&Point3::new(1.5, 1.0, 0.0)) - 0.4).abs() < 1e-12);
+        assert!((b.distance_to(&Point3::new(1.0, 3.0, 0.0)) - 1.0).abs() < 1e-12);
+        assert!((b.distance_to(&Point3::new(1.4, 2.3, 0.5)) - (0.3f64 * 0.3 + 0.3 * 0.3).sqrt()).abs() < 1e-12);
     }
 
     #[test]

@@ -19,7 +19,8 @@ use vlnbound_core::OrientedBox;
 use vlnbound_core::text::normalize_label;
 
 use super::sources::NavgptEntry;
-use super::views::{heading_elevation_rad, wrap_pi};
+use super::views::heading_elevation_rad;
+use vlnbound_core::heading::wrap_pi;
 
 /// Distance assumed when NavGPT has no entry for a sighting and the scan has no NavGPT
 /// distances at all: the median NavGPT distance over the 90 scans (1.54 m).

@@ -42,11 +42,11 @@ use vlnbound_core::ObjectTable;
 
 use crate::R2rError;
 use crate::connectivity::connectivity_path;
-use crate::json::read_json;
 use crate::labels::MatterportLabels;
 use annotated::{SizePriors, read_vla3d_objects, vla3d_csv_path};
 use build::{ScanInputs, build_table};
 use sources::{navgpt_path, read_cameras, read_navgpt, read_reverie, reverie_path};
+use vlnbound_io::read_json;
 
 /// The Matterport scan with annotated 3D boxes; its boxes also give the size priors.
 pub const ANNOTATED_SCAN: &str = "5q7pvUzZiYa";
@@ -213,7 +213,7 @@ pub fn load_all_tables_with_stats(
     let scans = scan_ids(data_dir)?;
     let needs_sources = scans.iter().any(|s| !table_path(data_dir, s).exists());
     let sources = if needs_sources { Some(ObjectSources::load(data_dir)?) } else { None };
-    crate::par::map(&scans, |scan| match (read_table_file(data_dir, scan)?, &sources) {
+    vlnbound_io::par::map(&scans, |scan| match (read_table_file(data_dir, scan)?, &sources) {
         (Some(t), _) => Ok(stats_of_file(t)),
         (None, Some(s)) => s.build(data_dir, scan, options),
         (None, None) => Err(R2rError::invalid(table_path(data_dir, scan), "the table file disappeared while loading")),

@@ -10,7 +10,7 @@ use serde::Deserialize;
 
 use super::views::VIEW_COUNT;
 use crate::R2rError;
-use crate::json::read_json;
+use vlnbound_io::read_json;
 
 /// `reverie_bbox/<scan>.json`.
 pub fn reverie_path(data_dir: &Path, scan: &str) -> PathBuf {

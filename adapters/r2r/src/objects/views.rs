@@ -11,6 +11,7 @@
 use std::sync::OnceLock;
 
 use nalgebra::Vector3;
+use vlnbound_core::heading::wrap_pi;
 
 /// Number of discretised views per viewpoint.
 pub const VIEW_COUNT: u32 = 36;
@@ -63,11 +64,6 @@ pub fn heading_elevation_rad(d: &Vector3<f64>) -> (f64, f64) {
 /// Unit direction of a heading and an elevation (radians).
 pub fn direction(heading_rad: f64, elevation_rad: f64) -> Vector3<f64> {
     Vector3::new(heading_rad.sin() * elevation_rad.cos(), heading_rad.cos() * elevation_rad.cos(), elevation_rad.sin())
-}
-
-/// Wraps an angle difference into `[-pi, pi)`.
-pub fn wrap_pi(a: f64) -> f64 {
-    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
 }
 
 /// The bearing of an object seen in several views: the middle of the angular extent (heading

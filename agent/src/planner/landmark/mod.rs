@@ -33,9 +33,9 @@ use vlnbound_core::{Decision, EpisodeContext, ModuleError, Planner, PlannerInput
 use super::baselines::{move_to, offline};
 use super::instruction::Action;
 use crate::AgentError;
-use crate::fasthash::FnvMap;
 pub use plan::{INSTRUCTION_VOCABULARY, InstructionPlan, PlanClause, TermSet, Vocabulary};
 use score::{Position, best_candidate};
+use vlnbound_core::hash::FnvMap;
 
 /// Parameters of the [`LandmarkPlanner`].
 ///

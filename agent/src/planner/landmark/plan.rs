@@ -8,7 +8,7 @@ use vlnbound_core::VocabularyMapper;
 use super::super::instruction::{Clause, parse};
 use super::super::label_ids::LabelIds;
 use super::super::lexicon::room_cues;
-use crate::fasthash::FnvMap;
+use vlnbound_core::hash::FnvMap;
 
 /// The vocabulary instruction words are mapped from.
 pub const INSTRUCTION_VOCABULARY: &str = "instruction";

@@ -1,32 +1,29 @@
-//! JSON reading with `file:line:column` errors, Python's non-finite number tokens, and atomic
-//! writes.
+//! JSON reading with `file:line:column` errors, and Python's non-finite number tokens.
 //!
 //! Python's `json` module writes and accepts `NaN`, `Infinity` and `-Infinity`, which are not
 //! JSON. Files written by Python tools (submissions with NaN headings, connectivity files with a
 //! broken pose) may contain them: [`find_non_finite`] locates them so that a loader can either
 //! accept them where the official tools do or report the item that holds them.
 
-use std::io::Write;
 use std::path::Path;
 
-use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::R2rError;
+use crate::IoError;
 
 /// Reads a whole file, naming it on failure.
-pub fn read_bytes(path: &Path) -> Result<Vec<u8>, R2rError> {
-    std::fs::read(path).map_err(|e| R2rError::io(path, e))
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>, IoError> {
+    std::fs::read(path).map_err(|error| IoError::Read { path: path.to_path_buf(), error })
 }
 
 /// Parses `bytes` (the content of `path`) as `T`; errors carry `path:line:column`.
-pub fn parse<T: DeserializeOwned>(path: &Path, bytes: &[u8]) -> Result<T, R2rError> {
-    serde_json::from_slice(bytes).map_err(|e| R2rError::json(path, e))
+pub fn read_json_bytes<T: DeserializeOwned>(path: &Path, bytes: &[u8]) -> Result<T, IoError> {
+    serde_json::from_slice(bytes).map_err(|e| IoError::json(path, &e))
 }
 
 /// Reads and parses a JSON file.
-pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T, R2rError> {
-    parse(path, &read_bytes(path)?)
+pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T, IoError> {
+    read_json_bytes(path, &read_bytes(path)?)
 }
 
 /// A `NaN` / `Infinity` / `-Infinity` token outside any string.
@@ -93,34 +90,6 @@ pub fn replace_non_finite(bytes: &[u8], tokens: &[NonFiniteToken]) -> Vec<u8> {
     out
 }
 
-/// Writes `value` as pretty JSON to `path` atomically: a temporary file in the same directory,
-/// then a rename, so a reader never sees a half-written file.
-pub fn write_json_atomic<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), R2rError> {
-    let text =
-        serde_json::to_vec_pretty(value).map_err(|e| R2rError::invalid(path, format!("cannot serialise JSON: {e}")))?;
-    write_atomic(path, &text)
-}
-
-/// Writes `bytes` to `path` atomically (temporary file in the same directory, then rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), R2rError> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
-    };
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp.{}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        R2rError::io(path, e)
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -141,27 +110,14 @@ mod tests {
 
     #[test]
     fn json_errors_carry_line_and_column_once() {
-        let e = parse::<Vec<u32>>(Path::new("x.json"), b"[1,\n 2,,]").unwrap_err();
+        let e = read_json_bytes::<Vec<u32>>(Path::new("x.json"), b"[1,\n 2,,]").unwrap_err();
         match &e {
-            R2rError::Json { line, column, message, .. } => {
+            IoError::Json { line, column, message, .. } => {
                 assert_eq!((*line, *column), (2, 4));
                 assert!(!message.contains("line"), "{message}");
             }
             other => panic!("{other:?}"),
         }
         assert!(e.to_string().starts_with("x.json:2:4: "), "{e}");
-    }
-
-    #[test]
-    fn atomic_write_replaces_the_file() {
-        let dir = std::env::temp_dir().join(format!("vlnbound-r2r-json-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let p = dir.join("out.json");
-        write_json_atomic(&p, &vec![1, 2]).unwrap();
-        write_json_atomic(&p, &vec![3]).unwrap();
-        let back: Vec<u32> = read_json(&p).unwrap();
-        assert_eq!(back, vec![3]);
-        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
