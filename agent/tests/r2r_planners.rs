@@ -40,7 +40,7 @@ fn landmark_beats_random_walk_and_oracle_reaches_every_goal_on_val_unseen() {
     // A clear margin: the 95% intervals do not overlap, and at least 8 points of SR.
     assert!(landmark.sr_ci95.0 > random.sr_ci95.1, "landmark {:?} vs random {:?}", landmark.sr_ci95, random.sr_ci95);
     assert!(landmark.sr > random.sr + 0.08, "landmark SR {} vs random {}", landmark.sr, random.sr);
-    assert!(landmark.spl > random.spl && landmark.ne_m < random.ne_m);
+    assert!(landmark.spl > random.spl && landmark.nav_error_m < random.nav_error_m);
 }
 
 #[test]

@@ -24,7 +24,7 @@ pub fn run(cmd: ConfigCommand) -> anyhow::Result<()> {
             let exp = vlnbound::config::load(&file)?;
             if !no_plugins {
                 // Loads every plugin and instantiates every module once, as a run would.
-                vlnbound::run::modules::Runtime::new(&exp)?;
+                vlnbound::run::modules::ModuleFactory::new(&exp)?;
             }
             println!(
                 "{}: ok — experiment `{}`, {} arm(s) x {} seed(s)",

@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use crate::analysis::Analysis;
+use crate::analysis::{Analysis, DRIFT, RETENTION};
 use crate::config::Role;
 use crate::run::RunManifest;
 
@@ -27,8 +27,8 @@ pub fn table(a: &Analysis) -> String {
             100.0 * x.sr.hi,
             100.0 * x.osr.value,
             100.0 * m.spl,
-            m.ne_m,
-            m.tl_m,
+            m.nav_error_m,
+            m.trajectory_length_m,
             100.0 * m.ndtw,
             100.0 * m.sdtw,
             100.0 * m.cls,
@@ -80,8 +80,8 @@ pub fn markdown(a: &Analysis, m: &RunManifest, figures: &[&str]) -> String {
             100.0 * x.sr.hi,
             100.0 * x.osr.value,
             100.0 * q.spl,
-            q.ne_m,
-            q.tl_m,
+            q.nav_error_m,
+            q.trajectory_length_m,
             100.0 * q.ndtw,
             100.0 * q.sdtw,
             100.0 * q.cls,
@@ -108,7 +108,7 @@ pub fn markdown(a: &Analysis, m: &RunManifest, figures: &[&str]) -> String {
                     s,
                     "- `{}` (real, measured {}): {}",
                     c.base,
-                    if c.control == "retention" { "retention" } else { "IoU" },
+                    if c.control == RETENTION { "retention" } else { "IoU" },
                     at.join(", ")
                 );
                 continue;
@@ -205,8 +205,8 @@ pub fn arms_csv(a: &Analysis) -> String {
             csv_field(&x.name),
             csv_field(&x.base),
             x.role,
-            ctl("retention"),
-            ctl("target_iou"),
+            ctl(RETENTION),
+            ctl(DRIFT),
             x.runs,
             x.sr.value,
             x.sr.lo,
@@ -214,9 +214,9 @@ pub fn arms_csv(a: &Analysis) -> String {
             x.osr.value,
             q.spl,
             q.spl_ref,
-            q.ne_m,
+            q.nav_error_m,
             q.oracle_error_m,
-            q.tl_m,
+            q.trajectory_length_m,
             q.ndtw,
             q.sdtw,
             q.cls,

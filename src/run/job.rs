@@ -8,8 +8,9 @@ use vlnbound_core::metrics::{score_episode, validate_trajectory};
 use vlnbound_core::modules::PlanUsage;
 use vlnbound_core::{MatchScores, TrajectoryPoint};
 
-use super::modules::{ArmModules, Runtime};
-use super::{ResultRecord, TimingRecord, World};
+use super::modules::{ArmModules, ModuleFactory};
+use super::record::failed_outcome;
+use super::{ExperimentEpisodes, ResultRecord, TimingRecord};
 use crate::config::{Experiment, Role};
 
 /// One unit of work: episode `episode` of arm `arm` under seed `seed`.
@@ -45,9 +46,9 @@ pub struct JobContext {
     /// The experiment.
     pub exp: Arc<Experiment>,
     /// Episodes and scenes.
-    pub world: Arc<World>,
-    /// Module factories.
-    pub runtime: Arc<Runtime>,
+    pub world: Arc<ExperimentEpisodes>,
+    /// What every arm's modules are instantiated from.
+    pub factory: Arc<ModuleFactory>,
     /// The episode loop's parameters.
     pub loop_config: LoopConfig,
     states: Mutex<Vec<WorkerState>>,
@@ -55,8 +56,13 @@ pub struct JobContext {
 
 impl JobContext {
     /// A context for a run.
-    pub fn new(exp: Arc<Experiment>, world: Arc<World>, runtime: Arc<Runtime>, loop_config: LoopConfig) -> Self {
-        Self { exp, world, runtime, loop_config, states: Mutex::new(Vec::new()) }
+    pub fn new(
+        exp: Arc<Experiment>,
+        world: Arc<ExperimentEpisodes>,
+        factory: Arc<ModuleFactory>,
+        loop_config: LoopConfig,
+    ) -> Self {
+        Self { exp, world, factory, loop_config, states: Mutex::new(Vec::new()) }
     }
 
     /// Runs one item. Module errors end the episode as failed inside the record; this never
@@ -76,21 +82,21 @@ impl JobContext {
         }
         let slot = &mut state.arms[item.arm];
         if slot.is_none() {
-            match self.runtime.instantiate(item.arm, ep) {
+            match self.factory.instantiate(item.arm, ep) {
                 Ok(m) => *slot = Some(m),
                 Err(e) => return self.failed(item, &format!("cannot instantiate modules: {e}")),
             }
         }
         let Some(modules) = slot.as_mut() else { return self.failed(item, "modules missing") };
-        if self.runtime.per_episode_planner(item.arm) {
-            match self.runtime.planner(item.arm, ep) {
+        if self.factory.per_episode_planner(item.arm) {
+            match self.factory.planner(item.arm, ep) {
                 Ok(p) => modules.planner = p,
                 Err(e) => return self.failed(item, &format!("cannot build the planner: {e}")),
             }
         }
         let ctx = ep.context(item.seed);
         let scene = self.world.scene_of(ep);
-        let mapper = self.runtime.mapper().as_ref();
+        let mapper = self.factory.mapper().as_ref();
         let loop_config =
             LoopConfig { audit_perception: arm.role == Role::Real || self.exp.audit_perception, ..self.loop_config };
         let rec = state.workspace.run_episode(
@@ -137,7 +143,7 @@ impl JobContext {
             seed: item.seed,
             instr_id: ep.instr_id.clone(),
             scan: ep.scan.clone(),
-            outcome: "failed".into(),
+            outcome: failed_outcome(reason),
             failure: Some(reason.to_string()),
             trajectory: vec![TrajectoryPoint {
                 viewpoint: ep.path[0].clone(),

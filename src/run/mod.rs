@@ -18,4 +18,4 @@ pub use merge::merge;
 pub use output::{RunDir, RunManifest, Shard};
 pub use record::{ResultRecord, RunKey, TimingRecord};
 pub use runner::{RunOptions, RunReport, run};
-pub use world::World;
+pub use world::ExperimentEpisodes;

@@ -54,8 +54,9 @@ pub struct ArmModules {
     pub navigator: Box<dyn Navigator>,
 }
 
-/// Everything needed to instantiate modules for any arm on any worker.
-pub struct Runtime {
+/// The checked recipe of every arm's modules, with the plugin libraries loaded: what a worker
+/// instantiates an arm's [`ArmModules`] from (built once per run, shared by every worker).
+pub struct ModuleFactory {
     arms: Vec<ArmPlan>,
     navigator: NavigatorKind,
     mapper: Arc<dyn VocabularyMapper>,
@@ -64,7 +65,7 @@ pub struct Runtime {
     libraries: BTreeMap<String, PluginLibrary>,
 }
 
-impl Runtime {
+impl ModuleFactory {
     /// Finds every plugin, parses every built-in module's parameters and instantiates every
     /// perception stage once, so that bad parameters fail here, naming the place in the file.
     pub fn new(exp: &Experiment) -> Result<Self, HarnessError> {

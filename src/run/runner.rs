@@ -6,17 +6,17 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use vlnbound_agent::LoopConfig;
+use vlnbound_io::write_json_atomic;
 use vlnbound_plugin_host::{ExecOptions, Executor};
-use vlnbound_r2r::json::write_json_atomic;
 
 use super::job::{JobContext, WorkItem};
 use super::journal::json_line;
 use super::journal::{Journal, dedup_by_key};
-use super::modules::Runtime;
+use super::modules::ModuleFactory;
 use super::output::{Lines, RunDir, RunManifest, Shard, config_hash, write_outputs};
 use super::progress::Progress;
-use super::schedule::Event;
-use super::{ResultRecord, RunKey, TimingRecord, World};
+use super::schedule::Finished;
+use super::{ExperimentEpisodes, ResultRecord, RunKey, TimingRecord};
 use crate::HarnessError;
 use crate::analysis::{Analysis, analyse};
 use crate::config::Experiment;
@@ -57,20 +57,11 @@ pub struct RunReport {
     pub analysis: Analysis,
 }
 
-/// Runs `exp`.
+/// Runs `exp`, in phases: load the world and the modules, prepare the run directory, open the
+/// journals (reading back a resumed run), list the work, run it, analyse and write the outputs.
 pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunReport, HarnessError> {
     let started = Instant::now();
-    let world = Arc::new(World::load(&exp.dataset, opts.data_dir.as_deref())?);
-    tracing::info!(
-        episodes = world.episodes.len(),
-        scenes = world.scenes.len(),
-        "loaded {} in {:.3} s",
-        world.source,
-        started.elapsed().as_secs_f64()
-    );
-    // Plugins and parameters are checked before the run directory is touched.
-    let runtime = Arc::new(Runtime::new(exp)?);
-    tracing::info!("modules ready at {:.3} s", started.elapsed().as_secs_f64());
+    let (world, factory) = load(exp, opts, started)?;
     let dir = opts.output_dir.clone().unwrap_or_else(|| match opts.shard {
         Some(s) => exp.output_dir.join(format!("shard-{}-of-{}", s.index, s.count)),
         None => exp.output_dir.clone(),
@@ -86,121 +77,214 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunReport, HarnessErro
         shard: opts.shard,
     };
     prepare_dir(&run_dir, &manifest, opts.resume)?;
-    let ids: Vec<String> = world.episodes.iter().map(|e| e.instr_id.clone()).collect();
-    let episodes_doc =
-        serde_json::json!({"split": world.split, "episode_hash": manifest.episode_hash, "instr_ids": ids});
-    write_json_atomic(&run_dir.episodes(), &episodes_doc)
-        .map_err(|e| HarnessError::RunDir { path: run_dir.episodes(), message: e.to_string() })?;
-    let shard_ids: Vec<String> = ids
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| opts.shard.is_none_or(|s| s.contains(*i)))
-        .map(|(_, id)| id.clone())
-        .collect();
-
-    let (mut journal, old): (Journal, Vec<ResultRecord>) = if opts.resume {
-        Journal::reopen(&run_dir.journal())?
-    } else {
-        (Journal::create(&run_dir.journal())?, Vec::new())
-    };
-    let (mut tjournal, old_t): (Journal, Vec<TimingRecord>) = if opts.resume {
-        Journal::reopen(&run_dir.timing_journal())?
-    } else {
-        (Journal::create(&run_dir.timing_journal())?, Vec::new())
-    };
-    let mut steps_journal = if exp.record_steps {
-        Some(if opts.resume {
-            Journal::reopen::<serde_json::Value>(&run_dir.steps())?.0
-        } else {
-            Journal::create(&run_dir.steps())?
-        })
-    } else {
-        None
-    };
-    let mut results: BTreeMap<RunKey, ResultRecord> = dedup_by_key(old, ResultRecord::key);
-    let mut timings: BTreeMap<RunKey, TimingRecord> =
-        dedup_by_key(old_t, |t| RunKey { arm: t.arm.clone(), seed: t.seed, instr_id: t.instr_id.clone() });
-
-    // Work list: episode-major, so that a worker's scene and instruction caches stay warm.
-    let wanted: BTreeSet<&str> = shard_ids.iter().map(String::as_str).collect();
-    let mut todo = Vec::new();
-    let mut per_arm = vec![0usize; exp.arms.len()];
-    let mut already = vec![(0usize, 0usize); exp.arms.len()];
-    for (e, ep) in world.episodes.iter().enumerate() {
-        if !wanted.contains(ep.instr_id.as_str()) {
-            continue;
-        }
-        for (a, arm) in exp.arms.iter().enumerate() {
-            for &seed in &exp.seeds {
-                per_arm[a] += 1;
-                let key = RunKey { arm: arm.name.clone(), seed, instr_id: ep.instr_id.clone() };
-                match results.get(&key) {
-                    Some(r) => {
-                        already[a].0 += 1;
-                        already[a].1 += r.metrics.success as usize;
-                    }
-                    None => todo.push(WorkItem { episode: e, arm: a, seed }),
-                }
-            }
-        }
-    }
-    let skipped = results.len();
+    let shard_ids = write_episode_list(&run_dir, &world, &manifest, opts.shard)?;
+    let mut ledger = Ledger::open(&run_dir, exp.record_steps, opts.resume)?;
+    let work = WorkList::new(exp, &world, &shard_ids, &ledger.results);
+    let skipped = ledger.results.len();
     let loop_config = LoopConfig { max_steps: exp.max_steps, ..LoopConfig::default() };
-    let ctx = Arc::new(JobContext::new(Arc::new(exp.clone()), world.clone(), runtime, loop_config));
+    let ctx = Arc::new(JobContext::new(Arc::new(exp.clone()), world.clone(), factory, loop_config));
     let workers = match opts.workers.unwrap_or(exp.workers) {
         0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
         n => n,
     };
     let names: Vec<String> = exp.arms.iter().map(|a| a.name.clone()).collect();
-    let mut progress = Progress::new(&names, &per_arm, &already, opts.quiet);
+    let mut progress = Progress::new(&names, &work.per_arm, &work.already, opts.quiet);
     let episodes_started = Instant::now();
-    let ran = todo.len();
-    let mut lines = Lines::default();
-    {
-        let executor = Executor::new(ExecOptions { workers, ..ExecOptions::default() })
-            .map_err(|e| HarnessError::Plugin(e.to_string()))?;
-        // Results are committed in groups: everything that arrived while the last group was
-        // written goes out in one write per journal, flushed before waiting for more.
-        super::schedule::run_chunked(&executor, &ctx, &world, todo, |events| -> Result<(), HarnessError> {
-            for Event::Done(item, out) in events {
-                let (rline, tline) = (json_line(&out.result)?, json_line(&out.timing)?);
-                journal.push_line(&rline);
-                tjournal.push_line(&tline);
-                lines.results.insert(out.result.key(), rline);
-                lines.timing.insert(out.result.key(), tline);
-                if let (Some(j), Some(steps)) = (steps_journal.as_mut(), &out.steps) {
-                    j.push(&serde_json::json!({"arm": out.result.arm, "seed": out.result.seed, "instr_id": out.result.instr_id, "steps": steps}))?;
-                }
-                progress.finish(item.arm, out.result.metrics.success);
-                timings.insert(out.result.key(), out.timing);
-                results.insert(out.result.key(), out.result);
-            }
-            journal.flush()?;
-            tjournal.flush()?;
-            if let Some(j) = steps_journal.as_mut() {
-                j.flush()?;
-            }
-            Ok(())
-        })?;
-    }
+    let ran = work.todo.len();
+    execute(&ctx, &world, workers, work.todo, &mut ledger, &mut progress)?;
     progress.close();
     let episodes_s = episodes_started.elapsed().as_secs_f64();
     tracing::info!("{ran} episode runs in {episodes_s:.3} s");
-    let all: Vec<&ResultRecord> = super::output::canonical_order(exp, &shard_ids, &results);
-    let analysis = analyse(exp, &all, shard_ids.len(), &manifest.episode_hash);
-    std::fs::create_dir_all(run_dir.dir.join("preds")).map_err(|e| HarnessError::io(&run_dir.dir, e))?;
-    tracing::info!("analyses at {:.3} s", started.elapsed().as_secs_f64());
-    write_outputs(&run_dir, exp, &shard_ids, &results, &timings, &lines, &analysis)?;
-    tracing::info!("outputs written at {:.3} s", started.elapsed().as_secs_f64());
-    let failed = all.iter().filter(|r| r.failed()).count();
-    drop(all);
+    let (analysis, failed) = finish(exp, &run_dir, &shard_ids, &manifest, &ledger, started)?;
     let wall_s = started.elapsed().as_secs_f64();
     // Freeing a large run (records, lines, scenes, plugin caches) takes a noticeable fraction
     // of a fast sweep; nothing waits for it, so it happens off the caller's thread.
-    let _ = std::thread::Builder::new()
-        .name("vlnbound-free".into())
-        .spawn(move || drop((results, timings, lines, ctx, world)));
+    let _ = std::thread::Builder::new().name("vlnbound-free".into()).spawn(move || drop((ledger, ctx, world)));
     Ok(RunReport { dir, ran, skipped, failed, wall_s, episodes_s, analysis })
+}
+
+/// Loads the episodes and scenes, then finds and checks every module: plugins and parameters
+/// are checked before the run directory is touched.
+fn load(
+    exp: &Experiment,
+    opts: &RunOptions,
+    started: Instant,
+) -> Result<(Arc<ExperimentEpisodes>, Arc<ModuleFactory>), HarnessError> {
+    let world = Arc::new(ExperimentEpisodes::load(&exp.dataset, opts.data_dir.as_deref())?);
+    tracing::info!(
+        episodes = world.episodes.len(),
+        scenes = world.scenes.len(),
+        "loaded {} in {:.3} s",
+        world.source,
+        started.elapsed().as_secs_f64()
+    );
+    let factory = Arc::new(ModuleFactory::new(exp)?);
+    tracing::info!("modules ready at {:.3} s", started.elapsed().as_secs_f64());
+    Ok((world, factory))
+}
+
+/// Writes `episodes.json` (the whole canonical list, whatever the shard); returns the ids of
+/// the shard's episodes.
+fn write_episode_list(
+    run_dir: &RunDir,
+    world: &ExperimentEpisodes,
+    manifest: &RunManifest,
+    shard: Option<Shard>,
+) -> Result<Vec<String>, HarnessError> {
+    let ids: Vec<String> = world.episodes.iter().map(|e| e.instr_id.clone()).collect();
+    let episodes_doc =
+        serde_json::json!({"split": world.split, "episode_hash": manifest.episode_hash, "instr_ids": ids});
+    write_json_atomic(&run_dir.episodes(), &episodes_doc)
+        .map_err(|e| HarnessError::RunDir { path: run_dir.episodes(), message: e.to_string() })?;
+    Ok(ids.into_iter().enumerate().filter(|(i, _)| shard.is_none_or(|s| s.contains(*i))).map(|(_, id)| id).collect())
+}
+
+/// The run's journals and the records they hold: read back on resume, then appended to as
+/// items finish.
+struct Ledger {
+    journal: Journal,
+    timing_journal: Journal,
+    steps_journal: Option<Journal>,
+    results: BTreeMap<RunKey, ResultRecord>,
+    timings: BTreeMap<RunKey, TimingRecord>,
+    /// The lines as journaled, reused for the final files.
+    lines: Lines,
+}
+
+impl Ledger {
+    /// Creates the journals, or reopens them (keeping the finished records) when resuming.
+    fn open(run_dir: &RunDir, record_steps: bool, resume: bool) -> Result<Self, HarnessError> {
+        let (journal, old): (Journal, Vec<ResultRecord>) = if resume {
+            Journal::reopen(&run_dir.journal())?
+        } else {
+            (Journal::create(&run_dir.journal())?, Vec::new())
+        };
+        let (timing_journal, old_t): (Journal, Vec<TimingRecord>) = if resume {
+            Journal::reopen(&run_dir.timing_journal())?
+        } else {
+            (Journal::create(&run_dir.timing_journal())?, Vec::new())
+        };
+        let steps_journal = if record_steps {
+            Some(if resume {
+                Journal::reopen::<serde_json::Value>(&run_dir.steps())?.0
+            } else {
+                Journal::create(&run_dir.steps())?
+            })
+        } else {
+            None
+        };
+        Ok(Self {
+            journal,
+            timing_journal,
+            steps_journal,
+            results: dedup_by_key(old, ResultRecord::key),
+            timings: dedup_by_key(old_t, |t| RunKey { arm: t.arm.clone(), seed: t.seed, instr_id: t.instr_id.clone() }),
+            lines: Lines::default(),
+        })
+    }
+
+    /// Commits items that finished together: one write per journal, flushed before the
+    /// scheduler waits for more.
+    fn commit(&mut self, batch: Vec<Finished>, progress: &mut Progress) -> Result<(), HarnessError> {
+        for Finished { item, output: out } in batch {
+            let (rline, tline) = (json_line(&out.result)?, json_line(&out.timing)?);
+            self.journal.push_line(&rline);
+            self.timing_journal.push_line(&tline);
+            self.lines.results.insert(out.result.key(), rline);
+            self.lines.timing.insert(out.result.key(), tline);
+            if let (Some(j), Some(steps)) = (self.steps_journal.as_mut(), &out.steps) {
+                j.push(&serde_json::json!({"arm": out.result.arm, "seed": out.result.seed, "instr_id": out.result.instr_id, "steps": steps}))?;
+            }
+            progress.finish(item.arm, out.result.metrics.success);
+            self.timings.insert(out.result.key(), out.timing);
+            self.results.insert(out.result.key(), out.result);
+        }
+        self.journal.flush()?;
+        self.timing_journal.flush()?;
+        if let Some(j) = self.steps_journal.as_mut() {
+            j.flush()?;
+        }
+        Ok(())
+    }
+}
+
+/// What is left to run, and what a resumed run already holds, per arm.
+struct WorkList {
+    /// Episode-major, so that a worker's scene and instruction caches stay warm.
+    todo: Vec<WorkItem>,
+    /// Episode runs of each arm in this shard.
+    per_arm: Vec<usize>,
+    /// Finished runs of each arm and their successes.
+    already: Vec<(usize, usize)>,
+}
+
+impl WorkList {
+    fn new(
+        exp: &Experiment,
+        world: &ExperimentEpisodes,
+        shard_ids: &[String],
+        done: &BTreeMap<RunKey, ResultRecord>,
+    ) -> Self {
+        let wanted: BTreeSet<&str> = shard_ids.iter().map(String::as_str).collect();
+        let mut todo = Vec::new();
+        let mut per_arm = vec![0usize; exp.arms.len()];
+        let mut already = vec![(0usize, 0usize); exp.arms.len()];
+        for (e, ep) in world.episodes.iter().enumerate() {
+            if !wanted.contains(ep.instr_id.as_str()) {
+                continue;
+            }
+            for (a, arm) in exp.arms.iter().enumerate() {
+                for &seed in &exp.seeds {
+                    per_arm[a] += 1;
+                    let key = RunKey { arm: arm.name.clone(), seed, instr_id: ep.instr_id.clone() };
+                    match done.get(&key) {
+                        Some(r) => {
+                            already[a].0 += 1;
+                            already[a].1 += r.metrics.success as usize;
+                        }
+                        None => todo.push(WorkItem { episode: e, arm: a, seed }),
+                    }
+                }
+            }
+        }
+        Self { todo, per_arm, already }
+    }
+}
+
+/// Runs `todo` on a fresh executor of `workers` threads, committing results as they arrive.
+fn execute(
+    ctx: &Arc<JobContext>,
+    world: &ExperimentEpisodes,
+    workers: usize,
+    todo: Vec<WorkItem>,
+    ledger: &mut Ledger,
+    progress: &mut Progress,
+) -> Result<(), HarnessError> {
+    let executor = Executor::new(ExecOptions { workers, ..ExecOptions::default() })
+        .map_err(|e| HarnessError::Plugin(e.to_string()))?;
+    // Results are committed in groups: everything that arrived while the last group was
+    // written goes out in one write per journal.
+    super::schedule::run_chunked(&executor, ctx, world, todo, |batch| ledger.commit(batch, progress))
+}
+
+/// Analyses the whole run (resumed records included) and writes its outputs; returns the
+/// analysis and the number of failed episode runs.
+fn finish(
+    exp: &Experiment,
+    run_dir: &RunDir,
+    shard_ids: &[String],
+    manifest: &RunManifest,
+    ledger: &Ledger,
+    started: Instant,
+) -> Result<(Analysis, usize), HarnessError> {
+    let all: Vec<&ResultRecord> = super::output::canonical_order(exp, shard_ids, &ledger.results);
+    let analysis = analyse(exp, &all, shard_ids.len(), &manifest.episode_hash);
+    std::fs::create_dir_all(run_dir.dir.join("preds")).map_err(|e| HarnessError::io(&run_dir.dir, e))?;
+    tracing::info!("analyses at {:.3} s", started.elapsed().as_secs_f64());
+    write_outputs(run_dir, exp, shard_ids, &ledger.results, &ledger.timings, &ledger.lines, &analysis)?;
+    tracing::info!("outputs written at {:.3} s", started.elapsed().as_secs_f64());
+    let failed = all.iter().filter(|r| r.failed()).count();
+    Ok((analysis, failed))
 }
 
 /// Creates the run directory, or checks that a resumed one holds this experiment.
@@ -231,10 +315,6 @@ fn prepare_dir(run_dir: &RunDir, manifest: &RunManifest, resume: bool) -> Result
         });
     }
     std::fs::create_dir_all(dir).map_err(|e| HarnessError::io(dir, e))?;
-    let rd = |p: &std::path::Path, e: vlnbound_r2r::R2rError| HarnessError::RunDir {
-        path: p.to_path_buf(),
-        message: e.to_string(),
-    };
-    write_json_atomic(&run_dir.manifest(), manifest).map_err(|e| rd(&run_dir.manifest(), e))?;
+    write_json_atomic(&run_dir.manifest(), manifest)?;
     Ok(())
 }

@@ -12,18 +12,24 @@ use std::sync::{Arc, mpsc};
 
 use vlnbound_plugin_host::Executor;
 
-use super::World;
+use super::ExperimentEpisodes;
 use super::job::{JobContext, JobOutput, WorkItem};
 
 /// The longest a finished result waits before it is committed to the journal.
 const COMMIT_INTERVAL: std::time::Duration = std::time::Duration::from_millis(3);
 
-/// What the scheduler hands to the runner.
-pub(crate) enum Event {
-    /// An item finished (possibly as a failed episode).
-    Done(WorkItem, JobOutput),
+/// An item that finished (possibly as a failed episode), handed to the runner.
+pub(crate) struct Finished {
+    /// The item.
+    pub item: WorkItem,
+    /// What its job produced.
+    pub output: JobOutput,
 }
 
+/// What a chunk's job sends back, tagged with the chunk's id.
+// One message per episode moves through the channel: boxing the large variant would only add
+// an allocation per episode.
+#[allow(clippy::large_enum_variant)]
 enum Msg {
     Item(usize, WorkItem, JobOutput),
     Ended(usize, Option<String>),
@@ -36,16 +42,57 @@ struct Chunk {
     live: bool,
 }
 
-/// Runs `items` on `executor`; `on_batch` receives the events that arrived together (a group
+/// The chunks handed to the executor, by id (their index), and how many are still running.
+struct Dispatch<'a> {
+    executor: &'a Executor,
+    ctx: &'a Arc<JobContext>,
+    tx: mpsc::Sender<Msg>,
+    chunks: Vec<Chunk>,
+    live: usize,
+}
+
+/// Runs `items` on `executor`; `on_batch` receives the items that finished together (a group
 /// of results to commit at once) and may fail, which stops the run.
 pub(crate) fn run_chunked<E>(
     executor: &Executor,
     ctx: &Arc<JobContext>,
-    world: &World,
+    world: &ExperimentEpisodes,
     items: Vec<WorkItem>,
-    mut on_batch: impl FnMut(Vec<Event>) -> Result<(), E>,
+    mut on_batch: impl FnMut(Vec<Finished>) -> Result<(), E>,
 ) -> Result<(), E> {
-    // Chunks keep the work order of `items` (episode-major) at the granularity of (scan, arm).
+    let (tx, rx) = mpsc::channel::<Msg>();
+    let mut dispatch = Dispatch { executor, ctx, tx, chunks: Vec::new(), live: 0 };
+    for chunk in by_scan_and_arm(world, items) {
+        dispatch.submit(chunk);
+    }
+    while dispatch.live > 0 {
+        let Ok(first) = rx.recv() else { break };
+        let mut msgs = vec![first];
+        while msgs.len() < 4096 {
+            match rx.try_recv() {
+                Ok(m) => msgs.push(m),
+                Err(_) => break,
+            }
+        }
+        let mut finished = Vec::with_capacity(msgs.len());
+        let mut resubmit = Vec::new();
+        for m in msgs {
+            dispatch.receive(m, &mut finished, &mut resubmit);
+        }
+        for chunk in resubmit {
+            dispatch.submit(chunk);
+        }
+        on_batch(finished)?;
+        // Let results pile up for a moment: senders do not wake a receiver that is not
+        // waiting, so this turns one wake-up and two writes per episode into a few per batch.
+        std::thread::sleep(COMMIT_INTERVAL);
+    }
+    Ok(())
+}
+
+/// Splits `items` into chunks of one scan and one arm, in the order of their first items
+/// (`items` is episode-major, and so is the chunk order at that granularity).
+fn by_scan_and_arm(world: &ExperimentEpisodes, items: Vec<WorkItem>) -> Vec<Vec<WorkItem>> {
     let mut order: Vec<(String, usize)> = Vec::new();
     let mut groups: BTreeMap<(String, usize), Vec<WorkItem>> = BTreeMap::new();
     for it in items {
@@ -56,13 +103,18 @@ pub(crate) fn run_chunked<E>(
         }
         g.push(it);
     }
-    let (tx, rx) = mpsc::channel::<Msg>();
-    let mut chunks: Vec<Chunk> = Vec::new();
-    let mut live = 0usize;
-    let submit = |id: usize, chunk: &Chunk| {
-        let (c, tx_items, tx_end, cancel) = (ctx.clone(), tx.clone(), tx.clone(), chunk.cancel.clone());
+    order.into_iter().map(|key| groups.remove(&key).unwrap_or_default()).collect()
+}
+
+impl Dispatch<'_> {
+    /// Hands a chunk to the executor: one job running its items in order, streaming each
+    /// result back, until the chunk is cancelled.
+    fn submit(&mut self, items: Vec<WorkItem>) {
+        let id = self.chunks.len();
+        let chunk = Chunk { items, received: 0, cancel: Arc::new(AtomicBool::new(false)), live: true };
+        let (c, tx_items, tx_end, cancel) = (self.ctx.clone(), self.tx.clone(), self.tx.clone(), chunk.cancel.clone());
         let items = chunk.items.clone();
-        executor.submit(
+        self.executor.submit(
             move || {
                 for it in items {
                     if cancel.load(Ordering::Acquire) {
@@ -78,68 +130,40 @@ pub(crate) fn run_chunked<E>(
                 let _ = tx_end.send(Msg::Ended(id, r.err().map(|e| e.to_string())));
             },
         );
-    };
-    for key in order {
-        let items = groups.remove(&key).unwrap_or_default();
-        let chunk = Chunk { items, received: 0, cancel: Arc::new(AtomicBool::new(false)), live: true };
-        submit(chunks.len(), &chunk);
-        chunks.push(chunk);
-        live += 1;
+        self.chunks.push(chunk);
+        self.live += 1;
     }
-    let mut pending = Vec::new();
-    while live > 0 {
-        let Ok(first) = rx.recv() else { break };
-        let mut msgs = vec![first];
-        while msgs.len() < 4096 {
-            match rx.try_recv() {
-                Ok(m) => msgs.push(m),
-                Err(_) => break,
-            }
-        }
-        let mut events = Vec::with_capacity(msgs.len());
-        for m in msgs {
-            match m {
-                Msg::Item(id, it, out) => {
-                    let c = &mut chunks[id];
-                    if c.live {
-                        c.received += 1;
-                        events.push(Event::Done(it, out));
-                    }
+
+    /// Takes one message: a result of a live chunk is `finished`; a chunk that failed records
+    /// the item it was on as failed and leaves the items after it to `resubmit`. Messages of a
+    /// chunk that ended are ignored.
+    fn receive(&mut self, msg: Msg, finished: &mut Vec<Finished>, resubmit: &mut Vec<Vec<WorkItem>>) {
+        match msg {
+            Msg::Item(id, item, output) => {
+                let c = &mut self.chunks[id];
+                if c.live {
+                    c.received += 1;
+                    finished.push(Finished { item, output });
                 }
-                Msg::Ended(id, err) => {
-                    let c = &mut chunks[id];
-                    if !c.live {
-                        continue;
-                    }
-                    c.live = false;
-                    live -= 1;
-                    let Some(reason) = err else { continue };
-                    c.cancel.store(true, Ordering::Release);
-                    let (failed, rest) =
-                        (c.items.get(c.received).copied(), c.items[(c.received + 1).min(c.items.len())..].to_vec());
-                    if let Some(it) = failed {
-                        events.push(Event::Done(it, ctx.failed(it, &reason)));
-                    }
-                    if !rest.is_empty() {
-                        pending.push(Chunk {
-                            items: rest,
-                            received: 0,
-                            cancel: Arc::new(AtomicBool::new(false)),
-                            live: true,
-                        });
-                    }
+            }
+            Msg::Ended(id, err) => {
+                let c = &mut self.chunks[id];
+                if !c.live {
+                    return;
+                }
+                c.live = false;
+                self.live -= 1;
+                let Some(reason) = err else { return };
+                c.cancel.store(true, Ordering::Release);
+                let (failed, rest) =
+                    (c.items.get(c.received).copied(), c.items[(c.received + 1).min(c.items.len())..].to_vec());
+                if let Some(item) = failed {
+                    finished.push(Finished { item, output: self.ctx.failed(item, &reason) });
+                }
+                if !rest.is_empty() {
+                    resubmit.push(rest);
                 }
             }
         }
-        for chunk in pending.drain(..) {
-            submit(chunks.len(), &chunk);
-            chunks.push(chunk);
-            live += 1;
-        }
-        on_batch(events)?;
-        // Let results pile up for a moment: senders do not wake a receiver that is not
-        // waiting, so this turns one wake-up and two writes per episode into a few per batch.
-        std::thread::sleep(COMMIT_INTERVAL);
     }
-    Ok(())
 }

@@ -155,8 +155,8 @@ pub fn summary_line(name: &str, s: &Summary) -> String {
         100.0 * s.sr_ci95.1,
         100.0 * s.osr,
         100.0 * s.spl,
-        s.ne_m,
-        s.tl_m,
+        s.nav_error_m,
+        s.trajectory_length_m,
         s.steps
     )
 }

@@ -17,12 +17,14 @@ pub struct Summary {
     pub spl: f64,
     /// Mean SPL over the reference length.
     pub spl_ref: f64,
-    /// Mean navigation error, metres.
-    pub ne_m: f64,
+    /// Mean navigation error `NE`, metres (written as `ne_m`, the key reports and tools read).
+    #[serde(rename = "ne_m")]
+    pub nav_error_m: f64,
     /// Mean oracle error, metres.
     pub oracle_error_m: f64,
-    /// Mean trajectory length, metres.
-    pub tl_m: f64,
+    /// Mean trajectory length `TL`, metres (written as `tl_m`).
+    #[serde(rename = "tl_m")]
+    pub trajectory_length_m: f64,
     /// Mean nDTW.
     pub ndtw: f64,
     /// Mean SDTW.
@@ -71,9 +73,9 @@ impl Summary {
             osr: rate(osucc),
             spl: mean(0),
             spl_ref: mean(1),
-            ne_m: mean(2),
+            nav_error_m: mean(2),
             oracle_error_m: mean(3),
-            tl_m: mean(4),
+            trajectory_length_m: mean(4),
             ndtw: mean(5),
             sdtw: mean(6),
             cls: mean(7),
