@@ -1,8 +1,10 @@
 //! Sweep curves (control value -> SR, S_match), S_match buckets, saturation.
 
 use serde::{Deserialize, Serialize};
+use vlnbound_plugin_host::Quantity;
 
 use super::ArmSummary;
+use super::controls::curve_key;
 use super::stats::{LinearFit, Rate, linear_fit};
 use crate::config::Role;
 use crate::run::ResultRecord;
@@ -56,13 +58,14 @@ pub struct Bucket {
     pub mean_s_match: f64,
 }
 
-/// Whether the arm is controlled by `control` alone (not a stacked arm).
+/// Whether the arm is controlled by `control` (a curve key) alone (not a stacked arm).
 pub(super) fn is_pure(a: &ArmSummary, control: &str) -> bool {
     a.controls.contains_key(control) && a.controls.len() == 1
 }
 
-/// One curve per base name whose arms all carry `control` alone.
-pub(super) fn curves(arms: &[ArmSummary], control: &str) -> Vec<Curve> {
+/// One curve over `quantity` per base name whose arms all carry that control alone.
+pub(super) fn curves(arms: &[ArmSummary], quantity: Quantity) -> Vec<Curve> {
+    let control = curve_key(quantity);
     let mut bases: Vec<&str> = Vec::new();
     for a in arms {
         if is_pure(a, control) && !bases.contains(&a.base.as_str()) {
@@ -99,10 +102,11 @@ pub(super) fn curves(arms: &[ArmSummary], control: &str) -> Vec<Curve> {
         .collect()
 }
 
-/// One curve per base name of the real arms that are not on a `control` curve of their own but
-/// were audited: each arm at its measured value (measured retention for `retention`, measured
-/// IoU for `target_iou`), as the paper places its ESAM variants. No fits.
-pub(super) fn measured(arms: &[ArmSummary], control: &str) -> Vec<Curve> {
+/// One curve over `quantity` per base name of the real arms that are not on a curve of that
+/// quantity of their own but were audited: each arm at its measured value (measured retention,
+/// or measured IoU), as the paper places its ESAM variants. No fits.
+pub(super) fn measured(arms: &[ArmSummary], quantity: Quantity) -> Vec<Curve> {
+    let control = curve_key(quantity);
     let mut bases: Vec<&str> = Vec::new();
     for a in arms {
         if a.role == Role::Real && !is_pure(a, control) && a.perception.is_some() && !bases.contains(&a.base.as_str()) {
@@ -117,7 +121,10 @@ pub(super) fn measured(arms: &[ArmSummary], control: &str) -> Vec<Curve> {
                 .filter(|a| a.base == base && a.role == Role::Real && !is_pure(a, control))
                 .filter_map(|a| {
                     let m = a.perception?;
-                    let x = if control == "retention" { m.retention } else { m.iou };
+                    let x = match quantity {
+                        Quantity::Retention => m.retention,
+                        Quantity::Iou => m.iou,
+                    };
                     Some(CurvePoint {
                         arm: a.name.clone(),
                         x,

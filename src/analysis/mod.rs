@@ -3,12 +3,13 @@
 //! - Per arm: SR, OSR, SPL, NE, TL, nDTW, SDTW, CLS with Wilson 95% intervals on the rates;
 //!   mean S_obj, S_edge and S_match against the ideal graph; planner statistics; failures; a
 //!   per-scene breakdown.
-//! - Retention curves (arms whose control is `retention`): rho -> SR, rho -> S_match with a
-//!   least-squares line and R^2 (over arm means and over episodes), and S_match -> SR by
-//!   buckets pooled over the retention arms.
-//! - Drift curves (control `target_iou`): phi -> SR.
+//! - Retention curves (arms whose plugins declare a control of [`Quantity::Retention`], see
+//!   [`controls`]): rho -> SR, rho -> S_match with a least-squares line and R^2 (over arm means
+//!   and over episodes), and S_match -> SR by buckets pooled over the retention arms.
+//! - Drift curves (control of [`Quantity::Iou`]): phi -> SR.
 //! - Saturation: the smallest sweep value whose SR interval overlaps the best arm's interval.
 
+pub mod controls;
 mod curves;
 pub mod stats;
 
@@ -16,7 +17,9 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 use vlnbound_core::metrics::Summary;
+use vlnbound_plugin_host::Quantity;
 
+pub use controls::{DRIFT, Declarations, RETENTION, curve_key};
 pub use curves::{Bucket, Curve, CurvePoint};
 use stats::{Rate, mean};
 
@@ -64,7 +67,7 @@ pub struct ArmSummary {
     pub base: String,
     /// Bound or real.
     pub role: Role,
-    /// Control values (`retention`, `target_iou`) of this arm.
+    /// Control values of this arm by curve key ([`RETENTION`], [`DRIFT`]).
     pub controls: BTreeMap<String, f64>,
     /// Episode runs (episodes x seeds).
     pub runs: usize,
@@ -146,17 +149,29 @@ pub struct Analysis {
     pub seeds: Vec<u64>,
     /// Per arm, in config order.
     pub arms: Vec<ArmSummary>,
-    /// Curves over `retention`, one per arm base name.
+    /// Curves over retention ([`RETENTION`]), one per arm base name.
     pub retention: Vec<Curve>,
-    /// Curves over `target_iou`, one per arm base name.
+    /// Curves over box IoU ([`DRIFT`]), one per arm base name.
     pub drift: Vec<Curve>,
     /// S_match -> SR buckets pooled over the bound retention arms.
     pub smatch_buckets: Vec<Bucket>,
 }
 
-/// Analyses `records` (any order) of `exp`. Episodes that failed in a module count as
-/// failures in the rates but are left out of the S_match fits and buckets (they have no graph).
+/// Analyses `records` (any order) of `exp`, with the control variables its plugins declare
+/// ([`Declarations::discover`]). Episodes that failed in a module count as failures in the
+/// rates but are left out of the S_match fits and buckets (they have no graph).
 pub fn analyse(exp: &Experiment, records: &[&ResultRecord], episodes: usize, episode_hash: &str) -> Analysis {
+    analyse_with(exp, &Declarations::discover(exp), records, episodes, episode_hash)
+}
+
+/// [`analyse`] with the plugins' control declarations given.
+pub fn analyse_with(
+    exp: &Experiment,
+    declarations: &Declarations,
+    records: &[&ResultRecord],
+    episodes: usize,
+    episode_hash: &str,
+) -> Analysis {
     let mut by_arm: BTreeMap<&str, Vec<&ResultRecord>> = BTreeMap::new();
     for &r in records {
         by_arm.entry(r.arm.as_str()).or_default().push(r);
@@ -166,26 +181,20 @@ pub fn analyse(exp: &Experiment, records: &[&ResultRecord], episodes: usize, epi
         .iter()
         .map(|a| {
             let recs = by_arm.get(a.name.as_str()).map(Vec::as_slice).unwrap_or(&[]);
-            let mut controls = BTreeMap::new();
-            for key in crate::config::CONTROLS {
-                if let Some(v) = a.control(key) {
-                    controls.insert(key.to_string(), v);
-                }
-            }
-            arm_summary(&a.name, &a.base, a.role, controls, recs, &exp.seeds)
+            arm_summary(&a.name, &a.base, a.role, declarations.arm_controls(a), recs, &exp.seeds)
         })
         .collect();
-    let mut retention = curves::curves(&arms, "retention");
+    let mut retention = curves::curves(&arms, Quantity::Retention);
     curves::fit_episodes(&mut retention, records);
-    retention.extend(curves::measured(&arms, "retention"));
-    let mut drift = curves::curves(&arms, "target_iou");
-    drift.extend(curves::measured(&arms, "target_iou"));
+    retention.extend(curves::measured(&arms, Quantity::Retention));
+    let mut drift = curves::curves(&arms, Quantity::Iou);
+    drift.extend(curves::measured(&arms, Quantity::Iou));
     let pooled: Vec<&ResultRecord> = records
         .iter()
         .copied()
         .filter(|r| {
             !r.failed()
-                && arms.iter().any(|a| a.name == r.arm && a.role == Role::Bound && curves::is_pure(a, "retention"))
+                && arms.iter().any(|a| a.name == r.arm && a.role == Role::Bound && curves::is_pure(a, RETENTION))
         })
         .collect();
     let smatch_buckets = curves::buckets(&pooled, &exp.smatch_buckets);
@@ -222,10 +231,11 @@ fn arm_summary(
         .collect();
     let mut failure_examples: Vec<String> = Vec::new();
     for r in recs.iter().filter(|r| r.failed()) {
-        if let Some(f) = &r.failure {
-            if failure_examples.len() < 5 && !failure_examples.contains(f) {
-                failure_examples.push(f.clone());
-            }
+        if let Some(f) = &r.failure
+            && failure_examples.len() < 5
+            && !failure_examples.contains(f)
+        {
+            failure_examples.push(f.clone());
         }
     }
     let time_nodes: u64 = recs.iter().map(|r| r.time_nodes as u64).sum();

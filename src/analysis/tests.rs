@@ -2,9 +2,11 @@
 
 use std::path::Path;
 
+use vlnbound_agent::EpisodeOutcome;
+use vlnbound_agent::episode::{ModuleRole, StopBy};
 use vlnbound_core::metrics::EpisodeMetrics;
 use vlnbound_core::modules::PlanUsage;
-use vlnbound_core::{MatchScores, TrajectoryPoint};
+use vlnbound_core::{MatchScores, ModuleError, TrajectoryPoint};
 
 use super::*;
 use crate::config;
@@ -36,7 +38,7 @@ fn record(arm: &str, i: usize, scan: &str, success: bool, s_match: f64) -> Resul
         seed: 0,
         instr_id: format!("{i}_0"),
         scan: scan.into(),
-        outcome: "stopped:planner".into(),
+        outcome: EpisodeOutcome::Stopped(StopBy::Planner),
         failure: None,
         trajectory: vec![TrajectoryPoint::at("a")],
         metrics: EpisodeMetrics {
@@ -65,6 +67,16 @@ fn record(arm: &str, i: usize, scan: &str, success: bool, s_match: f64) -> Resul
     }
 }
 
+/// What the plugins of [`TOML`] declare in their manifests (the analyses read it from the
+/// loaded plugins; these tests need no library).
+fn declared() -> Declarations {
+    use vlnbound_plugin_host::{Control, Quantity};
+    let mut d = Declarations::new();
+    d.insert("ideal-masking", Control { param: "retention".into(), quantity: Quantity::Retention });
+    d.insert("ideal-drift", Control { param: "target_iou".into(), quantity: Quantity::Iou });
+    d
+}
+
 /// 10 episodes per arm: mask[0.0] succeeds on 0, mask[0.5] on 6, mask[1.0] on 7, esam on 5.
 fn records() -> Vec<ResultRecord> {
     let mut out = Vec::new();
@@ -86,7 +98,7 @@ fn arm_rates_curves_and_saturation() {
     let exp = config::parse(Path::new("t.toml"), TOML).unwrap();
     let recs = records();
     let refs: Vec<&ResultRecord> = recs.iter().collect();
-    let a = analyse(&exp, &refs, 10, "h");
+    let a = analyse_with(&exp, &declared(), &refs, 10, "h");
     assert_eq!(a.arms.len(), 4);
     let half = &a.arms[1];
     assert_eq!((half.sr.k, half.sr.n), (6, 10));
@@ -112,7 +124,7 @@ fn smatch_buckets_pool_bound_arms_only() {
     let exp = config::parse(Path::new("t.toml"), TOML).unwrap();
     let recs = records();
     let refs: Vec<&ResultRecord> = recs.iter().collect();
-    let a = analyse(&exp, &refs, 10, "h");
+    let a = analyse_with(&exp, &declared(), &refs, 10, "h");
     let b = &a.smatch_buckets;
     assert_eq!(b.len(), 5);
     // [0, 0.2): mask 0.0 (0 of 10); [0.4, 0.6): mask 0.5 (6 of 10), esam excluded;
@@ -142,12 +154,12 @@ fn measured_perception_pools_counts_and_places_undeclared_real_arms() {
         let mut r = record("det", i, "s1", i == 0, 0.3);
         r.perception = Some(PerceptionAudit { ideal: 10, detections: dets, matched_25: matched, iou_sum });
         if failed {
-            r.outcome = "failed".into();
+            r.outcome = EpisodeOutcome::Failed { role: ModuleRole::Perception, error: ModuleError::failed("test") };
         }
         recs.push(r);
     }
     let refs: Vec<&ResultRecord> = recs.iter().collect();
-    let a = analyse(&exp, &refs, 10, "h");
+    let a = analyse_with(&exp, &declared(), &refs, 10, "h");
     let m = a.arms.iter().find(|x| x.name == "det").unwrap().perception.unwrap();
     assert_eq!((m.ideal, m.detections), (20, 12));
     assert!(

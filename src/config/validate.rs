@@ -16,8 +16,10 @@ pub const BUILTIN_PLANNERS: [&str; 4] = ["landmark", "llm", "random-walk", "orac
 pub const BUILTIN_NAVIGATORS: [&str; 1] = ["skills"];
 /// Built-in vocabulary mappers.
 pub const BUILTIN_VOCABULARIES: [&str; 1] = ["normalizing"];
-/// Control variables the analyses know.
-pub const CONTROLS: [&str; 2] = ["retention", "target_iou"];
+/// The quantities the analyses draw curves over, by the keys `measured` takes (the curve keys
+/// of [`crate::analysis::controls`]; which plugin parameter sets each is the plugin's own
+/// declaration).
+pub const CONTROLS: [&str; 2] = [crate::analysis::RETENTION, crate::analysis::DRIFT];
 
 struct Ctx<'a> {
     file: &'a Path,
@@ -70,34 +72,29 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
             v
         }
     };
-    let max_steps = match &meta.max_steps {
-        None => 15,
-        Some(s) if (1..=1000).contains(s.get_ref()) => *s.get_ref(),
-        Some(s) => return Err(cx.at(s, "experiment.max_steps", "expected an integer in 1..=1000")),
-    };
-    let lambda = match &meta.lambda {
-        None => 0.5,
-        Some(s) if (0.0..=1.0).contains(s.get_ref()) => *s.get_ref(),
-        Some(s) => return Err(cx.at(s, "experiment.lambda", "expected a number in [0, 1]")),
-    };
-    let call_timeout = match &meta.call_timeout_s {
-        None => Some(Duration::from_secs(30)),
-        Some(s) if *s.get_ref() == 0.0 => None,
-        Some(s) if s.get_ref().is_finite() && *s.get_ref() > 0.0 => Some(Duration::from_secs_f64(*s.get_ref())),
-        Some(s) => {
-            return Err(cx.at(s, "experiment.call_timeout_s", "expected seconds > 0, or 0 to disable the timeout"));
-        }
-    };
-    let workers = match &meta.workers {
-        None => 0,
-        Some(s) if *s.get_ref() >= 1 => *s.get_ref(),
-        Some(s) => return Err(cx.at(s, "experiment.workers", "expected at least 1 worker")),
-    };
-    let max_concurrent_llm = match &meta.max_concurrent_llm {
-        None => 4,
-        Some(s) if *s.get_ref() >= 1 => *s.get_ref(),
-        Some(s) => return Err(cx.at(s, "experiment.max_concurrent_llm", "expected at least 1")),
-    };
+    let max_steps =
+        setting(&cx, &meta.max_steps, "experiment.max_steps", 15, "expected an integer in 1..=1000", |v| {
+            (1..=1000).contains(&v).then_some(v)
+        })?;
+    let lambda = setting(&cx, &meta.lambda, "experiment.lambda", 0.5, "expected a number in [0, 1]", |v| {
+        (0.0..=1.0).contains(&v).then_some(v)
+    })?;
+    let call_timeout = setting(
+        &cx,
+        &meta.call_timeout_s,
+        "experiment.call_timeout_s",
+        Some(Duration::from_secs(30)),
+        "expected seconds > 0, or 0 to disable the timeout",
+        |v| {
+            if v == 0.0 { Some(None) } else { (v.is_finite() && v > 0.0).then(|| Some(Duration::from_secs_f64(v))) }
+        },
+    )?;
+    let workers =
+        setting(&cx, &meta.workers, "experiment.workers", 0, "expected at least 1 worker", |v| (v >= 1).then_some(v))?;
+    let max_concurrent_llm =
+        setting(&cx, &meta.max_concurrent_llm, "experiment.max_concurrent_llm", 4, "expected at least 1", |v| {
+            (v >= 1).then_some(v)
+        })?;
     let output_dir = meta.output_dir.clone().unwrap_or_else(|| PathBuf::from("runs").join(&name));
     let dataset = dataset(&cx, &raw.dataset)?;
     let planner = module(&cx, raw.planner.as_ref(), "planner", "landmark", &BUILTIN_PLANNERS)?;
@@ -168,6 +165,22 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
         arms,
         smatch_buckets,
     })
+}
+
+/// An optional `[experiment]` setting: `default` when absent; else what `accept` makes of the
+/// value, or the error `expected` at the value's position when `accept` refuses it.
+fn setting<T: Copy, U>(
+    cx: &Ctx<'_>,
+    value: &Option<Spanned<T>>,
+    key: &str,
+    default: U,
+    expected: &str,
+    accept: impl FnOnce(T) -> Option<U>,
+) -> Result<U, ConfigError> {
+    match value {
+        None => Ok(default),
+        Some(s) => accept(*s.get_ref()).ok_or_else(|| cx.at(s, key, expected)),
+    }
 }
 
 fn split(cx: &Ctx<'_>, s: &Spanned<String>, key: &str) -> Result<Split, ConfigError> {

@@ -5,24 +5,26 @@
 //! It is also what the plugin host's benchmark and conformance tests load.
 #![deny(missing_docs)]
 
-use serde::Deserialize;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 use vlnbound_plugin_sdk::core::{Detection, EpisodeContext, ModuleError, Observation, Perception, PerceptionInput};
-use vlnbound_plugin_sdk::{Manifest, ParamSpec, ParamType, PluginInfo, bad_param, export_perception, parse_params};
+use vlnbound_plugin_sdk::{Manifest, PluginInfo, bad_param, export_perception, parse_params};
 
 /// The plugin's name in manifests, experiment files and errors.
 pub const NAME: &str = "nearest-k";
 
-/// Parameters of `nearest-k` (see [`NearestK::manifest`] for their documentation).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+/// Parameters of `nearest-k`. The manifest's parameter list is derived from this struct: the
+/// doc comments are the manifest's docs, `Default` its defaults.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Params {
-    /// How many objects to keep.
+    /// How many objects to keep (at least 1).
     #[serde(default = "default_k")]
     pub k: usize,
-    /// Objects farther than this from the camera are dropped, metres.
+    /// Drop objects farther than this from the camera, metres.
     #[serde(default = "default_max_distance_m")]
     pub max_distance_m: f64,
-    /// Keep only these mpcat40 categories; empty keeps every category.
+    /// Keep only these mpcat40 categories; empty keeps all.
     #[serde(default)]
     pub categories: Vec<String>,
 }
@@ -33,6 +35,12 @@ fn default_k() -> usize {
 
 fn default_max_distance_m() -> f64 {
     3.0
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self { k: default_k(), max_distance_m: default_max_distance_m(), categories: Vec::new() }
+    }
 }
 
 impl Params {
@@ -74,19 +82,7 @@ impl PluginInfo for NearestK {
             env!("CARGO_PKG_VERSION"),
             "The k ideal objects nearest to the camera, optionally of some categories only.",
         )
-        .param(ParamSpec::new("k", ParamType::Integer, default_k(), "How many objects to keep (at least 1)."))
-        .param(ParamSpec::new(
-            "max_distance_m",
-            ParamType::Float,
-            default_max_distance_m(),
-            "Drop objects farther than this from the camera, metres.",
-        ))
-        .param(ParamSpec::new(
-            "categories",
-            ParamType::List,
-            Vec::<String>::new(),
-            "Keep only these mpcat40 categories; empty keeps all.",
-        ))
+        .params_from::<Params>()
     }
 
     fn from_params(params: &serde_json::Value) -> Result<Self, ModuleError> {

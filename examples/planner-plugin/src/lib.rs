@@ -12,12 +12,14 @@
 //! hall` is not a floor change.
 #![deny(missing_docs)]
 
-use serde::Deserialize;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+use vlnbound_plugin_sdk::core::heading::wrap_deg;
 use vlnbound_plugin_sdk::core::modules::{PlanOutput, PlanUsage};
 use vlnbound_plugin_sdk::core::{
     Candidate, Decision, EpisodeContext, ModuleError, Planner, PlannerInput, Skill, Subgoal,
 };
-use vlnbound_plugin_sdk::{Manifest, ParamSpec, ParamType, PluginInfo, bad_param, export_planner, parse_params};
+use vlnbound_plugin_sdk::{Manifest, PluginInfo, bad_param, export_planner, parse_params};
 
 /// The plugin's name in manifests, experiment files and errors.
 pub const NAME: &str = "follow-directions";
@@ -25,23 +27,34 @@ pub const NAME: &str = "follow-directions";
 /// Calls a word may be kept for (going straight) before the closest candidate is taken.
 const MAX_DEFER: u32 = 2;
 
-/// Parameters of `follow-directions` (see [`FollowDirections::manifest`]).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+/// Parameters of `follow-directions`. The manifest's parameter list is derived from this
+/// struct: the doc comments are the manifest's docs, `Default` its defaults.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Params {
-    /// Graph hops one subgoal may cover (1: neighbours only).
+    /// Graph hops one subgoal may cover, 1 to 8.
     #[serde(default = "default_max_hops")]
     pub max_hops: usize,
-    /// A candidate farther than this from the word's turn is not taken for it, degrees; the
-    /// planner then goes straight on and keeps the word for the next call.
+    /// Largest heading error accepted for a word's turn, degrees; otherwise go straight and keep the word.
     #[serde(default = "default_max_turn_error_deg")]
     pub max_turn_error_deg: f64,
-    /// Subgoals straight on after the last word, before stopping.
+    /// Subgoals straight on after the last word, then stop.
     #[serde(default = "default_straight_after")]
     pub straight_after: u32,
-    /// Whether unvisited candidates are preferred.
+    /// Prefer candidates not visited yet.
     #[serde(default = "default_true")]
     pub prefer_unvisited: bool,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            max_hops: default_max_hops(),
+            max_turn_error_deg: default_max_turn_error_deg(),
+            straight_after: default_straight_after(),
+            prefer_unvisited: default_true(),
+        }
+    }
 }
 
 fn default_max_hops() -> usize {
@@ -122,8 +135,7 @@ pub fn directions(instruction: &str) -> Vec<Direction> {
 
 /// Signed turn from `from_rad` to `to_rad`, degrees in `(-180, 180]`.
 fn turn_deg(from_rad: f64, to_rad: f64) -> f64 {
-    let d = (to_rad - from_rad).to_degrees().rem_euclid(360.0);
-    if d > 180.0 { d - 360.0 } else { d }
+    wrap_deg((to_rad - from_rad).to_degrees())
 }
 
 /// The `follow-directions` planner.
@@ -179,25 +191,7 @@ impl PluginInfo for FollowDirections {
             env!("CARGO_PKG_VERSION"),
             "Follows the instruction's direction words, one multi-hop move per word.",
         )
-        .param(ParamSpec::new(
-            "max_hops",
-            ParamType::Integer,
-            default_max_hops() as u64,
-            "Graph hops one subgoal may cover, 1 to 8.",
-        ))
-        .param(ParamSpec::new(
-            "max_turn_error_deg",
-            ParamType::Float,
-            default_max_turn_error_deg(),
-            "Largest heading error accepted for a word's turn, degrees; otherwise go straight and keep the word.",
-        ))
-        .param(ParamSpec::new(
-            "straight_after",
-            ParamType::Integer,
-            default_straight_after(),
-            "Subgoals straight on after the last word, then stop.",
-        ))
-        .param(ParamSpec::new("prefer_unvisited", ParamType::Bool, true, "Prefer candidates not visited yet."))
+        .params_from::<Params>()
     }
 
     fn from_params(params: &serde_json::Value) -> Result<Self, ModuleError> {

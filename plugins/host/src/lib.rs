@@ -26,8 +26,11 @@ pub use error::HostError;
 pub use exec::{ExecOptions, Executor, JobHandle};
 pub use instance::{HOST_FEATURES, InstanceOptions};
 pub use library::{PluginLibrary, check_manifest, library_name};
-pub use modules::{PluginNavigator, PluginPerception, PluginPlanner, PluginVocabulary};
+pub use modules::{
+    NavigatorCalls, PlannerCalls, PluginModule, PluginNavigator, PluginPerception, PluginPlanner, PluginVocabulary,
+    StatefulKind,
+};
 pub use params::{params_from_toml, params_from_toml_str};
 pub use search::{Found, PLUGIN_PATH_ENV, SearchPath};
 pub use vlnbound_plugin_sdk::abi::ABI_VERSION;
-pub use vlnbound_plugin_sdk::{Manifest, ParamSpec, PluginKind};
+pub use vlnbound_plugin_sdk::{Control, Manifest, ParamSpec, PluginKind, Quantity};

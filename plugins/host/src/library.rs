@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use libloading::Library;
 use vlnbound_plugin_sdk::abi::{self, ABI_VERSION, FfiBuffer, PluginVTable, status};
-use vlnbound_plugin_sdk::{Hello, Manifest, PluginDescriptor, PluginKind};
+use vlnbound_plugin_sdk::{Control, Hello, Manifest, ParamType, PluginDescriptor, PluginKind};
 
 use crate::HostError;
 
@@ -110,6 +110,11 @@ impl PluginLibrary {
         &self.inner.descriptor.manifest
     }
 
+    /// The plugin's control variable: which parameter sets which quantity (from the manifest).
+    pub fn control(&self) -> Option<&Control> {
+        self.inner.descriptor.manifest.control.as_ref()
+    }
+
     /// The plugin's side of the handshake (ABI and SDK versions, features).
     pub fn hello(&self) -> &Hello {
         &self.inner.descriptor.hello
@@ -205,5 +210,32 @@ pub fn check_manifest(m: &Manifest) -> Result<(), String> {
             return Err(format!("{prefix}: default `{d}` of parameter `{}` is not of type {:?}", p.name, p.ty));
         }
     }
+    if let Some(c) = &m.control {
+        // The harness reads the control's value as a number from this parameter.
+        let numeric =
+            m.params.iter().any(|p| p.name == c.param && matches!(p.ty, ParamType::Float | ParamType::Integer));
+        if !numeric {
+            return Err(format!("{prefix}: control `{}` is not a numeric parameter of the manifest", c.param));
+        }
+    }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use vlnbound_plugin_sdk::{ParamSpec, Quantity};
+
+    use super::*;
+
+    #[test]
+    fn a_control_must_name_a_numeric_parameter() {
+        let spec = |name: &str, ty| ParamSpec { name: name.into(), ty, default: None, doc: String::new() };
+        let mut m = Manifest::new("p", "1", "d");
+        m.params = vec![spec("keep_fraction", ParamType::Float), spec("order", ParamType::String)];
+        assert_eq!(check_manifest(&m.clone().control("keep_fraction", Quantity::Retention)), Ok(()));
+        for bad in ["order", "missing"] {
+            let e = check_manifest(&m.clone().control(bad, Quantity::Iou)).unwrap_err();
+            assert!(e.contains(&format!("control `{bad}`")), "{e}");
+        }
+    }
 }

@@ -5,6 +5,10 @@
 //! panic from a module error), and implements the core trait by converting that error into a
 //! [`ModuleError`] whose message names the plugin and the method.
 //!
+//! Planners and navigators send each request whole and share one generic wrapper,
+//! [`PluginModule`], told apart by a [`StatefulKind`] marker; perception (which caches its
+//! inputs) and vocabulary (which is called through `&self`) have wrappers of their own.
+//!
 //! The perception wrapper caches inputs: the ideal objects are most of a [`PerceptionInput`]
 //! and repeat on every visit of a viewpoint; decoding them (dozens of strings) would dominate
 //! the cost of a call. So the wrapper sends them once per viewpoint (`Store`), keeps its own
@@ -14,6 +18,10 @@
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use std::marker::PhantomData;
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
 use vlnbound_core::modules::{NavigatorInput, NavigatorOutput, PlanOutput};
 use vlnbound_core::{
     EpisodeContext, ModuleError, Navigator, Observation, Perception, PerceptionInput, Planner, PlannerInput,
@@ -46,53 +54,109 @@ macro_rules! instance_accessors {
     };
 }
 
-/// Defines a wrapper for a stateful kind whose requests are sent whole: `reset` plus one `&mut self` method.
-macro_rules! stateful_wrapper {
-    (
-        $(#[$doc:meta])* $name:ident, $kind:ident, $trait:ident,
-        $method:ident, $try_fn:ident, $fn:ident, $input:ty, $output:ty
-    ) => {
-        $(#[$doc])*
-        pub struct $name {
-            inner: RawInstance,
-        }
-
-        impl $name {
-            /// Creates an instance of `library` (which must be of this kind) from its
-            /// parameter table, validated strictly by the plugin.
-            pub fn new(library: &PluginLibrary, params: &serde_json::Value, options: &InstanceOptions) -> Result<Self, HostError> {
-                library.require_kind(PluginKind::$kind)?;
-                Ok(Self { inner: RawInstance::create(library, params, options)? })
-            }
-
-            instance_accessors!();
-
-            #[doc = concat!("Calls `", stringify!($fn), "`.")]
-            pub fn $try_fn(&mut self, input: &$input) -> Result<$output, HostError> {
-                self.inner.call(Method::$method, input)
-            }
-        }
-
-        impl $trait for $name {
-            fn reset(&mut self, ctx: &EpisodeContext) -> Result<(), ModuleError> {
-                Ok(self.try_reset(ctx)?)
-            }
-
-            fn $fn(&mut self, input: &$input) -> Result<$output, ModuleError> {
-                Ok(self.$try_fn(input)?)
-            }
-        }
-    };
+/// A plugin kind whose instances keep state across calls and receive each request whole: a
+/// `reset` per episode plus one method. Implemented by the markers [`PlannerCalls`] and
+/// [`NavigatorCalls`]; the wrapper [`PluginModule`] is written once for all of them.
+pub trait StatefulKind {
+    /// The kind a library must export to be wrapped as this.
+    const KIND: PluginKind;
+    /// The ABI method of the one call.
+    const METHOD: Method;
+    /// What the call sends.
+    type Input: Serialize;
+    /// What the call answers.
+    type Output: DeserializeOwned;
 }
 
-stateful_wrapper!(
-    /// A planner plugin behind [`Planner`].
-    PluginPlanner, Planner, Planner, Plan, try_plan, plan, PlannerInput, PlanOutput
-);
-stateful_wrapper!(
-    /// A navigator plugin behind [`Navigator`].
-    PluginNavigator, Navigator, Navigator, Step, try_step, step, NavigatorInput, NavigatorOutput
-);
+/// Planner plugins: [`Method::Plan`], `PlannerInput -> PlanOutput`.
+#[derive(Debug, Clone, Copy)]
+pub enum PlannerCalls {}
+
+impl StatefulKind for PlannerCalls {
+    const KIND: PluginKind = PluginKind::Planner;
+    const METHOD: Method = Method::Plan;
+    type Input = PlannerInput;
+    type Output = PlanOutput;
+}
+
+/// Navigator plugins: [`Method::Step`], `NavigatorInput -> NavigatorOutput`.
+#[derive(Debug, Clone, Copy)]
+pub enum NavigatorCalls {}
+
+impl StatefulKind for NavigatorCalls {
+    const KIND: PluginKind = PluginKind::Navigator;
+    const METHOD: Method = Method::Step;
+    type Input = NavigatorInput;
+    type Output = NavigatorOutput;
+}
+
+/// A loaded instance of a [`StatefulKind`] plugin; see [`PluginPlanner`] and
+/// [`PluginNavigator`] for the two there are.
+pub struct PluginModule<K: StatefulKind> {
+    inner: RawInstance,
+    // The marker is never held: `fn() -> K` keeps the wrapper `Send` whatever `K` is.
+    kind: PhantomData<fn() -> K>,
+}
+
+/// A planner plugin behind [`Planner`].
+pub type PluginPlanner = PluginModule<PlannerCalls>;
+
+/// A navigator plugin behind [`Navigator`].
+pub type PluginNavigator = PluginModule<NavigatorCalls>;
+
+impl<K: StatefulKind> PluginModule<K> {
+    /// Creates an instance of `library` (which must be of kind `K::KIND`) from its parameter
+    /// table, validated strictly by the plugin.
+    pub fn new(
+        library: &PluginLibrary,
+        params: &serde_json::Value,
+        options: &InstanceOptions,
+    ) -> Result<Self, HostError> {
+        library.require_kind(K::KIND)?;
+        Ok(Self { inner: RawInstance::create(library, params, options)?, kind: PhantomData })
+    }
+
+    instance_accessors!();
+
+    /// Makes the kind's one call (`plan` or `step`).
+    pub fn try_call(&mut self, input: &K::Input) -> Result<K::Output, HostError> {
+        self.inner.call(K::METHOD, input)
+    }
+}
+
+impl PluginPlanner {
+    /// Calls `plan`.
+    pub fn try_plan(&mut self, input: &PlannerInput) -> Result<PlanOutput, HostError> {
+        self.try_call(input)
+    }
+}
+
+impl PluginNavigator {
+    /// Calls `step`.
+    pub fn try_step(&mut self, input: &NavigatorInput) -> Result<NavigatorOutput, HostError> {
+        self.try_call(input)
+    }
+}
+
+impl Planner for PluginPlanner {
+    fn reset(&mut self, ctx: &EpisodeContext) -> Result<(), ModuleError> {
+        Ok(self.try_reset(ctx)?)
+    }
+
+    fn plan(&mut self, input: &PlannerInput) -> Result<PlanOutput, ModuleError> {
+        Ok(self.try_plan(input)?)
+    }
+}
+
+impl Navigator for PluginNavigator {
+    fn reset(&mut self, ctx: &EpisodeContext) -> Result<(), ModuleError> {
+        Ok(self.try_reset(ctx)?)
+    }
+
+    fn step(&mut self, input: &NavigatorInput) -> Result<NavigatorOutput, ModuleError> {
+        Ok(self.try_step(input)?)
+    }
+}
 
 /// Cache slots per instance: each holds one viewpoint's ideal objects, on both sides of the
 /// boundary (about 4 KB per side for 10 objects, so at most a few MB per instance); when they

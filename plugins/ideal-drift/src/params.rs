@@ -1,14 +1,15 @@
 //! The parameter table of `ideal-drift`, parsed strictly and then checked.
 
-use serde::Deserialize;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 use vlnbound_plugin_sdk::core::ModuleError;
-use vlnbound_plugin_sdk::{Manifest, ParamSpec, ParamType, bad_param, parse_params};
+use vlnbound_plugin_sdk::{Manifest, Quantity, bad_param, parse_params};
 
 /// The plugin's name in manifests, experiment files and error messages.
 pub const PLUGIN_NAME: &str = "ideal-drift";
 
 /// Which axes the per-object sign vector `sigma` refers to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum DriftAxes {
     /// `Delta = t * sigma` in the world frame (the paper's "each axis").
@@ -28,16 +29,18 @@ impl DriftAxes {
     }
 }
 
-/// The parameters, as written in the experiment file.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+/// The parameters, as written in the experiment file. The manifest's parameter list is derived
+/// from this struct (the doc comments are the manifest's one-line docs); `Default` gives the
+/// defaults (its `target_iou` is a placeholder: the key is required).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DriftParams {
-    /// Target IoU `phi` between each drifted box and its ideal box, in `[0, 1]` (required).
+    /// Target IoU phi in [0, 1]; 1 = no drift, 0 = boxes just touch.
     pub target_iou: f64,
-    /// Axes of the sign vector.
+    /// Axes of the sign vector: "world" or "box" (the box's own axes).
     #[serde(default)]
     pub axes: DriftAxes,
-    /// Seed of the per-object directions, combined with the episode's seed.
+    /// Seed of the per-object directions, combined with the episode seed.
     #[serde(default)]
     pub seed: u64,
 }
@@ -59,30 +62,16 @@ impl DriftParams {
     }
 }
 
-/// The manifest: name, version, description and documented parameters.
+/// The manifest: name, version, description, the parameters of [`DriftParams`], and
+/// `target_iou` as the control variable of the drift curves.
 pub fn manifest() -> Manifest {
     Manifest::new(
         PLUGIN_NAME,
         env!("CARGO_PKG_VERSION"),
         "Ideal boxes translated by a per-object +-1 sign vector, scaled so that IoU(noisy, ideal) equals the target.",
     )
-    .param(ParamSpec::required(
-        "target_iou",
-        ParamType::Float,
-        "Target IoU phi in [0, 1]; 1 = no drift, 0 = boxes just touch.",
-    ))
-    .param(ParamSpec::new(
-        "axes",
-        ParamType::String,
-        "world",
-        "Axes of the sign vector: \"world\" or \"box\" (the box's own axes).",
-    ))
-    .param(ParamSpec::new(
-        "seed",
-        ParamType::Integer,
-        0,
-        "Seed of the per-object directions, combined with the episode seed.",
-    ))
+    .params_from::<DriftParams>()
+    .control("target_iou", Quantity::Iou)
 }
 
 #[cfg(test)]
@@ -119,12 +108,19 @@ mod tests {
     }
 
     #[test]
-    fn manifest_defaults_match_serde_defaults() {
+    fn the_derived_spec_matches_the_struct() {
         let m = manifest();
+        // Only `target_iou` is required; the declared defaults parse to `Default`.
+        let required: Vec<_> = m.params.iter().filter(|p| p.default.is_none()).map(|p| p.name.as_str()).collect();
+        assert_eq!(required, ["target_iou"]);
         let mut table = serde_json::Value::Object(m.defaults());
         table["target_iou"] = json!(0.3);
-        let p = DriftParams::from_table(&table).unwrap();
-        assert_eq!((p.axes, p.seed), (DriftAxes::default(), 0));
-        assert_eq!(m.params.iter().map(|p| p.name.as_str()).collect::<Vec<_>>(), ["target_iou", "axes", "seed"]);
+        assert_eq!(DriftParams::from_table(&table).unwrap(), DriftParams { target_iou: 0.3, ..Default::default() });
+        // A key the spec does not list is rejected.
+        table["sead"] = json!(1);
+        assert!(DriftParams::from_table(&table).is_err());
+        assert_eq!(json!(DriftAxes::Box), json!(DriftAxes::Box.name()));
+        let control = m.control.as_ref().unwrap();
+        assert!(m.params.iter().any(|p| p.name == control.param));
     }
 }

@@ -30,8 +30,11 @@ pub struct IdealMasking {
     mentions: RefCell<HashMap<String, bool>>,
     /// Tokens of each raw name and of each category seen so far (kept across episodes: they
     /// do not depend on the instruction).
-    tokens: RefCell<(HashMap<String, Vec<String>>, HashMap<String, Vec<String>>)>,
+    tokens: RefCell<(TokenCache, TokenCache)>,
 }
+
+/// Tokens by the text they were computed from.
+type TokenCache = HashMap<String, Vec<String>>;
 
 impl IdealMasking {
     /// A module with checked parameters.

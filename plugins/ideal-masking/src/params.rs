@@ -1,14 +1,15 @@
 //! The parameter table of `ideal-masking`, parsed strictly and then checked.
 
-use serde::Deserialize;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 use vlnbound_plugin_sdk::core::ModuleError;
-use vlnbound_plugin_sdk::{Manifest, ParamSpec, ParamType, bad_param, parse_params};
+use vlnbound_plugin_sdk::{Manifest, Quantity, bad_param, parse_params};
 
 /// The plugin's name in manifests, experiment files and error messages.
 pub const PLUGIN_NAME: &str = "ideal-masking";
 
 /// The fixed ordering of the ideal sequence before truncation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum MaskOrder {
     /// Objects the instruction mentions first, then the rest; each group by distance (the
@@ -32,16 +33,18 @@ impl MaskOrder {
     }
 }
 
-/// The parameters, as written in the experiment file.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+/// The parameters, as written in the experiment file. The manifest's parameter list is derived
+/// from this struct (the doc comments are the manifest's one-line docs); `Default` gives the
+/// defaults (its `retention` is a placeholder: the key is required).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MaskingParams {
-    /// Retention ratio `rho` in `[0, 1]` (required).
+    /// Retention ratio rho in [0, 1]; K = round(rho N), halves away from zero.
     pub retention: f64,
-    /// The fixed ordering.
+    /// Fixed order: "instruction-first", "distance" or "random".
     #[serde(default)]
     pub order: MaskOrder,
-    /// Seed of the `random` order, combined with the episode's seed.
+    /// Seed of the random order, combined with the episode seed.
     #[serde(default)]
     pub seed: u64,
 }
@@ -63,30 +66,16 @@ impl MaskingParams {
     }
 }
 
-/// The manifest: name, version, description and documented parameters.
+/// The manifest: name, version, description, the parameters of [`MaskingParams`], and
+/// `retention` as the control variable of the retention curves.
 pub fn manifest() -> Manifest {
     Manifest::new(
         PLUGIN_NAME,
         env!("CARGO_PKG_VERSION"),
         "The ideal objects of each viewpoint in a fixed order, truncated to K = round(rho N) (missed detections).",
     )
-    .param(ParamSpec::required(
-        "retention",
-        ParamType::Float,
-        "Retention ratio rho in [0, 1]; K = round(rho N), halves away from zero.",
-    ))
-    .param(ParamSpec::new(
-        "order",
-        ParamType::String,
-        "instruction-first",
-        "Fixed order: \"instruction-first\", \"distance\" or \"random\".",
-    ))
-    .param(ParamSpec::new(
-        "seed",
-        ParamType::Integer,
-        0,
-        "Seed of the random order, combined with the episode seed.",
-    ))
+    .params_from::<MaskingParams>()
+    .control("retention", Quantity::Retention)
 }
 
 #[cfg(test)]
@@ -126,14 +115,20 @@ mod tests {
     }
 
     #[test]
-    fn manifest_defaults_match_serde_defaults() {
+    fn the_derived_spec_matches_the_struct() {
         let m = manifest();
+        // Only `retention` is required; the declared defaults parse to `Default`.
+        let required: Vec<_> = m.params.iter().filter(|p| p.default.is_none()).map(|p| p.name.as_str()).collect();
+        assert_eq!(required, ["retention"]);
         let mut table = serde_json::Value::Object(m.defaults());
         table["retention"] = json!(0.3);
-        let p = MaskingParams::from_table(&table).unwrap();
-        assert_eq!((p.order, p.seed), (MaskOrder::default(), 0));
-        let names: Vec<_> = m.params.iter().map(|p| p.name.as_str()).collect();
-        assert_eq!(names, ["retention", "order", "seed"]);
-        assert_eq!(m.params[1].default, Some(json!(MaskOrder::default().name())));
+        assert_eq!(MaskingParams::from_table(&table).unwrap(), MaskingParams { retention: 0.3, ..Default::default() });
+        // A key the spec does not list is rejected.
+        table["ordering"] = json!("random");
+        assert!(MaskingParams::from_table(&table).is_err());
+        // The enum's wire names are its table names.
+        assert_eq!(json!(MaskOrder::Distance), json!(MaskOrder::Distance.name()));
+        let control = m.control.as_ref().unwrap();
+        assert!(m.params.iter().any(|p| p.name == control.param));
     }
 }

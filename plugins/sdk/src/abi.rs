@@ -27,9 +27,13 @@ use std::ffi::c_void;
 /// The ABI version this SDK speaks. Bumped on any change to this module's layouts, the
 /// symbol names, the method codes or the encoding of a payload.
 ///
+/// `tests/wire_snapshots.rs` holds every payload's encoding, taken at this version: a change
+/// fails there until this is bumped and the snapshots renewed.
+///
 /// History: 1, first version; 2, `observe` takes an `ObserveRequest` (input cache slots);
-/// 3, `Candidate::further` and `NavigatorInput::route` (multi-hop MoveTo) in the payloads.
-pub const ABI_VERSION: u32 = 3;
+/// 3, `Candidate::further` and `NavigatorInput::route` (multi-hop MoveTo) in the payloads;
+/// 4, `Manifest::control` (the control variable) in the descriptor.
+pub const ABI_VERSION: u32 = 4;
 
 /// Prefix of the ABI-version symbol; the crate name follows.
 pub const ABI_SYMBOL_PREFIX: &str = "vlnbound_abi_version_";

@@ -10,25 +10,31 @@
 //! requests (postcard), catch panics, and encode responses and errors.
 //!
 //! ```
-//! use serde::Deserialize;
+//! use serde::{Deserialize, Serialize};
 //! use vlnbound_plugin_sdk::core::{Detection, ModuleError, Observation, Perception, PerceptionInput};
-//! use vlnbound_plugin_sdk::{Manifest, ParamSpec, ParamType, PluginInfo, export_perception, parse_params};
+//! use schemars::JsonSchema;
+//! use vlnbound_plugin_sdk::{Manifest, PluginInfo, export_perception, parse_params};
 //!
 //! /// Keeps the `max_objects` ideal objects nearest to the camera.
 //! pub struct Nearest { params: Params }
 //!
-//! #[derive(Deserialize)]
+//! // The manifest's parameter list is derived from this struct: doc comments, types, defaults.
+//! #[derive(Deserialize, Serialize, JsonSchema)]
 //! #[serde(deny_unknown_fields)]
 //! struct Params {
+//!     /// How many objects to keep.
 //!     #[serde(default = "default_max")]
 //!     max_objects: usize,
 //! }
 //! fn default_max() -> usize { 5 }
+//! impl Default for Params {
+//!     fn default() -> Self { Self { max_objects: default_max() } }
+//! }
 //!
 //! impl PluginInfo for Nearest {
 //!     fn manifest() -> Manifest {
 //!         Manifest::new("nearest-doc", env!("CARGO_PKG_VERSION"), "The nearest ideal objects.")
-//!             .param(ParamSpec::new("max_objects", ParamType::Integer, 5, "How many objects to keep."))
+//!             .params_from::<Params>()
 //!     }
 //!     fn from_params(params: &serde_json::Value) -> Result<Self, ModuleError> {
 //!         Ok(Self { params: parse_params("nearest-doc", params)? })
@@ -47,6 +53,7 @@
 //!
 //! export_perception!(Nearest);
 //!
+//! assert_eq!(Nearest::manifest().params[0].default, Some(serde_json::json!(5)));
 //! // An unknown key is an error naming the plugin and the key.
 //! let err = Nearest::from_params(&serde_json::json!({"max_object": 3})).err().unwrap();
 //! assert!(err.message.contains("plugin `nearest-doc`") && err.message.contains("`max_object`"));
@@ -62,15 +69,19 @@ pub mod abi;
 mod export;
 pub mod log;
 pub mod manifest;
+pub mod params;
 pub mod shim;
 pub mod wire;
 
 /// The linear-algebra crate of the core types (points, rotations), at the same version.
 pub use nalgebra;
+/// The schemars the SDK reads parameter structs with ([`Manifest::params_from`]); a plugin
+/// without its own dependency derives with `#[schemars(crate = "vlnbound_plugin_sdk::schemars")]`.
+pub use schemars;
 pub use vlnbound_core as core;
 
-pub use manifest::{CreateRequest, Hello, Manifest, ParamSpec, ParamType, PluginDescriptor, PluginKind};
-pub use manifest::{bad_param, parse_params};
+pub use manifest::{Control, CreateRequest, Hello, Manifest, PluginDescriptor, PluginKind, Quantity};
+pub use params::{ParamSpec, ParamType, bad_param, param_specs, parse_params};
 
 /// What every plugin type provides besides its core trait.
 pub trait PluginInfo: Sized {

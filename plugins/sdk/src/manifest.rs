@@ -1,12 +1,12 @@
-//! What a plugin says about itself (JSON): the hello handshake, its kind and its manifest;
-//! and strict parameter parsing, where an unknown or mistyped key is an error naming the
-//! plugin and the key.
+//! What a plugin says about itself (JSON): the hello handshake, its kind and its manifest
+//! (parameters, see [`crate::params`], and the control variable the analyses sweep).
 
+use schemars::JsonSchema;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::abi::ABI_VERSION;
-use crate::core::ModuleError;
+use crate::params::{ParamSpec, param_specs};
 
 /// The features this SDK implements; the other side tolerates names it does not know.
 pub const SDK_FEATURES: &[&str] = &["postcard-calls", "log-callback", "strict-params"];
@@ -43,66 +43,6 @@ impl std::fmt::Display for PluginKind {
     }
 }
 
-/// The type of a parameter, as documented in the manifest.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ParamType {
-    /// `true` / `false`.
-    Bool,
-    /// A whole number.
-    Integer,
-    /// A number.
-    Float,
-    /// A string.
-    String,
-    /// An array.
-    List,
-    /// A table (JSON object).
-    Table,
-}
-
-impl ParamType {
-    /// Whether `value` has this type (an integer is also a valid float).
-    pub fn admits(self, value: &serde_json::Value) -> bool {
-        use serde_json::Value;
-        match self {
-            ParamType::Bool => value.is_boolean(),
-            ParamType::Integer => value.is_i64() || value.is_u64(),
-            ParamType::Float => matches!(value, Value::Number(_)),
-            ParamType::String => value.is_string(),
-            ParamType::List => value.is_array(),
-            ParamType::Table => value.is_object(),
-        }
-    }
-}
-
-/// One parameter of a plugin.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ParamSpec {
-    /// Key in the parameter table.
-    pub name: String,
-    /// Its type.
-    #[serde(rename = "type")]
-    pub ty: ParamType,
-    /// Default value; `None` means the parameter is required.
-    pub default: Option<serde_json::Value>,
-    /// One-line documentation (unit included).
-    pub doc: String,
-}
-
-impl ParamSpec {
-    /// A parameter with a default.
-    pub fn new(name: &str, ty: ParamType, default: impl Into<serde_json::Value>, doc: &str) -> Self {
-        Self { name: name.into(), ty, default: Some(default.into()), doc: doc.into() }
-    }
-
-    /// A required parameter (no default).
-    pub fn required(name: &str, ty: ParamType, doc: &str) -> Self {
-        Self { name: name.into(), ty, default: None, doc: doc.into() }
-    }
-}
-
 /// What a plugin author writes about the plugin (see [`crate::PluginInfo::manifest`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -115,17 +55,60 @@ pub struct Manifest {
     pub description: String,
     /// Parameters, in the order they are documented.
     pub params: Vec<ParamSpec>,
+    /// The parameter that sets a quantity the analyses draw curves over, if any. Left out of
+    /// the JSON when absent, so manifests without one read as before.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub control: Option<Control>,
+}
+
+/// A quantity of perception quality the paper's curves are drawn over.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Quantity {
+    /// The fraction of the ideal objects kept (missed detections), in `[0, 1]`.
+    Retention,
+    /// The IoU of each box with its ideal box (localisation error), in `[0, 1]`.
+    Iou,
+}
+
+impl Quantity {
+    /// Every quantity, in declaration order.
+    pub const ALL: [Quantity; 2] = [Quantity::Retention, Quantity::Iou];
+}
+
+/// A plugin's control variable: which parameter sets which quantity. The harness reads an
+/// arm's value of the quantity from that parameter, whatever the parameter is called.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Control {
+    /// Key of the parameter (one of the manifest's parameters).
+    pub param: String,
+    /// What the parameter sets.
+    pub quantity: Quantity,
 }
 
 impl Manifest {
     /// A manifest without parameters.
     pub fn new(name: &str, version: &str, description: &str) -> Self {
-        Self { name: name.into(), version: version.into(), description: description.into(), params: Vec::new() }
+        Self {
+            name: name.into(),
+            version: version.into(),
+            description: description.into(),
+            params: Vec::new(),
+            control: None,
+        }
     }
 
-    /// Adds a parameter.
-    pub fn param(mut self, spec: ParamSpec) -> Self {
-        self.params.push(spec);
+    /// Sets the parameters to those of the parameter struct `P` (see [`param_specs`]): names,
+    /// types, required keys and docs from its JSON Schema, defaults from `P::default()`.
+    pub fn params_from<P: JsonSchema + Default + Serialize + DeserializeOwned>(mut self) -> Self {
+        self.params = param_specs::<P>();
+        self
+    }
+
+    /// Declares parameter `param` the control variable, setting `quantity`.
+    pub fn control(mut self, param: &str, quantity: Quantity) -> Self {
+        self.control = Some(Control { param: param.into(), quantity });
         self
     }
 
@@ -176,72 +159,4 @@ pub struct CreateRequest {
     pub host: Hello,
     /// The parameter table (a JSON object; the host converts the experiment file's TOML).
     pub params: serde_json::Value,
-}
-
-/// Parses a parameter table into `P`, which should be `#[serde(deny_unknown_fields)]` with
-/// `#[serde(default)]` where the manifest declares defaults.
-///
-/// The error is a [`ModuleError`] of kind `BadParameters` whose message names the plugin and,
-/// via serde, the key at fault: ``plugin `ideal-drift`: bad parameters: unknown field `fo`,
-/// expected `iou` or `seed_offset` ``.
-pub fn parse_params<P: DeserializeOwned>(plugin: &str, params: &serde_json::Value) -> Result<P, ModuleError> {
-    let value = match params {
-        // An absent table means "all defaults".
-        serde_json::Value::Null => serde_json::Value::Object(serde_json::Map::new()),
-        serde_json::Value::Object(_) => params.clone(),
-        other => {
-            return Err(ModuleError::bad_parameters(format!(
-                "plugin `{plugin}`: bad parameters: expected a table, got `{other}`"
-            )));
-        }
-    };
-    // The key path names the parameter even when serde's own message does not ("invalid type").
-    serde_path_to_error::deserialize(value).map_err(|e| {
-        let path = e.path().to_string();
-        let inner = e.into_inner();
-        if path.is_empty() || path == "." {
-            ModuleError::bad_parameters(format!("plugin `{plugin}`: bad parameters: {inner}"))
-        } else {
-            ModuleError::bad_parameters(format!("plugin `{plugin}`: parameter `{path}`: {inner}"))
-        }
-    })
-}
-
-/// A parameter check failed: builds the `BadParameters` error naming the plugin and key.
-pub fn bad_param(plugin: &str, key: &str, why: impl std::fmt::Display) -> ModuleError {
-    ModuleError::bad_parameters(format!("plugin `{plugin}`: parameter `{key}`: {why}"))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::core::modules::ModuleErrorKind;
-    use serde::Deserialize;
-
-    #[derive(Debug, Deserialize, PartialEq)]
-    #[serde(deny_unknown_fields)]
-    struct P {
-        #[serde(default)]
-        k: u32,
-        #[serde(default)]
-        name: String,
-    }
-
-    #[test]
-    fn unknown_key_names_plugin_and_key() {
-        let e = parse_params::<P>("demo", &serde_json::json!({"k": 2, "kk": 1})).unwrap_err();
-        assert_eq!(e.kind, ModuleErrorKind::BadParameters);
-        assert!(e.message.contains("plugin `demo`"), "{}", e.message);
-        assert!(e.message.contains("`kk`"), "{}", e.message);
-    }
-
-    #[test]
-    fn wrong_type_is_an_error_and_null_means_defaults() {
-        let e = parse_params::<P>("demo", &serde_json::json!({"k": "two"})).unwrap_err();
-        assert!(e.message.contains("plugin `demo`"), "{}", e.message);
-        let p = parse_params::<P>("demo", &serde_json::Value::Null).unwrap();
-        assert_eq!(p, P { k: 0, name: String::new() });
-        let e = parse_params::<P>("demo", &serde_json::json!([1])).unwrap_err();
-        assert!(e.message.contains("expected a table"), "{}", e.message);
-    }
 }

@@ -1,8 +1,9 @@
 //! The [`VocabMapper`]: labels of a named vocabulary onto the navigation vocabulary.
 
-use serde::Deserialize;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 use vlnbound_plugin_sdk::core::{ModuleError, VocabularyMapper};
-use vlnbound_plugin_sdk::{Manifest, ParamSpec, ParamType, PluginInfo, parse_params};
+use vlnbound_plugin_sdk::{Manifest, PluginInfo, parse_params};
 
 use crate::tables::{Tables, Verdict, key};
 
@@ -17,7 +18,7 @@ pub const VOCABULARIES: [&str; 7] =
     ["scannet20", "scannet200", "nyu40", "mpcat40", "matterport-raw", "instruction", "nav"];
 
 /// What to do with a label no table or alias rule knows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum Unknown {
     /// Drop it (`None`): only navigation terms come out.
@@ -28,28 +29,23 @@ pub enum Unknown {
     Pass,
 }
 
-/// The parameter table.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+/// The parameter table; the manifest's parameter list is derived from it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Params {
-    /// What to do with unknown labels: `"drop"` (default) or `"pass"`.
+    /// Labels no table or alias knows: "drop" them or "pass" them through normalised.
     #[serde(default)]
     pub unknown: Unknown,
 }
 
-/// The manifest: name, version, description and documented parameters.
+/// The manifest: name, version, description and the parameters of [`Params`].
 pub fn manifest() -> Manifest {
     Manifest::new(
         PLUGIN_NAME,
         env!("CARGO_PKG_VERSION"),
         "Maps detector vocabularies (ScanNet20/200, NYU40, mpcat40, raw Matterport) and instruction words onto the navigation vocabulary.",
     )
-    .param(ParamSpec::new(
-        "unknown",
-        ParamType::String,
-        "drop",
-        "Labels no table or alias knows: \"drop\" them or \"pass\" them through normalised.",
-    ))
+    .params_from::<Params>()
 }
 
 /// Maps labels onto the navigation vocabulary with the embedded tables.
