@@ -28,6 +28,9 @@ enum Command {
     Plugins(cli::plugins::PluginsCommand),
     /// Run one perception plugin at one viewpoint and print the observation as JSON.
     Perceive(cli::perceive::PerceiveArgs),
+    /// Perception metrics (instance AP, box AP, instance IoU) as mmdetection3d computes them.
+    #[command(subcommand)]
+    Perception(cli::perception::PerceptionCommand),
     /// Generate (or draw) the synthetic world.
     Synth(cli::synth::SynthArgs),
     /// Run an experiment file.
@@ -51,6 +54,7 @@ fn main() -> std::process::ExitCode {
         Command::Data(c) => cli::data::run(c),
         Command::Plugins(c) => cli::plugins::run(c),
         Command::Perceive(a) => cli::perceive::run(a),
+        Command::Perception(c) => cli::perception::run(c),
         Command::Synth(a) => cli::synth::run(a),
         Command::Run(a) => cli::run::run(a),
         Command::Merge(a) => cli::run::merge(a),

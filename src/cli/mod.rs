@@ -4,6 +4,7 @@ pub mod config;
 pub mod data;
 pub mod eval;
 pub mod perceive;
+pub mod perception;
 pub mod plugins;
 pub mod report;
 pub mod run;
