@@ -183,7 +183,7 @@ mod tests {
             position_in_world: Point3::origin(),
             heading_rad: 0.0,
             ideal: vec![object("1", "chair", 1.0), object("2", "door", 2.0), object("3", "table", 3.0)],
-            frames: vec![],
+            frames: vlnbound_core::Frames::default(),
         }
     }
 

@@ -47,4 +47,4 @@ pub use modules::{
     PlannerInput, Skill, Subgoal, VocabularyMapper,
 };
 pub use objects::{BoxProvenance, ObjectTable, SceneObject};
-pub use perception::{Detection, Observation, PerceptionInput, SensorFrame};
+pub use perception::{Detection, Frames, Observation, PerceptionInput, SensorFrame};

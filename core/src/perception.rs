@@ -5,8 +5,10 @@
 //! reads what it needs and ignores the rest. That is how real detectors and simulated
 //! perception run through one harness on identical episodes.
 
+use std::sync::Arc;
+
 use nalgebra::{Isometry3, Point3};
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::geometry::OrientedBox;
 use crate::objects::SceneObject;
@@ -28,10 +30,69 @@ pub struct PerceptionInput {
     /// Empty when the source provides only frames.
     pub ideal: Vec<SceneObject>,
     /// Sensor frames of a full turn at this viewpoint (empty for simulated perception).
-    pub frames: Vec<SensorFrame>,
+    pub frames: Frames,
 }
 
-/// One depth (and optionally colour) frame from a simulated or real sensor.
+/// The sensor frames of one viewpoint's turn, shared: a turn is rendered once and every call at
+/// that viewpoint (every arm, every revisit) holds the same allocation, so passing it on is a
+/// reference count, and the plugin host can tell a revisit by identity ([`Frames::same_as`])
+/// without comparing megabytes of pixels. Serialized exactly as a sequence of [`SensorFrame`].
+#[derive(Debug, Clone, Default)]
+pub struct Frames(Arc<[SensorFrame]>);
+
+impl Frames {
+    /// Frames from a rendered (or recorded) turn.
+    pub fn new(frames: Vec<SensorFrame>) -> Self {
+        Frames(frames.into())
+    }
+
+    /// Whether both hold the very same allocation (a revisit of a cached turn). Two empty
+    /// sets are the same.
+    pub fn same_as(&self, other: &Frames) -> bool {
+        Arc::ptr_eq(&self.0, &other.0) || (self.0.is_empty() && other.0.is_empty())
+    }
+
+    /// Bytes of pixel data held (depth and colour), for cache accounting.
+    pub fn pixel_bytes(&self) -> usize {
+        self.0.iter().map(|f| f.depth_m.len() * 4 + f.rgb.as_ref().map_or(0, Vec::len)).sum()
+    }
+}
+
+impl std::ops::Deref for Frames {
+    type Target = [SensorFrame];
+
+    fn deref(&self) -> &[SensorFrame] {
+        &self.0
+    }
+}
+
+impl From<Vec<SensorFrame>> for Frames {
+    fn from(frames: Vec<SensorFrame>) -> Self {
+        Frames::new(frames)
+    }
+}
+
+impl PartialEq for Frames {
+    fn eq(&self, other: &Frames) -> bool {
+        Arc::ptr_eq(&self.0, &other.0) || self.0[..] == other.0[..]
+    }
+}
+
+impl Serialize for Frames {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.0[..].serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Frames {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        Vec::<SensorFrame>::deserialize(d).map(Frames::new)
+    }
+}
+
+/// One depth (and optionally colour) frame from a simulated or real sensor. Pinhole camera:
+/// the principal point is the image centre and pixels are square, so `vfov_rad` and the size
+/// give the intrinsics (`fy = height / 2 / tan(vfov / 2)`, `fx = fy`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SensorFrame {
     /// Heading of the camera in radians.

@@ -102,11 +102,11 @@ pub fn run(a: PerceiveArgs) -> anyhow::Result<()> {
         position_in_world: graph.position(node),
         heading_rad,
         ideal: table.visible_from(&a.viewpoint).cloned().collect(),
-        frames: Vec::new(),
+        frames: vlnbound_core::Frames::default(),
     };
     let library = SearchPath::standard(&a.plugin_dirs).find(&a.plugin)?;
     let name = library.name().to_string();
-    let options = InstanceOptions { call_timeout: Duration::from_secs_f64(a.timeout_s) };
+    let options = InstanceOptions { call_timeout: Duration::from_secs_f64(a.timeout_s), ..InstanceOptions::default() };
     // One call on the executor, so a hanging plugin is cut off by the watchdog.
     let exec = Executor::new(ExecOptions { workers: 1, ..ExecOptions::default() })?;
     let job_input = input.clone();

@@ -72,6 +72,7 @@ impl ModuleFactory {
         let search = SearchPath::standard(&exp.plugin_dirs);
         let options = InstanceOptions {
             call_timeout: exp.call_timeout.unwrap_or(std::time::Duration::from_secs(u32::MAX as u64)),
+            ..InstanceOptions::default()
         };
         let mut libraries: BTreeMap<String, PluginLibrary> = BTreeMap::new();
         let mut find = |name: &str, where_: &str| -> Result<PluginLibrary, HarnessError> {

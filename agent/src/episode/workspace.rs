@@ -172,7 +172,7 @@ impl LoopWorkspace {
             // Modules see the objects, not which other viewpoints see them: leaving
             // `visible_from` out keeps the input (and what crosses a plugin boundary) small.
             ideal: scene.visible(node).map(|o| SceneObject { visible_from: Vec::new(), ..o.clone() }).collect(),
-            frames: Vec::new(),
+            frames: vlnbound_core::Frames::default(),
         })
     }
 

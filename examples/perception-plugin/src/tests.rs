@@ -24,7 +24,7 @@ fn input(ideal: Vec<SceneObject>) -> PerceptionInput {
         position_in_world: Point3::new(0.0, 0.0, 1.0),
         heading_rad: 0.0,
         ideal,
-        frames: vec![],
+        frames: Default::default(),
     }
 }
 

@@ -24,11 +24,14 @@ pub struct InstanceOptions {
     /// Longest a single call (creation included) may take on an executor worker before the
     /// job is failed with a timeout and the instance abandoned.
     pub call_timeout: Duration,
+    /// Viewpoint turns of sensor frames a perception instance keeps on both sides of the
+    /// boundary, so a revisit sends none (0: frames are sent whole on every call).
+    pub frame_slots: u32,
 }
 
 impl Default for InstanceOptions {
     fn default() -> Self {
-        Self { call_timeout: Duration::from_secs(30) }
+        Self { call_timeout: Duration::from_secs(30), frame_slots: crate::input_cache::DEFAULT_FRAME_SLOTS }
     }
 }
 

@@ -16,6 +16,7 @@
 pub mod conformance;
 mod error;
 pub mod exec;
+mod input_cache;
 mod instance;
 mod library;
 mod modules;
@@ -24,6 +25,7 @@ mod search;
 
 pub use error::HostError;
 pub use exec::{ExecOptions, Executor, JobHandle};
+pub use input_cache::DEFAULT_FRAME_SLOTS;
 pub use instance::{HOST_FEATURES, InstanceOptions};
 pub use library::{PluginLibrary, check_manifest, library_name};
 pub use modules::{

@@ -15,7 +15,6 @@
 //! copy, and on the next visit sends only the fields that change (`Cached`) after checking that
 //! the ideal objects are still equal. The plugin rebuilds the identical input either way.
 
-use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use std::marker::PhantomData;
@@ -25,12 +24,13 @@ use serde::de::DeserializeOwned;
 use vlnbound_core::modules::{NavigatorInput, NavigatorOutput, PlanOutput};
 use vlnbound_core::{
     EpisodeContext, ModuleError, Navigator, Observation, Perception, PerceptionInput, Planner, PlannerInput,
-    SceneObject, VocabularyMapper,
+    VocabularyMapper,
 };
 use vlnbound_plugin_sdk::PluginKind;
 use vlnbound_plugin_sdk::abi::Method;
-use vlnbound_plugin_sdk::wire::{MapRequest, ObserveRequestRef};
+use vlnbound_plugin_sdk::wire::{CachedFramesRef, MapRequest, ObserveRequestRef};
 
+use crate::input_cache::{InputCache, Plan};
 use crate::instance::{InstanceOptions, RawInstance};
 use crate::{HostError, PluginLibrary};
 
@@ -158,56 +158,10 @@ impl Navigator for PluginNavigator {
     }
 }
 
-/// Cache slots per instance: each holds one viewpoint's ideal objects, on both sides of the
-/// boundary (about 4 KB per side for 10 objects, so at most a few MB per instance); when they
-/// are all used, the cache starts over.
-const MAX_SLOTS: usize = 1024;
-
 /// A perception plugin behind [`Perception`].
 pub struct PluginPerception {
     inner: RawInstance,
     cache: InputCache,
-}
-
-/// The host's mirror of the plugin's cache slots: which slot holds which viewpoint (of which
-/// scan), and the ideal objects stored there. Keyed by scan too, because episodes of different
-/// scans may alternate on one instance.
-#[derive(Default)]
-struct InputCache {
-    slot_of: BTreeMap<String, BTreeMap<String, u32>>,
-    stored: Vec<Vec<SceneObject>>,
-}
-
-impl InputCache {
-    fn slot_of(&self, input: &PerceptionInput) -> Option<u32> {
-        self.slot_of.get(&input.scan)?.get(&input.viewpoint).copied()
-    }
-
-    /// The slot for a new viewpoint, starting over when every slot is used (every later `Store`
-    /// overwrites the plugin's copy, and only stored slots are ever sent as `Cached`).
-    fn next_slot(&mut self) -> u32 {
-        if self.stored.len() >= MAX_SLOTS {
-            self.slot_of.clear();
-            self.stored.clear();
-        }
-        self.stored.len() as u32
-    }
-
-    fn record(&mut self, slot: u32, input: &PerceptionInput) {
-        let i = slot as usize;
-        if i == self.stored.len() {
-            self.stored.push(input.ideal.clone());
-        } else {
-            self.stored[i] = input.ideal.clone();
-        }
-        self.slot_of.entry(input.scan.clone()).or_default().insert(input.viewpoint.clone(), slot);
-    }
-
-    fn forget(&mut self, input: &PerceptionInput) {
-        if let Some(m) = self.slot_of.get_mut(&input.scan) {
-            m.remove(&input.viewpoint);
-        }
-    }
 }
 
 impl PluginPerception {
@@ -219,38 +173,40 @@ impl PluginPerception {
         options: &InstanceOptions,
     ) -> Result<Self, HostError> {
         library.require_kind(PluginKind::Perception)?;
-        Ok(Self { inner: RawInstance::create(library, params, options)?, cache: InputCache::default() })
+        Ok(Self { inner: RawInstance::create(library, params, options)?, cache: InputCache::new(options.frame_slots) })
     }
 
     instance_accessors!();
 
-    /// Observes the scene at one viewpoint.
+    /// Observes the scene at one viewpoint. A revisit sends only what changed (see
+    /// `input_cache`): neither the ideal objects nor the frames cross the boundary again.
     pub fn try_observe(&mut self, input: &PerceptionInput) -> Result<Observation, HostError> {
-        let (request, storing) = match self.cache.slot_of(input) {
-            Some(slot) if self.cache.stored[slot as usize] == input.ideal => {
-                let request = ObserveRequestRef::Cached {
-                    slot,
-                    t: input.t,
-                    position_in_world: &input.position_in_world,
-                    heading_rad: input.heading_rad,
-                    frames: &input.frames,
-                };
-                (request, None)
-            }
-            Some(slot) => (ObserveRequestRef::Store { slot, input }, Some(slot)),
-            None => {
-                let slot = self.cache.next_slot();
-                (ObserveRequestRef::Store { slot, input }, Some(slot))
-            }
+        let plan = self.cache.plan(input);
+        let request = match plan {
+            Plan::Cached { slot, frames_kept } => ObserveRequestRef::Cached {
+                slot,
+                t: input.t,
+                position_in_world: &input.position_in_world,
+                heading_rad: input.heading_rad,
+                frames: if frames_kept { CachedFramesRef::Kept } else { CachedFramesRef::New(&input.frames) },
+            },
+            Plan::Store { slot } => ObserveRequestRef::Store { slot, input },
+            Plan::Full => ObserveRequestRef::Full(input),
         };
         let result = self.inner.call(Method::Observe, &request);
-        match (storing, &result) {
-            (Some(slot), Ok(_)) => self.cache.record(slot, input),
+        match (&plan, &result) {
+            (Plan::Store { slot }, Ok(_)) => self.cache.stored(*slot, input),
+            (Plan::Cached { slot, frames_kept: false }, Ok(_)) => self.cache.replaced_frames(*slot, &input.frames),
             // Whether the plugin kept the input is unknown: send it whole next time.
             (_, Err(_)) => self.cache.forget(input),
-            (None, Ok(_)) => {}
+            _ => {}
         }
         result
+    }
+
+    /// Bytes of sensor-frame pixels this instance's plugin holds in its input cache.
+    pub fn cached_frame_bytes(&self) -> usize {
+        self.cache.frame_bytes()
     }
 }
 

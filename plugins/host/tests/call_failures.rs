@@ -91,7 +91,7 @@ fn malformed_response_bytes_are_an_error_naming_plugin_and_method() {
 #[test]
 fn a_hanging_call_fails_its_job_and_the_run_goes_on() {
     let exec = Executor::new(ExecOptions { workers: 2, scan_interval: Duration::from_millis(2) }).unwrap();
-    let options = InstanceOptions { call_timeout: Duration::from_millis(50) };
+    let options = InstanceOptions { call_timeout: Duration::from_millis(50), ..InstanceOptions::default() };
     let lib = misbehaving();
     // Five "episodes"; the third one's plugin hangs (sleeps far past the deadline).
     let jobs: Vec<_> = (0..5)
@@ -137,7 +137,7 @@ fn the_timeout_is_configurable_per_instance() {
         let mut p = PluginPerception::new(
             &lib,
             &json!({"observe_sleep_ms": 100}),
-            &InstanceOptions { call_timeout: Duration::from_secs(5) },
+            &InstanceOptions { call_timeout: Duration::from_secs(5), ..InstanceOptions::default() },
         )?;
         p.try_reset(&episode())?;
         Ok(p.try_observe(&Scene::room(3).input(0, 0, 0.0))?.detections.len())

@@ -28,7 +28,7 @@ fn input(scan: &str, viewpoint: &str, objects: Vec<SceneObject>) -> PerceptionIn
         position_in_world: Point3::origin(),
         heading_rad: 0.0,
         ideal: objects,
-        frames: Vec::new(),
+        frames: Default::default(),
     }
 }
 

@@ -14,7 +14,9 @@ use crate::PluginInfo;
 use crate::abi::{ABI_VERSION, FfiBuffer, LogFn, Method, PluginVTable, status};
 use crate::core::{Navigator, Perception, PerceptionInput, Planner, VocabularyMapper};
 use crate::manifest::{CreateRequest, PluginDescriptor, PluginKind};
-use crate::wire::{Failure, MapRequest, ObserveRequest, decode, decode_borrowed, encode_with_capacity, panic_message};
+use crate::wire::{
+    CachedFrames, Failure, MapRequest, ObserveRequest, decode, decode_borrowed, encode_with_capacity, panic_message,
+};
 
 /// One plugin type seen through one core trait. Implemented by the `*Export` markers below;
 /// the macros pick the marker, plugin authors never implement this.
@@ -260,7 +262,9 @@ impl<T: Perception> PerceptionInstance<T> {
                 stored.t = t;
                 stored.position_in_world = position_in_world;
                 stored.heading_rad = heading_rad;
-                stored.frames = frames;
+                if let CachedFrames::New(frames) = frames {
+                    stored.frames = frames;
+                }
                 &*stored
             }
         };

@@ -3,7 +3,7 @@
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use crate::core::{ModuleError, PerceptionInput, SensorFrame};
+use crate::core::{Frames, ModuleError, PerceptionInput, SensorFrame};
 use nalgebra::Point3;
 
 /// The request of [`crate::abi::Method::Map`]; borrows its strings so the hot path does not
@@ -18,11 +18,13 @@ pub struct MapRequest<'a> {
 
 /// The request of [`crate::abi::Method::Observe`].
 ///
-/// The ideal objects of a viewpoint are the bulk of an input and repeat on every visit, so the
-/// host sends them once per viewpoint ([`ObserveRequest::Store`]) and afterwards only what
-/// changes ([`ObserveRequest::Cached`]); the plugin rebuilds the identical
-/// [`PerceptionInput`]. The host checks that the ideal objects are equal before it sends
-/// `Cached`, so the plugin always sees exactly the input the harness passed.
+/// The ideal objects and the sensor frames of a viewpoint are the bulk of an input and repeat
+/// on every visit, so the host sends them once per viewpoint ([`ObserveRequest::Store`]) and
+/// afterwards only what changes ([`ObserveRequest::Cached`]); the plugin rebuilds the identical
+/// [`PerceptionInput`]. The host checks that the ideal objects (and the frames, unless it sends
+/// new ones) are equal before it sends `Cached`, so the plugin always sees exactly the input the
+/// harness passed. Slots from 1024 up hold inputs with frames; the host reuses a few of them,
+/// so a plugin holds only a few turns.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 pub enum ObserveRequest {
     /// The whole input; nothing is kept.
@@ -44,9 +46,27 @@ pub enum ObserveRequest {
         position_in_world: Point3<f64>,
         /// Heading, radians.
         heading_rad: f64,
-        /// Sensor frames.
-        frames: Vec<SensorFrame>,
+        /// The slot's frames, or new ones that replace them.
+        frames: CachedFrames,
     },
+}
+
+/// The frames of a [`ObserveRequest::Cached`] request.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub enum CachedFrames {
+    /// The frames stored in the slot (a revisit of the same turn).
+    Kept,
+    /// New frames for this viewpoint; they replace the slot's.
+    New(Frames),
+}
+
+/// The host's borrowed mirror of [`CachedFrames`].
+#[derive(Debug, Clone, Copy, Serialize)]
+pub enum CachedFramesRef<'a> {
+    /// See [`CachedFrames::Kept`].
+    Kept,
+    /// See [`CachedFrames::New`].
+    New(&'a [SensorFrame]),
 }
 
 /// The host's borrowed mirror of [`ObserveRequest`]: same variants and fields in the same
@@ -72,8 +92,8 @@ pub enum ObserveRequestRef<'a> {
         position_in_world: &'a Point3<f64>,
         /// Heading, radians.
         heading_rad: f64,
-        /// Sensor frames.
-        frames: &'a [SensorFrame],
+        /// See [`CachedFrames`].
+        frames: CachedFramesRef<'a>,
     },
 }
 
@@ -167,7 +187,7 @@ mod tests {
             position_in_world: Point3::new(1.0, 2.0, 3.0),
             heading_rad: 0.5,
             ideal: vec![],
-            frames: vec![],
+            frames: Frames::default(),
         };
         let full: ObserveRequest = decode(&encode(&ObserveRequestRef::Full(&input)).unwrap()).unwrap();
         assert_eq!(full, ObserveRequest::Full(input.clone()));
@@ -175,11 +195,23 @@ mod tests {
             decode(&encode(&ObserveRequestRef::Store { slot: 4, input: &input }).unwrap()).unwrap();
         assert_eq!(store, ObserveRequest::Store { slot: 4, input: input.clone() });
         let p = Point3::new(0.0, -1.0, 2.0);
-        let cached = ObserveRequestRef::Cached { slot: 4, t: 9, position_in_world: &p, heading_rad: 1.5, frames: &[] };
+        let cached = ObserveRequestRef::Cached {
+            slot: 4,
+            t: 9,
+            position_in_world: &p,
+            heading_rad: 1.5,
+            frames: CachedFramesRef::Kept,
+        };
         let back: ObserveRequest = decode(&encode(&cached).unwrap()).unwrap();
         assert_eq!(
             back,
-            ObserveRequest::Cached { slot: 4, t: 9, position_in_world: p, heading_rad: 1.5, frames: vec![] }
+            ObserveRequest::Cached {
+                slot: 4,
+                t: 9,
+                position_in_world: p,
+                heading_rad: 1.5,
+                frames: CachedFrames::Kept
+            }
         );
     }
 

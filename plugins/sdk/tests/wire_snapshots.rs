@@ -18,7 +18,9 @@ use vlnbound_plugin_sdk::core::{
     BoxProvenance, Candidate, Decision, Detection, EpisodeContext, ModuleError, Observation, OrientedBox,
     PerceptionInput, PlannerInput, SceneObject, SensorFrame, Skill, Subgoal, TemporalObjectGraph,
 };
-use vlnbound_plugin_sdk::wire::{self, Failure, MapRequest, ObserveRequest, ObserveRequestRef};
+use vlnbound_plugin_sdk::wire::{
+    self, CachedFrames, CachedFramesRef, Failure, MapRequest, ObserveRequest, ObserveRequestRef,
+};
 use vlnbound_plugin_sdk::{
     Control, CreateRequest, Hello, Manifest, ParamSpec, ParamType, PluginDescriptor, PluginKind, Quantity,
 };
@@ -90,7 +92,7 @@ fn input() -> PerceptionInput {
         position_in_world: Point3::new(1.0, 2.0, 1.5),
         heading_rad: 0.5,
         ideal: objects(),
-        frames: frames(),
+        frames: frames().into(),
     }
 }
 
@@ -138,8 +140,37 @@ fn observe_requests_and_response() {
         ),
         (
             "observe_cached",
-            ObserveRequestRef::Cached { slot: 4, t: 9, position_in_world: &p, heading_rad: 1.5, frames: &frames },
-            ObserveRequest::Cached { slot: 4, t: 9, position_in_world: p, heading_rad: 1.5, frames: frames.clone() },
+            ObserveRequestRef::Cached {
+                slot: 4,
+                t: 9,
+                position_in_world: &p,
+                heading_rad: 1.5,
+                frames: CachedFramesRef::New(&frames),
+            },
+            ObserveRequest::Cached {
+                slot: 4,
+                t: 9,
+                position_in_world: p,
+                heading_rad: 1.5,
+                frames: CachedFrames::New(frames.clone().into()),
+            },
+        ),
+        (
+            "observe_cached_frames_kept",
+            ObserveRequestRef::Cached {
+                slot: 1030,
+                t: 2,
+                position_in_world: &p,
+                heading_rad: 0.25,
+                frames: CachedFramesRef::Kept,
+            },
+            ObserveRequest::Cached {
+                slot: 1030,
+                t: 2,
+                position_in_world: p,
+                heading_rad: 0.25,
+                frames: CachedFrames::Kept,
+            },
         ),
     ];
     for (name, host_side, plugin_side) in requests {

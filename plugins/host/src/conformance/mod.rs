@@ -171,7 +171,11 @@ fn manifest_check(library: &PluginLibrary) -> CheckResult {
 
 impl Ctx {
     fn instance(&self, params: &serde_json::Value) -> Result<PluginPerception, HostError> {
-        PluginPerception::new(&self.library, params, &InstanceOptions { call_timeout: self.options.call_timeout })
+        PluginPerception::new(
+            &self.library,
+            params,
+            &InstanceOptions { call_timeout: self.options.call_timeout, ..InstanceOptions::default() },
+        )
     }
 
     fn episode(&self) -> EpisodeContext {

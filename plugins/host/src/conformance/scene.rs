@@ -96,7 +96,7 @@ impl Scene {
             t,
             position_in_world,
             heading_rad,
-            frames: Vec::new(),
+            frames: vlnbound_core::Frames::default(),
         }
     }
 }

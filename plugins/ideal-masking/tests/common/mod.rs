@@ -41,7 +41,7 @@ pub fn input(scan: &str, viewpoint: &str, position: Point3<f64>, objects: Vec<Sc
         position_in_world: position,
         heading_rad: 0.0,
         ideal: objects,
-        frames: Vec::new(),
+        frames: Default::default(),
     }
 }
 
