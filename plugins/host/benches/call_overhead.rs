@@ -5,14 +5,15 @@
 //! `cargo build --release --workspace`), then `cargo bench -p vlnbound-plugin-host`.
 //! Prints the median over runs of the mean time per call, the overhead and the ratio, for
 //! revisits of a viewpoint (its objects cached in the plugin), revisits on an executor worker
-//! (deadline armed per call), and first visits (the whole input sent).
+//! (deadline armed per call), and first visits (the whole input sent); then the same with a
+//! turn of 40 sensor frames (160x120 depth and colour) in the input: a revisit sends none.
 
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use serde_json::json;
-use vlnbound_core::{EpisodeContext, Observation, Perception, PerceptionInput};
+use vlnbound_core::{EpisodeContext, Frames, Observation, Perception, PerceptionInput, SensorFrame};
 use vlnbound_nearest_k::NearestK;
 use vlnbound_plugin_host::conformance::Scene;
 use vlnbound_plugin_host::{ExecOptions, Executor, InstanceOptions, PluginLibrary, PluginPerception};
@@ -54,14 +55,14 @@ struct Samples {
 }
 
 impl Samples {
-    /// Runs `f` `CALLS` times and records the mean per call.
-    fn run(&mut self, f: &mut dyn FnMut()) {
+    /// Runs `f` `calls` times and records the mean per call.
+    fn run(&mut self, f: &mut dyn FnMut(), calls: usize) {
         let (w, c) = (Instant::now(), thread_cpu_time());
-        for _ in 0..CALLS {
+        for _ in 0..calls {
             f();
         }
-        self.cpu.push((thread_cpu_time() - c) / CALLS as u32);
-        self.wall.push(w.elapsed() / CALLS as u32);
+        self.cpu.push((thread_cpu_time() - c) / calls as u32);
+        self.wall.push(w.elapsed() / calls as u32);
     }
 
     fn median(v: &[Duration]) -> Duration {
@@ -74,18 +75,42 @@ impl Samples {
 /// Runs the variants interleaved (run r of every variant, then run r + 1), so that all of them
 /// see the same machine load; returns the samples in order.
 fn measure(variants: &mut [&mut dyn FnMut()]) -> Vec<Samples> {
+    measure_calls(variants, CALLS)
+}
+
+/// [`measure`] with `calls` calls per run (for the slow variants).
+fn measure_calls(variants: &mut [&mut dyn FnMut()], calls: usize) -> Vec<Samples> {
     for f in variants.iter_mut() {
-        for _ in 0..CALLS / 10 {
+        for _ in 0..(calls / 10).max(1) {
             f();
         }
     }
     let mut samples: Vec<Samples> = variants.iter().map(|_| Samples::default()).collect();
     for _ in 0..RUNS {
         for (f, s) in variants.iter_mut().zip(samples.iter_mut()) {
-            s.run(*f);
+            s.run(*f, calls);
         }
     }
     samples
+}
+
+/// A turn of 40 frames of 160x120 (depth and colour), the sensor's default.
+fn turn() -> Frames {
+    let (w, h) = (160u32, 120u32);
+    Frames::new(
+        (0..40)
+            .map(|i| SensorFrame {
+                heading_rad: f64::from(i) * 9f64.to_radians(),
+                elevation_rad: 0.0,
+                world_from_camera: nalgebra::Isometry3::identity(),
+                width: w,
+                height: h,
+                vfov_rad: 1.287,
+                depth_m: (0..w * h).map(|p| (p % 1000) as f32 * 0.01).collect(),
+                rgb: Some((0..w * h * 3).map(|p| (p % 251) as u8).collect()),
+            })
+            .collect(),
+    )
 }
 
 fn us(d: Duration) -> f64 {
@@ -194,4 +219,32 @@ fn main() {
         req.len(),
         resp.len()
     );
+
+    // With a turn of 40 frames: the in-process call, a revisit (frames kept in the plugin's
+    // slot: none sent) and a first visit (5.4 MB of frames encoded, sent and decoded).
+    let mut with_frames = input.clone();
+    with_frames.frames = turn();
+    let lib = PluginLibrary::load(&cdylib()).expect("load nearest-k");
+    let mut kept = PluginPerception::new(&lib, &params, &InstanceOptions::default()).expect("create");
+    kept.reset(&ctx).expect("reset");
+    assert_eq!(kept.try_observe(&with_frames).expect("observe"), expected);
+    let revisits = measure(&mut [&mut || drop(black_box(native.observe(black_box(&with_frames)))), &mut || {
+        drop(black_box(kept.try_observe(black_box(&with_frames))))
+    }]);
+    let mut sent = PluginPerception::new(&lib, &params, &InstanceOptions::default()).expect("create");
+    sent.reset(&ctx).expect("reset");
+    let mut visit = 0u64;
+    let mut fresh_frames = with_frames.clone();
+    let firsts = measure_calls(
+        &mut [&mut || drop(black_box(native.observe(black_box(&with_frames)))), &mut || {
+            visit += 1;
+            fresh_frames.viewpoint = format!("f{visit}");
+            drop(black_box(sent.try_observe(black_box(&fresh_frames))));
+        }],
+        20,
+    );
+    println!("  with 40 frames of 160x120 ({:.1} MB of pixels):", with_frames.frames.pixel_bytes() as f64 / 1e6);
+    report("in-process (baseline)", &revisits[0], &revisits[0]);
+    report("plugin, revisit (target <= 20 us)", &revisits[1], &revisits[0]);
+    report("plugin, first visit (frames sent)", &firsts[1], &firsts[0]);
 }
