@@ -31,6 +31,9 @@ enum Command {
     /// Perception metrics (instance AP, box AP, instance IoU) as mmdetection3d computes them.
     #[command(subcommand)]
     Perception(cli::perception::PerceptionCommand),
+    /// The ray-cast RGB-D sensor: render a viewpoint's frames to PNG and NPZ.
+    #[command(subcommand)]
+    Sensor(cli::sensor::SensorCommand),
     /// Generate (or draw) the synthetic world.
     Synth(cli::synth::SynthArgs),
     /// Run an experiment file.
@@ -55,6 +58,7 @@ fn main() -> std::process::ExitCode {
         Command::Plugins(c) => cli::plugins::run(c),
         Command::Perceive(a) => cli::perceive::run(a),
         Command::Perception(c) => cli::perception::run(c),
+        Command::Sensor(c) => cli::sensor::run(c),
         Command::Synth(a) => cli::synth::run(a),
         Command::Run(a) => cli::run::run(a),
         Command::Merge(a) => cli::run::merge(a),

@@ -8,4 +8,5 @@ pub mod perception;
 pub mod plugins;
 pub mod report;
 pub mod run;
+pub mod sensor;
 pub mod synth;
