@@ -1,7 +1,9 @@
 //! In-crate perception: the ideal pass-through and the chain that stacks perception stages.
 
+use std::sync::Arc;
 use vlnbound_core::modules::ModuleErrorKind;
-use vlnbound_core::{Detection, EpisodeContext, ModuleError, Observation, Perception, PerceptionInput};
+
+use vlnbound_core::{Detection, EpisodeContext, FrameSource, ModuleError, Observation, Perception, PerceptionInput};
 
 use crate::scene::MATTERPORT_RAW;
 
@@ -41,10 +43,12 @@ impl Perception for IdealPerception {
 ///
 /// A detection without an `object_id`, or whose id is not among the viewpoint's ideal objects,
 /// cannot be handed on as a scene object and is dropped; [`PerceptionChain::dropped`] counts them.
-/// Sensor frames are passed to every stage unchanged. The chain's output is the last stage's.
+/// Sensor frames are passed to every stage unchanged; a chain with a [`FrameSource`] (an arm
+/// whose plugins read frames) fills them in first. The chain's output is the last stage's.
 pub struct PerceptionChain {
     stages: Vec<Box<dyn Perception>>,
     dropped: u64,
+    frames: Option<Arc<dyn FrameSource>>,
 }
 
 impl std::fmt::Debug for PerceptionChain {
@@ -59,7 +63,14 @@ impl PerceptionChain {
         if stages.is_empty() {
             return Err(ModuleError::bad_parameters("perception chain: `stages` is empty"));
         }
-        Ok(Self { stages, dropped: 0 })
+        Ok(Self { stages, dropped: 0, frames: None })
+    }
+
+    /// The same chain, its inputs given the sensor frames of `source` (rendered once per
+    /// viewpoint there; the chain passes the shared turn on).
+    pub fn with_frames(mut self, source: Arc<dyn FrameSource>) -> Self {
+        self.frames = Some(source);
+        self
     }
 
     /// Number of stages.
@@ -92,6 +103,17 @@ impl Perception for PerceptionChain {
     }
 
     fn observe(&mut self, input: &PerceptionInput) -> Result<Observation, ModuleError> {
+        let with_frames;
+        let input = match &self.frames {
+            Some(source) if input.frames.is_empty() => {
+                let frames = source
+                    .frames(&input.scan, &input.viewpoint, &input.position_in_world)
+                    .map_err(|e| ModuleError { kind: e.kind, message: format!("sensor frames: {}", e.message) })?;
+                with_frames = PerceptionInput { frames, ..input.clone() };
+                &with_frames
+            }
+            _ => input,
+        };
         let (first, rest) =
             self.stages.split_first_mut().ok_or_else(|| ModuleError::failed("perception chain has no stages"))?;
         let mut obs = first.observe(input).map_err(|e| stage_error(0, e))?;

@@ -43,8 +43,8 @@ pub use geometry::{Aabb, OrientedBox};
 pub use graph::NavGraph;
 pub use heading::heading_of;
 pub use modules::{
-    Candidate, Decision, EpisodeContext, ModuleError, Navigator, NavigatorInput, NavigatorOutput, Perception, Planner,
-    PlannerInput, Skill, Subgoal, VocabularyMapper,
+    Candidate, Decision, EpisodeContext, FrameSource, ModuleError, Navigator, NavigatorInput, NavigatorOutput,
+    Perception, Planner, PlannerInput, Skill, Subgoal, VocabularyMapper,
 };
 pub use objects::{BoxProvenance, ObjectTable, SceneObject};
 pub use perception::{Detection, Frames, Observation, PerceptionInput, SensorFrame};

@@ -85,6 +85,19 @@ pub trait Perception: Send {
     fn observe(&mut self, input: &PerceptionInput) -> Result<Observation, ModuleError>;
 }
 
+/// Where sensor frames come from: a simulated sensor rendering a viewpoint's turn, or recorded
+/// frames. Shared by every worker (it caches); called only for arms whose perception needs
+/// frames.
+pub trait FrameSource: Send + Sync {
+    /// The frames of a full turn at `viewpoint` of `scan`, the camera at `position_in_world`.
+    fn frames(
+        &self,
+        scan: &str,
+        viewpoint: &str,
+        position_in_world: &nalgebra::Point3<f64>,
+    ) -> Result<crate::Frames, ModuleError>;
+}
+
 /// A skill of the fast navigator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

@@ -8,12 +8,14 @@
 
 mod error;
 pub mod raw;
+mod sensor;
 mod spec;
 mod validate;
 
 use std::path::Path;
 
 pub use error::{ConfigError, Location};
+pub use sensor::SensorSpec;
 pub use spec::{ArmSpec, DatasetSpec, Experiment, ModuleSource, ModuleSpec, Role, StageSpec};
 pub use validate::{BUILTIN_NAVIGATORS, BUILTIN_PLANNERS, BUILTIN_VOCABULARIES, CONTROLS, toml_to_json};
 

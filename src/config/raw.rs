@@ -30,6 +30,11 @@ pub struct RawExperiment {
     /// Analysis settings.
     #[serde(default)]
     pub analysis: Option<RawAnalysis>,
+    /// The ray-cast sensor, for arms whose perception reads frames (the keys of
+    /// `vlnbound_sensor::SensorConfig`, plus `cache_mb`); defaults when absent.
+    #[serde(default)]
+    #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
+    pub sensor: Option<Spanned<toml::Table>>,
 }
 
 /// `[experiment]`.

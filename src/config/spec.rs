@@ -51,6 +51,10 @@ pub struct Experiment {
     pub arms: Vec<ArmSpec>,
     /// Bucket edges of S_match.
     pub smatch_buckets: Vec<f64>,
+    /// The `[sensor]` table as written (`None`: defaults, used only if an arm needs frames).
+    /// Left out of run manifests when absent, so those of sensor-free runs read as before.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor: Option<super::SensorSpec>,
 }
 
 /// Which episodes to run.

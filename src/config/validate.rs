@@ -164,6 +164,7 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
         vocabulary,
         arms,
         smatch_buckets,
+        sensor: raw.sensor.as_ref().map(|t| super::sensor::validate(file, source, t)).transpose()?,
     })
 }
 

@@ -2,6 +2,7 @@
 //! runner on the plugin host's executor, the crash-safe journal, resume, shards and merge.
 
 mod envexpand;
+pub mod frames;
 mod job;
 pub mod journal;
 mod merge;
@@ -18,4 +19,4 @@ pub use merge::merge;
 pub use output::{RunDir, RunManifest, Shard};
 pub use record::{ResultRecord, RunKey, TimingRecord};
 pub use runner::{RunOptions, RunReport, run};
-pub use world::ExperimentEpisodes;
+pub use world::{ExperimentEpisodes, Geometry};

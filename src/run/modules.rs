@@ -12,7 +12,7 @@ use vlnbound_agent::planner::{
 use vlnbound_agent::{NavigatorConfig, NormalizingMapper, PerceptionChain, SkillNavigator};
 use vlnbound_core::modules::PlanOutput;
 use vlnbound_core::{
-    Episode, EpisodeContext, ModuleError, Navigator, Perception, Planner, PlannerInput, VocabularyMapper,
+    Episode, EpisodeContext, FrameSource, ModuleError, Navigator, Perception, Planner, PlannerInput, VocabularyMapper,
 };
 use vlnbound_llm::{LlmPlanner, LlmPlannerConfig};
 use vlnbound_plugin_host::{
@@ -42,6 +42,8 @@ enum NavigatorKind {
 struct ArmPlan {
     stages: Vec<(PluginLibrary, serde_json::Value)>,
     planner: PlannerKind,
+    /// The first stage's plugin that reads sensor frames, if any: the arm's chain gets frames.
+    frames_for: Option<String>,
 }
 
 /// The modules of one arm, created per worker and reused across its episodes.
@@ -63,6 +65,7 @@ pub struct ModuleFactory {
     options: InstanceOptions,
     llm_gate: Arc<Gate>,
     libraries: BTreeMap<String, PluginLibrary>,
+    frames: Option<Arc<dyn FrameSource>>,
 }
 
 impl ModuleFactory {
@@ -132,9 +135,30 @@ impl ModuleFactory {
                 })?;
                 stages.push((lib, params));
             }
-            arms.push(ArmPlan { stages, planner });
+            let frames_for =
+                stages.iter().find(|(lib, _)| lib.inputs().needs_frames()).map(|(lib, _)| lib.name().to_string());
+            arms.push(ArmPlan { stages, planner, frames_for });
         }
-        Ok(Self { arms, navigator, mapper, options, llm_gate: Arc::new(Gate::new(exp.max_concurrent_llm)), libraries })
+        Ok(Self {
+            arms,
+            navigator,
+            mapper,
+            options,
+            llm_gate: Arc::new(Gate::new(exp.max_concurrent_llm)),
+            libraries,
+            frames: None,
+        })
+    }
+
+    /// The arms whose perception reads sensor frames, with the plugin that does: `(arm index,
+    /// plugin name)`. Frames are rendered for these arms only.
+    pub fn frame_users(&self) -> Vec<(usize, &str)> {
+        self.arms.iter().enumerate().filter_map(|(i, a)| Some((i, a.frames_for.as_deref()?))).collect()
+    }
+
+    /// Gives the arms that read frames their source (before the factory is shared).
+    pub fn attach_frames(&mut self, source: Arc<dyn FrameSource>) {
+        self.frames = Some(source);
     }
 
     /// The shared vocabulary mapper.
@@ -159,7 +183,13 @@ impl ModuleFactory {
         for (lib, params) in &plan.stages {
             stages.push(Box::new(PluginPerception::new(lib, params, &self.options)?));
         }
-        let perception = PerceptionChain::new(stages)?;
+        let mut perception = PerceptionChain::new(stages)?;
+        if let Some(plugin) = &plan.frames_for {
+            let source = self.frames.clone().ok_or_else(|| {
+                ModuleError::incompatible(format!("plugin `{plugin}` needs sensor frames, and this run renders none"))
+            })?;
+            perception = perception.with_frames(source);
+        }
         let navigator: Box<dyn Navigator> = match &self.navigator {
             NavigatorKind::Skills(cfg) => {
                 Box::new(SkillNavigator::new(*cfg).map_err(|e| ModuleError::bad_parameters(e.to_string()))?)

@@ -9,6 +9,7 @@ use vlnbound_agent::LoopConfig;
 use vlnbound_io::write_json_atomic;
 use vlnbound_plugin_host::{ExecOptions, Executor};
 
+use super::frames::SensorFrames;
 use super::job::{JobContext, WorkItem};
 use super::journal::json_line;
 use super::journal::{Journal, dedup_by_key};
@@ -118,7 +119,17 @@ fn load(
         world.source,
         started.elapsed().as_secs_f64()
     );
-    let factory = Arc::new(ModuleFactory::new(exp)?);
+    let mut factory = ModuleFactory::new(exp)?;
+    let users = factory.frame_users();
+    if let Some((arm, plugin)) = users.first() {
+        // Every scene must have geometry: refused here, before the run directory is touched.
+        let who = format!("{}: arm `{}` (plugin `{plugin}`)", exp.source.display(), exp.arms[*arm].name);
+        let spec = exp.sensor.clone().unwrap_or_default();
+        let frames = SensorFrames::new(&spec.config, spec.cache_mb << 20, &world, &who)?;
+        tracing::info!(arms = users.len(), scenes = world.scenes.len(), "sensor frames for the arms that read them");
+        factory.attach_frames(Arc::new(frames));
+    }
+    let factory = Arc::new(factory);
     tracing::info!("modules ready at {:.3} s", started.elapsed().as_secs_f64());
     Ok((world, factory))
 }

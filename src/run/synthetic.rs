@@ -25,6 +25,11 @@ impl SyntheticWorld {
         self.world.episodes(split)
     }
 
+    /// The house of `scan` (its geometry, for the sensor).
+    pub fn house(&self, scan: &str) -> Option<&vlnbound_synth::House> {
+        self.world.house(scan)
+    }
+
     /// The scene of a house. Its objects carry Matterport-style raw names.
     pub fn scene(&self, scan: &str) -> Result<Scene, HarnessError> {
         let missing = || HarnessError::Other(format!("synthetic world has no house `{scan}`"));

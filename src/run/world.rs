@@ -33,6 +33,16 @@ pub struct ExperimentEpisodes {
     pub episodes: Vec<Episode>,
     /// Reference paths as viewpoint indices of their scene's graph, aligned with `episodes`.
     pub references: Vec<Vec<NodeIdx>>,
+    /// Where the scenes' solid geometry comes from, for the sensor.
+    pub geometry: Geometry,
+}
+
+/// The source of the scenes' solid geometry (what the ray-cast sensor renders).
+pub enum Geometry {
+    /// The generated houses.
+    Synthetic(Arc<crate::run::synthetic::SyntheticWorld>),
+    /// A data directory: only scans with annotated boxes (VLA-3D) have geometry.
+    Data(PathBuf),
 }
 
 impl ExperimentEpisodes {
@@ -45,15 +55,19 @@ impl ExperimentEpisodes {
                 let all = vlnbound_r2r::episodes::read_split(&split_file)?;
                 let chosen = select(&split_file, all, scans, episodes, *n, *sample_seed)?;
                 let source = format!("r2r {split} ({})", dir.display());
-                Self::from_dir(source, *split, &dir, &split_file, chosen)
+                let mut built = Self::from_dir(source, *split, &dir, &split_file, chosen)?;
+                built.geometry = Geometry::Data(dir);
+                Ok(built)
             }
             DatasetSpec::Synthetic { seed, houses, split, episodes, sample: n, sample_seed } => {
-                let world = crate::run::synthetic::generate(*seed, *houses)?;
+                let world = Arc::new(crate::run::synthetic::generate(*seed, *houses)?);
                 let label = PathBuf::from(format!("<synthetic seed {seed}, {houses} houses>"));
                 let all = world.episodes(*split);
                 let chosen = select(&label, all, &[], episodes, *n, *sample_seed)?;
                 let source = format!("synthetic seed {seed} x {houses} houses, {split}");
-                Self::from_parts(source, *split, &label, chosen, |scan| world.scene(scan))
+                let mut built = Self::from_parts(source, *split, &label, chosen, |scan| world.scene(scan))?;
+                built.geometry = Geometry::Synthetic(world);
+                Ok(built)
             }
         }
     }
@@ -108,7 +122,7 @@ impl ExperimentEpisodes {
                 path.map_err(|err| HarnessError::Data(R2rError::invalid(origin, format!("{}: {err}", e.instr_id))))?,
             );
         }
-        Ok(Self { source, split, scenes, episodes, references })
+        Ok(Self { source, split, scenes, episodes, references, geometry: Geometry::Data(PathBuf::new()) })
     }
 
     /// SHA-256 of the split and the ordered instruction ids.

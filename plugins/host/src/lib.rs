@@ -35,4 +35,4 @@ pub use modules::{
 pub use params::{params_from_toml, params_from_toml_str};
 pub use search::{Found, PLUGIN_PATH_ENV, SearchPath};
 pub use vlnbound_plugin_sdk::abi::ABI_VERSION;
-pub use vlnbound_plugin_sdk::{Control, Manifest, ParamSpec, PluginKind, Quantity};
+pub use vlnbound_plugin_sdk::{Control, Inputs, Manifest, ParamSpec, PluginKind, Quantity};

@@ -115,6 +115,11 @@ impl PluginLibrary {
         self.inner.descriptor.manifest.control.as_ref()
     }
 
+    /// What the plugin reads (a perception plugin: ideal objects, frames or both).
+    pub fn inputs(&self) -> vlnbound_plugin_sdk::Inputs {
+        self.inner.descriptor.manifest.inputs
+    }
+
     /// The plugin's side of the handshake (ABI and SDK versions, features).
     pub fn hello(&self) -> &Hello {
         &self.inner.descriptor.hello

@@ -122,3 +122,35 @@ fn positions_still_change_on_a_revisit() {
     // The fixture puts its boxes at the camera: the revisit carried the new position.
     assert!((o.detections[0].bbox.center - moved.position_in_world).norm() < 1e-12);
 }
+
+#[test]
+fn a_frames_only_plugin_says_so_and_refuses_an_input_without_frames() {
+    let dir = support::temp_dir("frames-only");
+    let to = dir.join(format!("{}fixture_frames{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX));
+    std::fs::copy(support::cdylib("vlnbound_fixture_misbehaving"), &to).unwrap();
+    let library = PluginLibrary::load(&to).unwrap();
+    assert_eq!(library.inputs(), vlnbound_plugin_host::Inputs::Frames);
+    assert!(library.inputs().needs_frames());
+    let mut p = PluginPerception::new(&library, &json!({"frames": 40}), &InstanceOptions::default()).unwrap();
+    let e = p.try_observe(&input(0, 0, &Frames::default())).unwrap_err();
+    assert!(e.to_string().contains("needs sensor frames (40 expected), got 0"), "{e}");
+    // Frames taken at the viewpoint's camera pass its checks.
+    let mut at_camera = input(0, 0, &Frames::default());
+    let frames: Vec<SensorFrame> = turn(40, 3)
+        .iter()
+        .map(|f| SensorFrame {
+            world_from_camera: Isometry3::from_parts(
+                Translation3::from(at_camera.position_in_world.coords),
+                f.world_from_camera.rotation,
+            ),
+            ..f.clone()
+        })
+        .collect();
+    at_camera.frames = Frames::new(frames);
+    let o = p.try_observe(&at_camera).unwrap();
+    assert_eq!(o.detections.len(), 1);
+    // A turn of the wrong size is refused.
+    let mut short = at_camera.clone();
+    short.frames = Frames::new(at_camera.frames[..10].to_vec());
+    assert!(p.try_observe(&short).is_err());
+}

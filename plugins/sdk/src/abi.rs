@@ -33,8 +33,9 @@ use std::ffi::c_void;
 /// History: 1, first version; 2, `observe` takes an `ObserveRequest` (input cache slots);
 /// 3, `Candidate::further` and `NavigatorInput::route` (multi-hop MoveTo) in the payloads;
 /// 4, `Manifest::control` (the control variable) in the descriptor; 5, `Cached` observe
-/// requests keep or replace the slot's sensor frames (`CachedFrames`).
-pub const ABI_VERSION: u32 = 5;
+/// requests keep or replace the slot's sensor frames (`CachedFrames`); 6, `Manifest::inputs`
+/// (ideal objects, frames or both) in the descriptor.
+pub const ABI_VERSION: u32 = 6;
 
 /// Prefix of the ABI-version symbol; the crate name follows.
 pub const ABI_SYMBOL_PREFIX: &str = "vlnbound_abi_version_";

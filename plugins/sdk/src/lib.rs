@@ -80,7 +80,7 @@ pub use nalgebra;
 pub use schemars;
 pub use vlnbound_core as core;
 
-pub use manifest::{Control, CreateRequest, Hello, Manifest, PluginDescriptor, PluginKind, Quantity};
+pub use manifest::{Control, CreateRequest, Hello, Inputs, Manifest, PluginDescriptor, PluginKind, Quantity};
 pub use params::{ParamSpec, ParamType, bad_param, param_specs, parse_params};
 
 /// What every plugin type provides besides its core trait.

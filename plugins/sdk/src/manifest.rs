@@ -59,6 +59,34 @@ pub struct Manifest {
     /// the JSON when absent, so manifests without one read as before.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub control: Option<Control>,
+    /// What a perception plugin reads from its input: the harness renders sensor frames only
+    /// for arms whose plugins need them. Left out of the JSON when `ideal` (the default).
+    #[serde(default, skip_serializing_if = "Inputs::is_ideal")]
+    pub inputs: Inputs,
+}
+
+/// What a perception plugin reads from its [`PerceptionInput`](crate::core::PerceptionInput).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Inputs {
+    /// The ideal objects only (simulated perception); no frames are rendered for it.
+    #[default]
+    Ideal,
+    /// Sensor frames only (a detector).
+    Frames,
+    /// Both (a detector that also reads the ideal objects, e.g. to label or to audit).
+    Both,
+}
+
+impl Inputs {
+    /// Whether sensor frames must be rendered for this plugin.
+    pub fn needs_frames(self) -> bool {
+        matches!(self, Inputs::Frames | Inputs::Both)
+    }
+
+    fn is_ideal(&self) -> bool {
+        *self == Inputs::Ideal
+    }
 }
 
 /// A quantity of perception quality the paper's curves are drawn over.
@@ -96,6 +124,7 @@ impl Manifest {
             description: description.into(),
             params: Vec::new(),
             control: None,
+            inputs: Inputs::Ideal,
         }
     }
 
@@ -109,6 +138,12 @@ impl Manifest {
     /// Declares parameter `param` the control variable, setting `quantity`.
     pub fn control(mut self, param: &str, quantity: Quantity) -> Self {
         self.control = Some(Control { param: param.into(), quantity });
+        self
+    }
+
+    /// Declares what the plugin reads (default: the ideal objects only).
+    pub fn inputs(mut self, inputs: Inputs) -> Self {
+        self.inputs = inputs;
         self
     }
 

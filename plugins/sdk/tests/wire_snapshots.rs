@@ -22,7 +22,7 @@ use vlnbound_plugin_sdk::wire::{
     self, CachedFrames, CachedFramesRef, Failure, MapRequest, ObserveRequest, ObserveRequestRef,
 };
 use vlnbound_plugin_sdk::{
-    Control, CreateRequest, Hello, Manifest, ParamSpec, ParamType, PluginDescriptor, PluginKind, Quantity,
+    Control, CreateRequest, Hello, Inputs, Manifest, ParamSpec, ParamType, PluginDescriptor, PluginKind, Quantity,
 };
 
 /// Encodes `value` with postcard and compares it with snapshot `name`.
@@ -329,8 +329,18 @@ fn descriptor_and_create_request_json() {
             1 => Some(Control { param: "p2".into(), quantity: Quantity::Iou }),
             _ => None,
         };
+        // Perception: a detector reading frames and ideal objects; the others the default.
+        if kind == PluginKind::Perception {
+            manifest.inputs = Inputs::Both;
+        }
         json(&format!("describe_{kind}"), &PluginDescriptor { hello: hello.clone(), kind, manifest });
     }
+    let mut frames_only = manifest();
+    frames_only.inputs = Inputs::Frames;
+    json(
+        "describe_perception_frames_only",
+        &PluginDescriptor { hello: hello.clone(), kind: PluginKind::Perception, manifest: frames_only },
+    );
     let request = CreateRequest { host: hello, params: serde_json::json!({"retention": 0.5, "order": "random"}) };
     json("create_request", &request);
 }
