@@ -16,6 +16,22 @@ use vlnbound_synth::{SynthConfig, World};
 pub enum SensorCommand {
     /// Render one viewpoint's full turn and write PNGs and an NPZ.
     Render(RenderArgs),
+    /// Compare an experiment's ideal observations with the sensor-visible ones (objects per
+    /// viewpoint, distances, overlap): what `dataset.ideal = "sensor"` changes.
+    Visible(VisibleArgs),
+}
+
+/// Arguments of `vlnbound sensor visible`.
+#[derive(clap::Args)]
+pub struct VisibleArgs {
+    /// The experiment whose dataset (and `[sensor]` table) to use.
+    pub experiment: PathBuf,
+    /// Instance pixels over a turn that make an object visible (default: the experiment's, or 20).
+    #[arg(long)]
+    pub min_pixels: Option<u64>,
+    /// Data directory (overrides the experiment's).
+    #[arg(long)]
+    pub data: Option<PathBuf>,
 }
 
 /// Arguments of `vlnbound sensor render`.
@@ -52,6 +68,7 @@ pub struct RenderArgs {
 pub fn run(cmd: SensorCommand) -> anyhow::Result<()> {
     match cmd {
         SensorCommand::Render(args) => render(args),
+        SensorCommand::Visible(args) => visible(args),
     }
 }
 
@@ -130,6 +147,34 @@ fn render(a: RenderArgs) -> anyhow::Result<()> {
         pngs.len(),
         npz.file_name().map(|n| n.to_string_lossy()).unwrap_or_default(),
         a.out.display()
+    );
+    Ok(())
+}
+
+fn visible(a: VisibleArgs) -> anyhow::Result<()> {
+    let exp = vlnbound::config::load(&a.experiment)?;
+    let spec = exp.sensor.clone().unwrap_or_default();
+    let min_pixels = a.min_pixels.or(exp.sensor_visible_min_pixels).unwrap_or(20);
+    let episodes = vlnbound::run::ExperimentEpisodes::load(&exp.dataset, a.data.as_deref())?;
+    let scans = episodes.scenes.len();
+    let start = Instant::now();
+    let (_, c) = episodes.with_sensor_visible(&spec.config, min_pixels)?;
+    let secs = start.elapsed().as_secs_f64();
+    let per_vp = |pairs: usize| pairs as f64 / c.viewpoints.max(1) as f64;
+    let q = |v: &[f64], p: f64| if v.is_empty() { f64::NAN } else { v[((v.len() - 1) as f64 * p).round() as usize] };
+    println!("{} viewpoints of {} scans rendered in {secs:.1} s ({min_pixels} px minimum)", c.viewpoints, scans);
+    println!("{:<28} {:>10} {:>10}", "", "table", "sensor");
+    println!("{:<28} {:>10.2} {:>10.2}", "objects per viewpoint", per_vp(c.table_pairs), per_vp(c.sensor_pairs));
+    for (name, p) in [("distance p10 (m)", 0.1), ("distance median (m)", 0.5), ("distance p90 (m)", 0.9)] {
+        println!("{:<28} {:>10.2} {:>10.2}", name, q(&c.table_distances_m, p), q(&c.sensor_distances_m, p));
+    }
+    let union = c.table_pairs + c.sensor_pairs - c.common_pairs;
+    println!(
+        "in both: {} pairs ({:.1}% of the table's, {:.1}% of the sensor's; Jaccard {:.3})",
+        c.common_pairs,
+        100.0 * c.common_pairs as f64 / c.table_pairs.max(1) as f64,
+        100.0 * c.common_pairs as f64 / c.sensor_pairs.max(1) as f64,
+        c.common_pairs as f64 / union.max(1) as f64
     );
     Ok(())
 }

@@ -123,6 +123,16 @@ pub struct RawDataset {
     #[serde(default)]
     #[schemars(with = "Option<usize>")]
     pub houses: Option<Spanned<usize>>,
+    /// The ideal observation of a viewpoint: `"table"` (the object table's visible set: REVERIE's
+    /// radius on real scans, range and line of sight on synthetic ones; the default) or
+    /// `"sensor"` (the objects the `[sensor]` turn at the viewpoint actually sees).
+    #[serde(default)]
+    #[schemars(with = "Option<String>")]
+    pub ideal: Option<Spanned<String>>,
+    /// With `ideal = "sensor"`: instance pixels over the turn an object needs (default 20).
+    #[serde(default)]
+    #[schemars(with = "Option<u64>")]
+    pub ideal_min_pixels: Option<Spanned<u64>>,
 }
 
 /// A planner, navigator or vocabulary module: built in (`kind`) or a plugin (`plugin`).

@@ -55,6 +55,10 @@ pub struct Experiment {
     /// Left out of run manifests when absent, so those of sensor-free runs read as before.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensor: Option<super::SensorSpec>,
+    /// With `ideal = "sensor"`: the instance pixels an object needs over a viewpoint's turn to
+    /// be in its ideal observation. `None`: the object table's visible sets (the default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor_visible_min_pixels: Option<u64>,
 }
 
 /// Which episodes to run.

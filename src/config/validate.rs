@@ -165,8 +165,32 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
         arms,
         smatch_buckets,
         sensor: raw.sensor.as_ref().map(|t| super::sensor::validate(file, source, t)).transpose()?,
+        sensor_visible_min_pixels: ideal_source(&cx, &raw.dataset)?,
     })
 }
+
+/// `dataset.ideal` and `dataset.ideal_min_pixels`: the pixel threshold when the ideal
+/// observation comes from the sensor, `None` for the object table's sets.
+fn ideal_source(cx: &Ctx<'_>, raw: &RawDataset) -> Result<Option<u64>, ConfigError> {
+    let sensor = match &raw.ideal {
+        None => false,
+        Some(s) => match s.get_ref().as_str() {
+            "table" => false,
+            "sensor" => true,
+            _ => return Err(cx.at(s, "dataset.ideal", "expected `\"table\"` or `\"sensor\"`")),
+        },
+    };
+    match (&raw.ideal_min_pixels, sensor) {
+        (Some(n), false) => Err(cx.at(n, "dataset.ideal_min_pixels", "only applies with `ideal = \"sensor\"`")),
+        (Some(n), true) if *n.get_ref() == 0 => Err(cx.at(n, "dataset.ideal_min_pixels", "expected at least 1 pixel")),
+        (Some(n), true) => Ok(Some(*n.get_ref())),
+        (None, true) => Ok(Some(DEFAULT_MIN_PIXELS)),
+        (None, false) => Ok(None),
+    }
+}
+
+/// Instance pixels over a turn that make an object sensor-visible, by default.
+pub const DEFAULT_MIN_PIXELS: u64 = 20;
 
 /// An optional `[experiment]` setting: `default` when absent; else what `accept` makes of the
 /// value, or the error `expected` at the value's position when `accept` refuses it.

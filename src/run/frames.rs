@@ -76,7 +76,7 @@ impl SensorFrames {
 }
 
 /// The solid geometry of `scan`, or the refusal naming who needs it.
-fn scene_of(geometry: &Geometry, scan: &str, who: &str) -> Result<SensorScene, HarnessError> {
+pub(crate) fn scene_of(geometry: &Geometry, scan: &str, who: &str) -> Result<SensorScene, HarnessError> {
     let refuse = |why: String| {
         HarnessError::Other(format!(
             "{who} needs sensor frames, but scan `{scan}` has no geometry to render ({why}); only \

@@ -13,6 +13,7 @@ pub mod record;
 mod runner;
 mod schedule;
 pub mod synthetic;
+pub mod visible;
 pub mod world;
 
 pub use merge::merge;

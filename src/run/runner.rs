@@ -111,7 +111,20 @@ fn load(
     opts: &RunOptions,
     started: Instant,
 ) -> Result<(Arc<ExperimentEpisodes>, Arc<ModuleFactory>), HarnessError> {
-    let world = Arc::new(ExperimentEpisodes::load(&exp.dataset, opts.data_dir.as_deref())?);
+    let mut world = ExperimentEpisodes::load(&exp.dataset, opts.data_dir.as_deref())?;
+    if let Some(min_pixels) = exp.sensor_visible_min_pixels {
+        let spec = exp.sensor.clone().unwrap_or_default();
+        let (sensed, cmp) = world.with_sensor_visible(&spec.config, min_pixels)?;
+        world = sensed;
+        tracing::info!(
+            viewpoints = cmp.viewpoints,
+            table_pairs = cmp.table_pairs,
+            sensor_pairs = cmp.sensor_pairs,
+            common_pairs = cmp.common_pairs,
+            "ideal observations from the sensor (at least {min_pixels} px)"
+        );
+    }
+    let world = Arc::new(world);
     tracing::info!(
         episodes = world.episodes.len(),
         scenes = world.scenes.len(),
