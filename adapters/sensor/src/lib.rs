@@ -14,6 +14,8 @@
 //! - [`write_pngs`], [`write_npz`] (and [`read_npz`]): output for people and for Python tools.
 //! - [`visible_objects`]: the objects a turn sees with enough pixels; [`backproject`]: depth to
 //!   world points.
+//! - [`fuse_turn`], [`gt_scene`], [`predictions_from_detections`]: perception-eval ground truth
+//!   fused from the instance images, and predictions from detections (masks from boxes).
 //!
 //! Architecture Invariant: output is deterministic. Frames render in parallel, but every noise
 //! stream is seeded from (seed, scan, viewpoint, frame index) with a stable hash, so a turn is
@@ -25,6 +27,7 @@ mod camera;
 mod color;
 mod config;
 mod error;
+mod ground_truth;
 mod noise;
 mod npz;
 mod png_out;
@@ -37,6 +40,10 @@ mod zip;
 pub use camera::{BackprojectedPoint, PinholeIntrinsics, backproject, world_from_camera};
 pub use config::{DepthNoise, MAX_FRAMES_PER_TURN, MAX_IMAGE_SIDE_PX, RedwoodNoise, SensorConfig};
 pub use error::SensorError;
+pub use ground_truth::{
+    ClassTable, ClassVocabulary, ConvertedPredictions, DEFAULT_VOXEL_M, FusedPoints, GtViewpoint, MASK_MARGIN_M,
+    fuse_turn, fuse_turns, gt_scene, mask_from_box, predictions_from_detections,
+};
 pub use npz::{NpyArray, read_npz, write_npz};
 pub use png_out::write_pngs;
 pub use render::{FrameTruth, Sensor, Turn, boxes_in_range};
