@@ -50,6 +50,20 @@ pub struct PerceiveArgs {
     /// Extra plugin directory (repeatable), searched last.
     #[arg(long = "plugin-dir")]
     plugin_dirs: Vec<PathBuf>,
+    /// Render the viewpoint's turn with the sensor and hand the frames to the plugin (done
+    /// anyway when its manifest says it reads frames). Geometry: the annotated scan of the
+    /// data directory, or the synthetic house with `--synth-seed`.
+    #[arg(long)]
+    frames: bool,
+    /// The synthetic world (seed) the data directory was written from, for its geometry.
+    #[arg(long)]
+    synth_seed: Option<u64>,
+    /// With `--synth-seed`: the world's number of houses.
+    #[arg(long, default_value_t = 12)]
+    synth_houses: u32,
+    /// Sensor settings (a TOML file with the keys of an experiment's `[sensor]` table).
+    #[arg(long)]
+    sensor: Option<PathBuf>,
 }
 
 /// What `perceive` prints.
@@ -62,6 +76,7 @@ struct Printed<'a> {
     t: u32,
     heading_rad: f64,
     ideal_objects: usize,
+    frames: usize,
     vocabulary: String,
     detections: Vec<Detection>,
 }
@@ -95,6 +110,12 @@ pub fn run(a: PerceiveArgs) -> anyhow::Result<()> {
             seed: a.seed,
         },
     };
+    let library = SearchPath::standard(&a.plugin_dirs).find(&a.plugin)?;
+    let frames = if a.frames || library.inputs().needs_frames() {
+        render_frames(&a, &data_dir, &graph.position(node))?
+    } else {
+        vlnbound_core::Frames::default()
+    };
     let input = PerceptionInput {
         scan: a.scan.clone(),
         viewpoint: a.viewpoint.clone(),
@@ -102,9 +123,8 @@ pub fn run(a: PerceiveArgs) -> anyhow::Result<()> {
         position_in_world: graph.position(node),
         heading_rad,
         ideal: table.visible_from(&a.viewpoint).cloned().collect(),
-        frames: vlnbound_core::Frames::default(),
+        frames,
     };
-    let library = SearchPath::standard(&a.plugin_dirs).find(&a.plugin)?;
     let name = library.name().to_string();
     let options = InstanceOptions { call_timeout: Duration::from_secs_f64(a.timeout_s), ..InstanceOptions::default() };
     // One call on the executor, so a hanging plugin is cut off by the watchdog.
@@ -123,11 +143,51 @@ pub fn run(a: PerceiveArgs) -> anyhow::Result<()> {
         t: a.t,
         heading_rad,
         ideal_objects: input.ideal.len(),
+        frames: input.frames.len(),
         vocabulary: observation.vocabulary,
         detections: observation.detections,
     };
     println!("{}", serde_json::to_string_pretty(&printed)?);
     Ok(())
+}
+
+/// The sensor turn at the viewpoint: the synthetic house of `--synth-seed`, or the data
+/// directory's annotated scan.
+fn render_frames(
+    a: &PerceiveArgs,
+    data_dir: &Path,
+    position_in_world: &nalgebra::Point3<f64>,
+) -> anyhow::Result<vlnbound_core::Frames> {
+    let config = match &a.sensor {
+        Some(p) => super::sensor::read_sensor_config(p)?,
+        None => vlnbound_sensor::SensorConfig::default(),
+    };
+    let scene = match a.synth_seed {
+        Some(seed) => {
+            let cfg = vlnbound_synth::SynthConfig { seed, houses: a.synth_houses, ..Default::default() };
+            let world = vlnbound_synth::World::generate(&cfg)?;
+            let house = world.house(&a.scan).with_context(|| {
+                format!(
+                    "scan `{}` is not a house of the synthetic world (seed {seed}, {} houses)",
+                    a.scan, a.synth_houses
+                )
+            })?;
+            vlnbound_sensor::SensorScene::from_synth_house(house)?
+        }
+        None => {
+            vlnbound_sensor::real::load_annotated_scene(data_dir, &a.scan, true)
+                .with_context(|| {
+                    format!(
+                        "scan `{}` has no geometry to render frames from (only the annotated 5q7pvUzZiYa; for a \
+                     written synthetic world pass --synth-seed)",
+                        a.scan
+                    )
+                })?
+                .0
+        }
+    };
+    let turn = vlnbound_sensor::Sensor::new(config)?.render_turn(&scene, &a.scan, &a.viewpoint, position_in_world)?;
+    Ok(vlnbound_core::Frames::new(turn.frames))
 }
 
 /// The episode `instr_id`, from whichever split file of `data_dir` has it; it must be of `scan`.

@@ -5,9 +5,14 @@ use std::time::Duration;
 
 use anyhow::Context as _;
 use nalgebra::Point3;
-use vlnbound_plugin_host::conformance::{CheckOptions, Scene, check_perception};
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use vlnbound::run::frames::SensorFrames;
+use vlnbound_plugin_host::conformance::{CheckFrames, CheckOptions, Scene, check_perception};
 use vlnbound_plugin_host::{PluginLibrary, SearchPath, params_from_toml_str};
 use vlnbound_r2r::resolve_data_dir;
+use vlnbound_sensor::{Level, SensorConfig, SensorScene};
 
 /// `vlnbound plugins` subcommands.
 #[derive(clap::Subcommand)]
@@ -54,8 +59,16 @@ pub fn run(cmd: PluginsCommand) -> anyhow::Result<()> {
         PluginsCommand::List { verbose, plugin_dirs } => list(&SearchPath::standard(&plugin_dirs), verbose),
         PluginsCommand::Check { plugin, params, calls, timeout_s, scan, data, plugin_dirs } => {
             let scene = match scan {
-                Some(scan) => scene_of(data.as_deref(), &scan)?,
-                None => Scene::room(30),
+                Some(scan) => {
+                    let scene = scene_of(data.as_deref(), &scan)?;
+                    // The annotated scan's own geometry (walls included), when it has some.
+                    let solids = resolve_data_dir(data.as_deref())
+                        .ok()
+                        .and_then(|d| vlnbound_sensor::real::load_annotated_scene(&d, &scan, true).ok())
+                        .map(|(s, _)| s);
+                    (scene, solids)
+                }
+                None => (Scene::room(30), None),
             };
             check(&SearchPath::standard(&plugin_dirs), &plugin, &params, scene, calls, timeout_s)
         }
@@ -129,11 +142,27 @@ fn scene_of(data: Option<&Path>, scan: &str) -> anyhow::Result<Scene> {
     Ok(Scene::from_table(table, viewpoints))
 }
 
+/// A frame source over the suite's scene: the scan's own geometry when it has some (`solids`),
+/// else its object boxes over a floor one camera height below the lowest viewpoint.
+fn frames_of(scene: &Scene, solids: Option<SensorScene>) -> anyhow::Result<CheckFrames> {
+    let solids = match solids {
+        Some(s) => s,
+        None => {
+            let lowest = scene.viewpoints.iter().map(|(_, p)| p.z).fold(f64::INFINITY, f64::min);
+            let floor_z_m = if lowest.is_finite() { lowest - 1.5 } else { 0.0 };
+            SensorScene::from_object_table(&scene.table, &[Level { floor_z_m, ceiling_z_m: floor_z_m + 3.0 }])?
+        }
+    };
+    let scenes = BTreeMap::from([(scene.table.scan().to_string(), solids)]);
+    let frames = SensorFrames::from_scenes(&SensorConfig::default(), 256 << 20, scenes)?;
+    Ok(CheckFrames(Arc::new(frames)))
+}
+
 fn check(
     search: &SearchPath,
     plugin: &str,
     params: &str,
-    scene: Scene,
+    (scene, solids): (Scene, Option<SensorScene>),
     calls: usize,
     timeout_s: f64,
 ) -> anyhow::Result<()> {
@@ -143,11 +172,13 @@ fn check(
     );
     let params = params_from_toml_str(plugin, params)?;
     let lib = search.find(plugin)?;
+    let frames = if lib.inputs().needs_frames() { Some(frames_of(&scene, solids)?) } else { None };
     let options = CheckOptions {
         params,
         scene,
         timing_calls: calls.max(1),
         call_timeout: Duration::from_secs_f64(timeout_s),
+        frames,
         ..CheckOptions::default()
     };
     let report =

@@ -58,11 +58,20 @@ impl SensorFrames {
         episodes: &ExperimentEpisodes,
         who: &str,
     ) -> Result<Self, HarnessError> {
-        let sensor = Sensor::new(config.clone()).map_err(|e| HarnessError::Other(format!("sensor: {e}")))?;
         let mut scenes = BTreeMap::new();
         for scan in episodes.scenes.keys() {
             scenes.insert(scan.clone(), scene_of(&episodes.geometry, scan, who)?);
         }
+        Self::from_scenes(config, cache_bytes, scenes)
+    }
+
+    /// A sensor over the given solid scenes, by scan id.
+    pub fn from_scenes(
+        config: &SensorConfig,
+        cache_bytes: usize,
+        scenes: BTreeMap<String, SensorScene>,
+    ) -> Result<Self, HarnessError> {
+        let sensor = Sensor::new(config.clone()).map_err(|e| HarnessError::Other(format!("sensor: {e}")))?;
         let cache =
             TurnCache { turns: HashMap::new(), bytes: 0, capacity_bytes: cache_bytes, clock: 0, renders: 0, hits: 0 };
         Ok(Self { sensor, scenes, cache: Mutex::new(cache) })

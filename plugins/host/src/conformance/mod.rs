@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 
 pub use scene::Scene;
 use vlnbound_core::modules::ModuleErrorKind;
-use vlnbound_core::{EpisodeContext, Observation};
+use vlnbound_core::{EpisodeContext, FrameSource, Frames, ModuleError, Observation, PerceptionInput};
 use vlnbound_plugin_sdk::PluginKind;
 
 use crate::{ExecOptions, Executor, HostError, InstanceOptions, PluginLibrary, PluginPerception};
@@ -39,6 +39,19 @@ pub struct CheckOptions {
     pub call_timeout: Duration,
     /// The episode seed used.
     pub seed: u64,
+    /// Sensor frames of the scene's viewpoints, for plugins that read frames (the CLI renders
+    /// them with the ray-cast sensor). Without it such a plugin fails the `frames` check.
+    pub frames: Option<CheckFrames>,
+}
+
+/// A frame source for the suite (a newtype so that the options stay `Debug` and `Clone`).
+#[derive(Clone)]
+pub struct CheckFrames(pub Arc<dyn FrameSource>);
+
+impl std::fmt::Debug for CheckFrames {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("CheckFrames(..)")
+    }
 }
 
 impl Default for CheckOptions {
@@ -50,6 +63,7 @@ impl Default for CheckOptions {
             margin_m: 1.0,
             call_timeout: Duration::from_secs(10),
             seed: 20240917,
+            frames: None,
         }
     }
 }
@@ -138,6 +152,10 @@ pub fn check_perception(library: &PluginLibrary, options: &CheckOptions) -> Resu
         ("inside-scene", inside_scene),
         ("timing", timing),
     ];
+    let mut checks = checks.to_vec();
+    if library.inputs().needs_frames() {
+        checks.insert(2, ("frames", frames));
+    }
     for (name, check) in checks {
         let job_ctx = ctx.clone();
         let outcome = exec.run(move || check(&job_ctx)).unwrap_or_else(|e| Err(e.to_string()));
@@ -190,11 +208,24 @@ impl Ctx {
         }
     }
 
+    /// The scene's input at viewpoint `k`, with its sensor frames when the plugin reads them.
+    fn input(&self, k: usize, t: u32, heading_rad: f64) -> Result<PerceptionInput, HostError> {
+        let mut input = self.options.scene.input(k, t, heading_rad);
+        if self.library.inputs().needs_frames()
+            && let Some(CheckFrames(source)) = &self.options.frames
+        {
+            input.frames = source
+                .frames(&input.scan, &input.viewpoint, &input.position_in_world)
+                .map_err(|error| HostError::Module { plugin: "frame source".into(), method: "frames", error })?;
+        }
+        Ok(input)
+    }
+
     /// Resets `p` and observes every viewpoint once, in order.
     fn run_episode(&self, p: &mut PluginPerception) -> Result<Vec<Observation>, HostError> {
         p.try_reset(&self.episode())?;
         let scene = &self.options.scene;
-        (0..scene.viewpoints.len()).map(|k| p.try_observe(&scene.input(k, k as u32, 0.5 * k as f64))).collect()
+        (0..scene.viewpoints.len()).map(|k| p.try_observe(&self.input(k, k as u32, 0.5 * k as f64)?)).collect()
     }
 }
 
@@ -212,13 +243,44 @@ fn strict_params(c: &Ctx) -> Result<String, String> {
     }
 }
 
+/// For plugins that read frames: an input without frames is refused as incompatible (not a
+/// panic, not a silent empty answer from a frames-only plugin), and the rendered turn is read.
+fn frames(c: &Ctx) -> Result<String, String> {
+    if c.options.frames.is_none() {
+        return Err("the plugin reads sensor frames, but the suite was given none (`vlnbound plugins check` \
+                    renders them)"
+            .into());
+    }
+    let mut p = c.instance(&c.options.params).map_err(|e| e.to_string())?;
+    p.try_reset(&c.episode()).map_err(|e| e.to_string())?;
+    let mut bare = c.options.scene.input(0, 0, 0.0);
+    bare.frames = Frames::default();
+    let without = match p.try_observe(&bare) {
+        Err(HostError::Module { error: ModuleError { kind: ModuleErrorKind::Incompatible, .. }, .. }) => {
+            "refuses an input without frames as incompatible".to_string()
+        }
+        Ok(_) if c.library.inputs() == vlnbound_plugin_sdk::Inputs::Both => "answers without frames".to_string(),
+        Ok(o) => {
+            return Err(format!(
+                "a frames-only plugin answered an input without frames ({} detections)",
+                o.detections.len()
+            ));
+        }
+        Err(e) => return Err(format!("an input without frames should be refused as incompatible, got: {e}")),
+    };
+    let input = c.input(0, 0, 0.0).map_err(|e| e.to_string())?;
+    let n = input.frames.len();
+    let o = p.try_observe(&input).map_err(|e| format!("with {n} frames: {e}"))?;
+    Ok(format!("{without}; reads a turn of {n} frames ({} detections)", o.detections.len()))
+}
+
 fn create(c: &Ctx) -> Result<String, String> {
     c.instance(&c.options.params).map(|_| format!("created with {}", c.options.params)).map_err(|e| e.to_string())
 }
 
 fn lifecycle(c: &Ctx) -> Result<String, String> {
     let mut p = c.instance(&c.options.params).map_err(|e| e.to_string())?;
-    let early = match p.try_observe(&c.options.scene.input(0, 0, 0.0)) {
+    let early = match p.try_observe(&c.input(0, 0, 0.0).map_err(|e| e.to_string())?) {
         Ok(o) => format!("observe before reset answers ({} detections)", o.detections.len()),
         Err(HostError::Module { error, .. }) => format!("observe before reset is an error ({:?})", error.kind),
         Err(e) => return Err(format!("observe before reset: {e}")),
@@ -309,7 +371,7 @@ fn inside_scene(c: &Ctx) -> Result<String, String> {
 fn timing(c: &Ctx) -> Result<String, String> {
     let mut p = c.instance(&c.options.params).map_err(|e| e.to_string())?;
     p.try_reset(&c.episode()).map_err(|e| e.to_string())?;
-    let input = c.options.scene.input(0, 0, 0.0);
+    let input = c.input(0, 0, 0.0).map_err(|e| e.to_string())?;
     let mut times = Vec::with_capacity(c.options.timing_calls);
     for _ in 0..c.options.timing_calls.max(1) {
         let start = Instant::now();
