@@ -161,3 +161,39 @@ fn annotated_scan_measures() {
     let ap = num(&m, &["report_class_agnostic", "instance", "ap25"]);
     assert!(ap > 0.0, "AP25 {ap}");
 }
+
+#[test]
+fn the_scene_scope_fuses_every_viewpoint_into_one_scene() {
+    require_cdylib("vlnbound_ideal_masking");
+    let dir = vlnbound_testkit::TempDir::new("perception-measure", "scene");
+    let sensor = dir.0.join("sensor.toml");
+    std::fs::write(&sensor, SENSOR).unwrap();
+    let run = |scope: &str| {
+        let json = dir.0.join(format!("{scope}.json"));
+        let args =
+            ["perception", "measure", "--plugin", "ideal-masking", "--params", "retention = 1.0", "--houses", "2"];
+        let (s, j) = (sensor.to_str().unwrap(), json.to_str().unwrap());
+        let out = vlnbound(&[&args[..], &["--viewpoints", "6", "--sensor", s, "--json", j, "--scope", scope]].concat());
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_str::<Value>(&std::fs::read_to_string(&json).unwrap()).unwrap()
+    };
+    let (per_viewpoint, scene) = (run("viewpoint"), run("scene"));
+    assert_eq!(num(&per_viewpoint, &["report", "counts", "scenes"]), 6.0);
+    assert_eq!(num(&scene, &["report", "counts", "scenes"]), 1.0);
+    // Objects seen from several viewpoints are one GT instance and one (merged) prediction.
+    let gt = |v: &Value| num(v, &["report", "counts", "gt_instances"]);
+    let preds = |v: &Value| num(v, &["report", "counts", "predictions"]);
+    assert!(gt(&scene) <= gt(&per_viewpoint) && preds(&scene) <= preds(&per_viewpoint));
+    assert!(gt(&scene) > 0.0 && preds(&scene) > 0.0);
+    let o = vlnbound(&[
+        "perception",
+        "measure",
+        "--plugin",
+        "ideal-masking",
+        "--params",
+        "retention = 1.0",
+        "--scope",
+        "scan",
+    ]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--scope `scan`"));
+}

@@ -143,6 +143,11 @@ pub struct MeasureArgs {
     /// Write the whole measurement (reports and per-viewpoint counts) as JSON here (atomically).
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// `viewpoint`: one GT scene per viewpoint (its turn's points); `scene`: one per scan, the
+    /// points of every measured viewpoint fused, and the detections of all of them (those
+    /// naming the same object id merged, keeping the highest score).
+    #[arg(long, default_value = "viewpoint")]
+    pub scope: String,
 }
 
 /// What one viewpoint contributed. `gt_*` count labelled GT instances of at least `--min-points`
@@ -241,6 +246,13 @@ fn measure(a: MeasureArgs) -> anyhow::Result<()> {
     let n = a.viewpoints.min(world.viewpoints.len());
     let chosen: Vec<usize> = (0..n).map(|k| k * world.viewpoints.len() / n).collect();
     let voxel = (a.voxel_m > 0.0).then_some(a.voxel_m);
+    let per_scene = match a.scope.as_str() {
+        "viewpoint" => false,
+        "scene" => true,
+        other => bail!("--scope `{other}`: expected `viewpoint` or `scene`"),
+    };
+    let mut turns = Vec::new();
+    let mut all_detections: Vec<vlnbound_core::Detection> = Vec::new();
 
     let (mut gt_scenes, mut pred_scenes, mut counts) = (Vec::new(), Vec::new(), Vec::new());
     let mut unmapped_labels = std::collections::BTreeMap::new();
@@ -249,7 +261,7 @@ fn measure(a: MeasureArgs) -> anyhow::Result<()> {
     for &i in &chosen {
         let (vp, position) = &world.viewpoints[i];
         let t0 = Instant::now();
-        let turn = sensor.render_turn(&world.scene, &scan, vp, position)?;
+        let mut turn = sensor.render_turn(&world.scene, &scan, vp, position)?;
         let t_render = Instant::now();
         let gt = vlnbound_sensor::gt_scene(vp, &vlnbound_sensor::fuse_turn(&turn, voxel)?, &classes)?;
         let t1 = Instant::now();
@@ -268,7 +280,12 @@ fn measure(a: MeasureArgs) -> anyhow::Result<()> {
             position_in_world: *position,
             heading_rad: 0.0,
             ideal: world.table.visible_from(vp).cloned().collect(),
-            frames: vlnbound_core::Frames::new(turn.frames),
+            // The scene scope fuses the turns afterwards and keeps them (their frames copied).
+            frames: vlnbound_core::Frames::new(if per_scene {
+                turn.frames.clone()
+            } else {
+                std::mem::take(&mut turn.frames)
+            }),
         };
         let ideal_ids: Vec<String> = input.ideal.iter().map(|o| o.id.clone()).collect();
         let (returned, observed) = exec.run(move || {
@@ -295,12 +312,24 @@ fn measure(a: MeasureArgs) -> anyhow::Result<()> {
         for (label, k) in preds.unmapped {
             *unmapped_labels.entry(label).or_insert(0) += k;
         }
-        gt_scenes.push(gt.scene);
-        pred_scenes.push(preds.scene);
+        if per_scene {
+            merge_by_object(&mut all_detections, detections.detections);
+            turns.push(turn);
+        } else {
+            gt_scenes.push(gt.scene);
+            pred_scenes.push(preds.scene);
+        }
         phase[0] += t_render - t0;
         phase[1] += t1 - t_render;
         phase[2] += t2 - t1;
         phase[3] += t2.elapsed();
+    }
+    if per_scene {
+        // One scene: every measured viewpoint's points fused, every detection against it.
+        let gt = vlnbound_sensor::gt_scene(&scan, &vlnbound_sensor::fuse_turns(&turns, voxel)?, &classes)?;
+        let preds = vlnbound_sensor::predictions_from_detections(&all_detections, &gt.scene, &classes);
+        gt_scenes.push(gt.scene);
+        pred_scenes.push(preds.scene);
     }
     let gt = GroundTruth { classes: classes.entries(), scenes: gt_scenes, source: format!("{scan} (fused)") };
     let preds = Predictions { scenes: pred_scenes, source: format!("plugin `{name}`") };
@@ -348,6 +377,19 @@ fn measure(a: MeasureArgs) -> anyhow::Result<()> {
         vlnbound_io::write_json_atomic(out, &m)?;
     }
     Ok(())
+}
+
+/// Adds `new` to `all`; a detection naming an object id already there replaces it only with a
+/// higher score (an ideal module reports the same object at every viewpoint that sees it).
+fn merge_by_object(all: &mut Vec<vlnbound_core::Detection>, new: Vec<vlnbound_core::Detection>) {
+    for d in new {
+        let same = d.object_id.as_ref().and_then(|id| all.iter().position(|e| e.object_id.as_ref() == Some(id)));
+        match same {
+            Some(i) if all[i].score < d.score => all[i] = d,
+            Some(_) => {}
+            None => all.push(d),
+        }
+    }
 }
 
 fn print_measurement(m: &Measurement) {
