@@ -25,13 +25,33 @@ pub fn temporary_path(path: &Path) -> PathBuf {
     dir.join(format!(".{name}.tmp.{}.{n}", std::process::id()))
 }
 
-/// Whether a file name is one of [`temporary_path`]'s (from any process).
+/// Whether a file name is one of [`temporary_path`]'s (from any process; also the older
+/// `.<name>.tmp.<pid>` form).
 pub fn is_temporary(file_name: &str) -> bool {
     file_name.starts_with('.')
         && file_name.rsplit_once(".tmp.").is_some_and(|(_, tail)| {
-            tail.split('.').count() == 2
+            (1..=2).contains(&tail.split('.').count())
                 && tail.split('.').all(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
         })
+}
+
+/// Removes the temporary files that a process killed between create and rename left in `dir`
+/// (not recursive); returns how many. A missing directory has none.
+pub fn remove_stale_temporaries(dir: &Path) -> Result<usize, IoError> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
+        Err(error) => return Err(IoError::Read { path: dir.to_path_buf(), error }),
+    };
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        let path = entry.path();
+        if path.is_file() && is_temporary(&entry.file_name().to_string_lossy()) {
+            std::fs::remove_file(&path).map_err(|error| IoError::Write { path: path.clone(), error })?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
 }
 
 /// Writes `bytes` to `path` atomically.
@@ -79,6 +99,20 @@ mod tests {
     }
 
     #[test]
+    fn stale_temporaries_are_removed_and_nothing_else() {
+        let dir = vlnbound_testkit::TempDir::new("io", "stale");
+        for name in [".a.json.tmp.12", ".b.json.tmp.12.3", "a.json", ".hidden"] {
+            std::fs::write(dir.0.join(name), b"x").unwrap();
+        }
+        assert_eq!(remove_stale_temporaries(&dir.0).unwrap(), 2);
+        let mut left: Vec<String> =
+            std::fs::read_dir(&dir.0).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        left.sort();
+        assert_eq!(left, [".hidden", "a.json"]);
+        assert_eq!(remove_stale_temporaries(&dir.0.join("missing")).unwrap(), 0);
+    }
+
+    #[test]
     fn temporary_names_are_recognised() {
         let t = temporary_path(Path::new("runs/x/summary.json"));
         assert!(is_temporary(&t.file_name().unwrap().to_string_lossy()));
@@ -87,7 +121,7 @@ mod tests {
             !is_temporary("summary.json")
                 && !is_temporary(".hidden")
                 && !is_temporary(".a.tmp.x1")
-                && !is_temporary(".a.tmp.12")
+                && is_temporary(".a.tmp.12")
         );
     }
 }

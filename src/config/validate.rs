@@ -124,9 +124,20 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
         arms.extend(expand_arm(&cx, i, arm)?);
     }
     let mut names = BTreeSet::new();
+    let mut files: BTreeMap<String, &str> = BTreeMap::new();
     for a in &arms {
         if !names.insert(a.name.clone()) {
             return Err(cx.plain("arms", format!("two arms expand to the same name `{}`", a.name)));
+        }
+        // Predictions are written per arm under a file-safe name: two names must not share one.
+        let file = crate::run::output::file_safe(&a.name);
+        if let Some(other) = files.insert(file.clone(), &a.name) {
+            let i = raw.arms.iter().position(|r| r.name.get_ref() == &a.base).unwrap_or(0);
+            return Err(cx.at(
+                &raw.arms[i].name,
+                format!("arms[{i}].name"),
+                format!("arms `{other}` and `{}` would write the same file name `{file}`: rename one", a.name),
+            ));
         }
     }
     let smatch_buckets = match raw.analysis.as_ref().and_then(|a| a.smatch_buckets.as_ref()) {

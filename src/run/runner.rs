@@ -339,6 +339,14 @@ fn prepare_dir(run_dir: &RunDir, manifest: &RunManifest, resume: bool) -> Result
         });
     }
     std::fs::create_dir_all(dir).map_err(|e| HarnessError::io(dir, e))?;
+    if resume {
+        // A kill during the final writes leaves temporaries beside the outputs.
+        let stale = vlnbound_io::atomic::remove_stale_temporaries(dir)?
+            + vlnbound_io::atomic::remove_stale_temporaries(&dir.join("preds"))?;
+        if stale > 0 {
+            tracing::info!(files = stale, "removed stale temporary files of an interrupted run");
+        }
+    }
     write_json_atomic(&run_dir.manifest(), manifest)?;
     Ok(())
 }
