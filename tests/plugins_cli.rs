@@ -98,11 +98,14 @@ fn plugins_check_passes_a_good_plugin_and_fails_a_lying_one() {
     require_cdylib("vlnbound_nearest_k");
     require_cdylib("vlnbound_fixture_misbehaving");
     let out = ok_stdout(&["plugins", "check", "nearest-k", "--params", "k = 3", "--calls", "20"]);
-    assert!(out.contains("passed: 7/7 checks"), "{out}");
+    assert!(out.contains("all 7 checks passed"), "{out}");
     let lying = vlnbound(&["plugins", "check", "misbehaving", "--params", "output = \"foreign_id\"", "--calls", "5"]);
     assert!(!lying.status.success());
     let stdout = String::from_utf8_lossy(&lying.stdout);
     assert!(stdout.contains("FAIL  inside-scene") && stdout.contains("`not-in-scene`"), "{stdout}");
+    // Regression (plugins_check_reports_failures_unambiguously): "FAILED: 2/7" read as two passes.
+    let failed = stdout.lines().filter(|l| l.trim_start().starts_with("FAIL ")).count();
+    assert!(stdout.contains(&format!("{failed} of 7 checks failed")), "{stdout}");
     let bad = vlnbound(&["plugins", "check", "nearest-k", "--params", "radius = 2"]);
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stdout).contains("FAIL  create"));
@@ -269,7 +272,7 @@ fn plugins_check_runs_on_a_real_scan() {
         data.to_str().unwrap(),
     ];
     let out = ok_stdout(&args);
-    assert!(out.contains("passed: 7/7 checks"), "{out}");
+    assert!(out.contains("all 7 checks passed"), "{out}");
 }
 
 #[test]
@@ -290,7 +293,7 @@ fn plugins_check_runs_on_the_synthetic_world() {
         "--data",
         world.to_str().unwrap(),
     ]);
-    assert!(out.contains("passed: 7/7 checks"), "{out}");
+    assert!(out.contains("all 7 checks passed"), "{out}");
     let detections: usize = out
         .lines()
         .find(|l| l.contains("inside-scene"))

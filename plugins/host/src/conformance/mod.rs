@@ -119,8 +119,13 @@ impl std::fmt::Display for CheckReport {
         for r in &self.results {
             writeln!(f, "  {:<5} {:<14} {}", if r.passed { "ok" } else { "FAIL" }, r.name, r.detail)?;
         }
-        let verdict = if self.passed() { "passed" } else { "FAILED" };
-        write!(f, "{verdict}: {}/{} checks", self.results.iter().filter(|r| r.passed).count(), self.results.len())
+        // Said one way only, so that a count is never read as the other kind.
+        let (total, failed) = (self.results.len(), self.results.iter().filter(|r| !r.passed).count());
+        if failed == 0 {
+            write!(f, "all {total} checks passed")
+        } else {
+            write!(f, "{failed} of {total} checks failed")
+        }
     }
 }
 
