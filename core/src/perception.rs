@@ -108,9 +108,94 @@ pub struct SensorFrame {
     /// Vertical field of view in radians.
     pub vfov_rad: f64,
     /// Depth in metres along the optical axis, row-major; 0 means no return.
+    #[serde(with = "pixels::depth")]
     pub depth_m: Vec<f32>,
     /// Optional RGB8, row-major, `3 * width * height` bytes.
+    #[serde(with = "pixels::rgb")]
     pub rgb: Option<Vec<u8>>,
+}
+
+/// Pixel arrays in binary formats (the plugin wire) as one byte string each, little-endian,
+/// not one serde element per value: a 40-frame turn is 5 MB, and element-wise encoding made
+/// every first visit of a viewpoint cost about 10 ms per plugin call. Human-readable formats
+/// (JSON) keep the numbers.
+mod pixels {
+    use serde::de::Error as _;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    /// A byte string, borrowed or owned (what binary deserializers hand out).
+    struct Bytes(Vec<u8>);
+
+    impl<'de> Deserialize<'de> for Bytes {
+        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            struct V;
+            impl<'de> serde::de::Visitor<'de> for V {
+                type Value = Bytes;
+                fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                    f.write_str("a byte string")
+                }
+                fn visit_bytes<E: serde::de::Error>(self, v: &[u8]) -> Result<Bytes, E> {
+                    Ok(Bytes(v.to_vec()))
+                }
+                fn visit_byte_buf<E: serde::de::Error>(self, v: Vec<u8>) -> Result<Bytes, E> {
+                    Ok(Bytes(v))
+                }
+            }
+            d.deserialize_bytes(V)
+        }
+    }
+
+    pub mod depth {
+        use super::*;
+
+        pub fn serialize<S: Serializer>(v: &[f32], s: S) -> Result<S::Ok, S::Error> {
+            if s.is_human_readable() {
+                return v.serialize(s);
+            }
+            let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+            s.serialize_bytes(&bytes)
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f32>, D::Error> {
+            if d.is_human_readable() {
+                return Vec::<f32>::deserialize(d);
+            }
+            let Bytes(b) = Bytes::deserialize(d)?;
+            if b.len() % 4 != 0 {
+                return Err(D::Error::custom(format!("depth: {} bytes is not a whole number of f32", b.len())));
+            }
+            Ok(b.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
+        }
+    }
+
+    pub mod rgb {
+        use super::*;
+
+        pub fn serialize<S: Serializer>(v: &Option<Vec<u8>>, s: S) -> Result<S::Ok, S::Error> {
+            if s.is_human_readable() {
+                return v.serialize(s);
+            }
+            match v {
+                Some(b) => s.serialize_some(&RawBytes(b)),
+                None => s.serialize_none(),
+            }
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<u8>>, D::Error> {
+            if d.is_human_readable() {
+                return Option::<Vec<u8>>::deserialize(d);
+            }
+            Ok(Option::<Bytes>::deserialize(d)?.map(|Bytes(b)| b))
+        }
+
+        struct RawBytes<'a>(&'a [u8]);
+
+        impl Serialize for RawBytes<'_> {
+            fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                s.serialize_bytes(self.0)
+            }
+        }
+    }
 }
 
 /// One detected (or ideal) object.

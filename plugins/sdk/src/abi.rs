@@ -34,8 +34,9 @@ use std::ffi::c_void;
 /// 3, `Candidate::further` and `NavigatorInput::route` (multi-hop MoveTo) in the payloads;
 /// 4, `Manifest::control` (the control variable) in the descriptor; 5, `Cached` observe
 /// requests keep or replace the slot's sensor frames (`CachedFrames`); 6, `Manifest::inputs`
-/// (ideal objects, frames or both) in the descriptor.
-pub const ABI_VERSION: u32 = 6;
+/// (ideal objects, frames or both) in the descriptor; 7, a frame's depth and colour are one
+/// byte string each (little-endian), not one element per pixel.
+pub const ABI_VERSION: u32 = 7;
 
 /// Prefix of the ABI-version symbol; the crate name follows.
 pub const ABI_SYMBOL_PREFIX: &str = "vlnbound_abi_version_";
