@@ -19,18 +19,7 @@ const CASES: usize = 400;
 const TOLERANCE: f64 = 1e-9;
 
 fn python() -> Option<PathBuf> {
-    let required = std::env::var("VLNBOUND_REQUIRE_PYTHON").is_ok_and(|v| v == "1");
-    match std::env::var_os("VLNBOUND_PYTHON").map(PathBuf::from) {
-        Some(p) if p.is_file() => Some(p),
-        other => {
-            assert!(
-                !required,
-                "VLNBOUND_REQUIRE_PYTHON=1 but VLNBOUND_PYTHON is {other:?}; run scripts/setup/python.sh"
-            );
-            eprintln!("notice: VLNBOUND_PYTHON is not set; skipping the mmdet3d reference comparison");
-            None
-        }
-    }
+    vlnbound_testkit::python("the mmdet3d reference comparison")
 }
 
 /// Running totals: largest difference, values compared, values strictly between 0 and 1.

@@ -21,6 +21,31 @@ pub fn data_dir() -> Option<PathBuf> {
     }
 }
 
+/// `$VLNBOUND_PYTHON` (the venv of `scripts/setup/python.sh`: numpy, mmdet3d's metric code,
+/// onnx, onnxruntime); `None` with a notice naming `what` is skipped, unless
+/// `VLNBOUND_REQUIRE_PYTHON=1`, which makes a missing Python a failure.
+pub fn python(what: &str) -> Option<PathBuf> {
+    required_file("VLNBOUND_PYTHON", "VLNBOUND_REQUIRE_PYTHON", "run scripts/setup/python.sh", what)
+}
+
+/// `$ORT_DYLIB_PATH` (the ONNX Runtime library of `scripts/setup.sh ort`); `None` with a notice
+/// naming `what` is skipped, unless `VLNBOUND_REQUIRE_ORT=1`, which makes it a failure.
+pub fn ort_library(what: &str) -> Option<PathBuf> {
+    required_file("ORT_DYLIB_PATH", "VLNBOUND_REQUIRE_ORT", "eval \"$(bash scripts/setup.sh ort)\"", what)
+}
+
+fn required_file(var: &str, require: &str, how: &str, what: &str) -> Option<PathBuf> {
+    let required = std::env::var(require).is_ok_and(|v| v == "1");
+    match std::env::var_os(var).map(PathBuf::from) {
+        Some(p) if p.is_file() => Some(p),
+        other => {
+            assert!(!required, "{require}=1 but {var} is {other:?}, not a file; {how}");
+            eprintln!("notice: {var} is not set; skipping {what}");
+            None
+        }
+    }
+}
+
 /// A fresh empty directory `vlnbound-<prefix>-<name>-<pid>` under the system temp dir.
 pub fn scratch_dir(prefix: &str, name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("vlnbound-{prefix}-{name}-{}", std::process::id()));
