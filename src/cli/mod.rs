@@ -3,6 +3,7 @@
 pub mod config;
 pub mod data;
 pub mod eval;
+pub mod measure;
 pub mod perceive;
 pub mod perception;
 pub mod plugins;

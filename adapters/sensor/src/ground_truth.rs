@@ -143,19 +143,44 @@ impl ClassTable {
     /// The classes of `table`'s solid objects (openings never reach the sensor), sorted by
     /// normalised name; class ids start at 1.
     pub fn from_objects(table: &ObjectTable, vocabulary: ClassVocabulary) -> Self {
-        let name_of = |raw: &str, category: &str| match vocabulary {
+        Self::from_objects_with(table, |raw, category| match vocabulary {
             ClassVocabulary::RawName => Some(normalize_label(raw)),
             ClassVocabulary::Category => {
                 Some(normalize_label(category)).filter(|c| !c.is_empty() && c != "unknown" && c != "void")
             }
-        };
-        let solid = |raw: &str| !is_open_class(raw);
-        let mut names: Vec<String> = table
-            .objects()
+        })
+    }
+
+    /// The classes `name_of(raw name, category)` gives `table`'s solid objects (`None`: no
+    /// class), sorted by name; class ids start at 1. A detector vocabulary's GT comes from a
+    /// mapping of raw names into it (the detector models' `synth_labels.tsv`, say).
+    pub fn from_objects_with(table: &ObjectTable, name_of: impl Fn(&str, &str) -> Option<String>) -> Self {
+        let names = Self::names_of(std::slice::from_ref(table), &name_of);
+        Self::from_objects_in(table, names, name_of)
+    }
+
+    /// The sorted, unique class names `name_of` gives the solid objects of `tables`: one class
+    /// list for several scans, so a class has one id in all of them.
+    pub fn names_of(tables: &[ObjectTable], name_of: &impl Fn(&str, &str) -> Option<String>) -> Vec<String> {
+        let mut names: Vec<String> = tables
             .iter()
-            .filter(|o| solid(&o.raw_name))
+            .flat_map(|t| t.objects())
+            .filter(|o| !is_open_class(&o.raw_name))
             .filter_map(|o| name_of(&o.raw_name, &o.category))
             .collect();
+        names.sort();
+        names.dedup();
+        names
+    }
+
+    /// [`ClassTable::from_objects_with`] with a given class list (see [`ClassTable::names_of`]);
+    /// an object whose name is not in `names` has no class.
+    pub fn from_objects_in(
+        table: &ObjectTable,
+        mut names: Vec<String>,
+        name_of: impl Fn(&str, &str) -> Option<String>,
+    ) -> Self {
+        let solid = |raw: &str| !is_open_class(raw);
         names.sort();
         names.dedup();
         let id_of = |name: &str| names.binary_search_by(|n| n.as_str().cmp(name)).ok().map(|i| i as u32 + 1);

@@ -44,7 +44,7 @@ pub use ground_truth::{
     ClassTable, ClassVocabulary, ConvertedPredictions, DEFAULT_VOXEL_M, FusedPoints, GtViewpoint, MASK_MARGIN_M,
     fuse_turn, fuse_turns, gt_scene, mask_from_box, predictions_from_detections,
 };
-pub use npz::{NpyArray, read_npz, write_npz};
+pub use npz::{NpyArray, read_npz, write_arrays_npz, write_npz};
 pub use png_out::write_pngs;
 pub use render::{FrameTruth, Sensor, Turn, boxes_in_range};
 pub use scene::{

@@ -34,7 +34,8 @@ pub struct NpyArray {
 }
 
 impl NpyArray {
-    fn new(descr: &str, shape: Vec<usize>, data: Vec<u8>) -> Self {
+    /// An array of dtype `descr` (`"<f4"`, `"<i8"`, ...), `shape`, and little-endian `data`.
+    pub fn new(descr: &str, shape: Vec<usize>, data: Vec<u8>) -> Self {
         Self { descr: descr.to_string(), shape, data }
     }
 
@@ -185,6 +186,15 @@ fn arrays(turn: &Turn) -> Result<Vec<(&'static str, NpyArray)>, SensorError> {
 pub fn write_npz(path: &Path, turn: &Turn) -> Result<(), SensorError> {
     let entries: Vec<(String, Vec<u8>)> =
         arrays(turn)?.into_iter().map(|(name, a)| (format!("{name}.npy"), a.to_npy())).collect();
+    let bytes =
+        crate::zip::stored_zip(&entries).map_err(|detail| SensorError::Npz { detail, path: path.to_path_buf() })?;
+    Ok(vlnbound_io::write_atomic(path, &bytes)?)
+}
+
+/// Writes named arrays to `path` as an NPZ file (stored entries, in the given order), atomically:
+/// the format of [`write_npz`] for other tools' data (training sets, say).
+pub fn write_arrays_npz(path: &Path, arrays: &[(&str, NpyArray)]) -> Result<(), SensorError> {
+    let entries: Vec<(String, Vec<u8>)> = arrays.iter().map(|(name, a)| (format!("{name}.npy"), a.to_npy())).collect();
     let bytes =
         crate::zip::stored_zip(&entries).map_err(|detail| SensorError::Npz { detail, path: path.to_path_buf() })?;
     Ok(vlnbound_io::write_atomic(path, &bytes)?)
