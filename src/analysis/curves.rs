@@ -103,13 +103,15 @@ pub(super) fn curves(arms: &[ArmSummary], quantity: Quantity) -> Vec<Curve> {
 }
 
 /// One curve over `quantity` per base name of the real arms that are not on a curve of that
-/// quantity of their own but were audited: each arm at its measured value (measured retention,
-/// or measured IoU), as the paper places its ESAM variants. No fits.
+/// quantity of their own but were measured: each arm at its measured proxy (the `measured`
+/// table, else the in-loop audit's retention or IoU), as the paper places its ESAM variants.
+/// No fits.
 pub(super) fn measured(arms: &[ArmSummary], quantity: Quantity) -> Vec<Curve> {
     let control = curve_key(quantity);
     let mut bases: Vec<&str> = Vec::new();
     for a in arms {
-        if a.role == Role::Real && !is_pure(a, control) && a.perception.is_some() && !bases.contains(&a.base.as_str()) {
+        let placed = a.perception.is_some() || a.controls.contains_key(control);
+        if a.role == Role::Real && !is_pure(a, control) && placed && !bases.contains(&a.base.as_str()) {
             bases.push(&a.base);
         }
     }
@@ -120,11 +122,13 @@ pub(super) fn measured(arms: &[ArmSummary], quantity: Quantity) -> Vec<Curve> {
                 .iter()
                 .filter(|a| a.base == base && a.role == Role::Real && !is_pure(a, control))
                 .filter_map(|a| {
-                    let m = a.perception?;
-                    let x = match quantity {
+                    // A proxy measured offline (the `measured` table: AP@25, instance box IoU)
+                    // wins over the in-loop audit.
+                    let audit = a.perception.map(|m| match quantity {
                         Quantity::Retention => m.retention,
                         Quantity::Iou => m.iou,
-                    };
+                    });
+                    let x = a.controls.get(control).copied().or(audit)?;
                     Some(CurvePoint {
                         arm: a.name.clone(),
                         x,

@@ -127,6 +127,7 @@ pub fn markdown(a: &Analysis, m: &RunManifest, figures: &[&str]) -> String {
             let _ = writeln!(s);
         }
     }
+    s.push_str(&paper_tables(a));
     let audited: Vec<_> = a.arms.iter().filter_map(|x| x.perception.map(|m| (x, m))).collect();
     if !audited.is_empty() {
         let _ = writeln!(
@@ -182,6 +183,50 @@ pub fn markdown(a: &Analysis, m: &RunManifest, figures: &[&str]) -> String {
         let _ = writeln!(s, "\n## Figures\n");
         for f in figures {
             let _ = writeln!(s, "![{f}]({f}.png)");
+        }
+    }
+    s
+}
+
+/// The paper's Tables II and III: per control, the bound rows (simulated perception at each
+/// control value) and the detector rows (real arms at their measured proxy), with SR, OSR and
+/// SPL. Empty unless a control has both.
+pub fn paper_tables(a: &Analysis) -> String {
+    let mut s = String::new();
+    for (title, proxy, curves) in [
+        ("Table II: slow LLM planner (retention)", "rho_ret / AP@25", &a.retention),
+        ("Table III: fast reactive navigator (drift)", "phi_iou / instance IoU", &a.drift),
+    ] {
+        let bound: Vec<_> = curves.iter().filter(|c| c.role == Role::Bound).collect();
+        let real: Vec<_> = curves.iter().filter(|c| c.role == Role::Real).collect();
+        if bound.is_empty() || real.is_empty() {
+            continue;
+        }
+        let _ = writeln!(
+            s,
+            "\n## {title}\n\nRates x100 with Wilson 95% intervals.\n\n| observation source | arm | {proxy} | SR [95% CI] | OSR [95% CI] | SPL |\n|---|---|---:|---:|---:|---:|"
+        );
+        let mut rows: Vec<(&str, &crate::analysis::CurvePoint)> = Vec::new();
+        for c in &bound {
+            rows.extend(c.points.iter().map(|p| ("ideal perception", p)));
+        }
+        let mut detectors: Vec<_> = real.iter().flat_map(|c| c.points.iter()).collect();
+        detectors.sort_by(|p, q| p.x.total_cmp(&q.x).then(p.arm.cmp(&q.arm)));
+        rows.extend(detectors.into_iter().map(|p| ("detector", p)));
+        for (source, p) in rows {
+            let _ = writeln!(
+                s,
+                "| {source} | {} | {:.3} | {:.1} [{:.1}, {:.1}] | {:.1} [{:.1}, {:.1}] | {:.1} |",
+                p.arm,
+                p.x,
+                100.0 * p.sr.value,
+                100.0 * p.sr.lo,
+                100.0 * p.sr.hi,
+                100.0 * p.osr.value,
+                100.0 * p.osr.lo,
+                100.0 * p.osr.hi,
+                100.0 * p.spl
+            );
         }
     }
     s

@@ -331,12 +331,40 @@ fn first_difference(a: &[Observation], b: &[Observation]) -> String {
     format!("viewpoint #{k}")
 }
 
+/// A box holding every point `frame` can show: the camera plus the farthest return along the
+/// frustum's corner rays.
+fn frame_extent(f: &vlnbound_plugin_sdk::core::SensorFrame) -> (nalgebra::Point3<f64>, nalgebra::Point3<f64>) {
+    let depth = f.depth_m.iter().copied().filter(|d| d.is_finite()).fold(0.0f32, f32::max) as f64;
+    let ty = (0.5 * f.vfov_rad).tan();
+    let tx = ty * f64::from(f.width) / f64::from(f.height.max(1));
+    let camera = f.world_from_camera.translation.vector;
+    let (mut lo, mut hi) = (camera, camera);
+    for (sx, sy) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
+        let corner = f.world_from_camera * nalgebra::Point3::new(sx * tx * depth, sy * ty * depth, depth);
+        lo = lo.inf(&corner.coords);
+        hi = hi.sup(&corner.coords);
+    }
+    (lo.into(), hi.into())
+}
+
 fn inside_scene(c: &Ctx) -> Result<String, String> {
     let mut p = c.instance(&c.options.params).map_err(|e| e.to_string())?;
     let observations = c.run_episode(&mut p).map_err(|e| e.to_string())?;
     let bounds = c.options.scene.bounds();
     let m = nalgebra::Vector3::repeat(c.options.margin_m);
-    let (lo, hi) = (bounds.min - m, bounds.max + m);
+    let (mut lo, mut hi) = (bounds.min - m, bounds.max + m);
+    // A detector sees what its frames show (an open floor runs to the sensor's range): that
+    // region counts as the scene too.
+    if c.library.inputs().needs_frames() {
+        for k in 0..c.options.scene.viewpoints.len() {
+            let input = c.input(k, k as u32, 0.0).map_err(|e| e.to_string())?;
+            for f in input.frames.iter() {
+                let (flo, fhi) = frame_extent(f);
+                lo = lo.inf(&(flo - m));
+                hi = hi.sup(&(fhi + m));
+            }
+        }
+    }
     let inside = |q: &nalgebra::Point3<f64>| (0..3).all(|i| q[i] >= lo[i] && q[i] <= hi[i]);
     let ids: std::collections::BTreeSet<&str> = c.options.scene.table.objects().iter().map(|o| o.id.as_str()).collect();
     let mut problems = Vec::new();
