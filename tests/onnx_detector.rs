@@ -38,8 +38,12 @@ fn card(name: &str) -> serde_json::Value {
 }
 
 fn plugins_check(model: &Path) -> (bool, String) {
+    plugins_check_with(&format!("model = \"{}\"", model.display()))
+}
+
+fn plugins_check_with(params: &str) -> (bool, String) {
     let o = Command::new(bin())
-        .args(["plugins", "check", "onnx-detector", "--params", &format!("model = \"{}\"", model.display())])
+        .args(["plugins", "check", "onnx-detector", "--params", params])
         .current_dir(root())
         .output()
         .unwrap();
@@ -86,6 +90,25 @@ fn bad_models_fail_when_the_plugin_is_created_naming_the_file_and_the_difference
         return;
     }
     let dir = vlnbound_testkit::TempDir::new("onnx", "bad-models");
+    // A missing ONNX Runtime library is named.
+    let model = root().join("models/onnx-detector/esam-mini-sv300.onnx");
+    let (ok, out) = plugins_check_with(&format!(
+        "model = \"{}\", ort_library = \"/nonexistent/libonnxruntime.so.1.32.0\"",
+        model.display()
+    ));
+    assert!(!ok && out.contains("/nonexistent/libonnxruntime.so.1.32.0") && out.contains("does not exist"), "{out}");
+    // So is a file that is not ONNX Runtime (any other shared library).
+    let other = bin().parent().unwrap().join(format!(
+        "{}vlnbound_ideal_masking{}",
+        std::env::consts::DLL_PREFIX,
+        std::env::consts::DLL_SUFFIX
+    ));
+    let (ok, out) =
+        plugins_check_with(&format!("model = \"{}\", ort_library = \"{}\"", model.display(), other.display()));
+    assert!(
+        !ok && out.contains("cannot load the ONNX Runtime library") && out.contains("vlnbound_ideal_masking"),
+        "{out}"
+    );
     let missing = dir.0.join("nothing-here.onnx");
     let (ok, out) = plugins_check(&missing);
     assert!(!ok && out.contains("nothing-here.onnx") && out.contains("cannot read the model"), "{out}");
