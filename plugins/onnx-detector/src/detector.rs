@@ -12,7 +12,7 @@ use vlnbound_plugin_sdk::{Inputs, Manifest, PluginInfo, bad_param};
 use crate::cache::{DiskCache, fingerprint};
 use crate::features::{FEATURE_COUNT, frame_points};
 use crate::instances::{Instance, InstanceSettings, consolidate, frame_instances, merge_into};
-use crate::model::{Model, library_path};
+use crate::model::{Model, OpenError, library_path};
 use crate::params::{DetectorParams, PLUGIN_NAME};
 
 /// Viewpoints kept in memory per instance (a few hundred KB each at most).
@@ -63,8 +63,10 @@ impl OnnxDetector {
     pub fn new(params: DetectorParams) -> Result<Self, ModuleError> {
         let library = library_path(params.ort_library.as_deref().map(Path::new))
             .map_err(|e| bad_param(PLUGIN_NAME, "ort_library", e))?;
-        let model = Model::open(Path::new(&params.model), &library, params.threads)
-            .map_err(|e| bad_param(PLUGIN_NAME, "model", e))?;
+        let model = Model::open(Path::new(&params.model), &library, params.threads).map_err(|e| match e {
+            OpenError::Library(e) => bad_param(PLUGIN_NAME, "ort_library", e),
+            OpenError::Model(e) => bad_param(PLUGIN_NAME, "model", e),
+        })?;
         let disk = match &params.cache_dir {
             Some(dir) => Some(DiskCache::open(PathBuf::from(dir)).map_err(|e| bad_param(PLUGIN_NAME, "cache_dir", e))?),
             None => None,

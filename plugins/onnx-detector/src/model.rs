@@ -56,6 +56,23 @@ fn environment(library: &Path) -> Result<&'static Environment, String> {
     }
 }
 
+/// Why a model could not be opened: the runtime library, or the model file itself.
+#[derive(Debug, Clone, PartialEq)]
+pub enum OpenError {
+    /// The ONNX Runtime library is missing, not ONNX Runtime, or too old.
+    Library(String),
+    /// The model file is missing, corrupt, or breaks the contract.
+    Model(String),
+}
+
+impl std::fmt::Display for OpenError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            OpenError::Library(e) | OpenError::Model(e) => f.write_str(e),
+        }
+    }
+}
+
 /// An opened, checked model.
 pub struct Model {
     session: Session,
@@ -74,10 +91,11 @@ impl std::fmt::Debug for Model {
 impl Model {
     /// Opens `path` with the library at `library`, `threads` intra-op threads. Errors name the
     /// file and every way it breaks the contract.
-    pub fn open(path: &Path, library: &Path, threads: usize) -> Result<Self, String> {
-        let bytes = std::fs::read(path).map_err(|e| format!("cannot read the model {}: {e}", path.display()))?;
-        let env = environment(library)?;
-        let fail = |e: String| format!("cannot open the model {}: {e}", path.display());
+    pub fn open(path: &Path, library: &Path, threads: usize) -> Result<Self, OpenError> {
+        let bytes = std::fs::read(path)
+            .map_err(|e| OpenError::Model(format!("cannot read the model {}: {e}", path.display())))?;
+        let env = environment(library).map_err(OpenError::Library)?;
+        let fail = |e: String| OpenError::Model(format!("cannot open the model {}: {e}", path.display()));
         let session = Session::builder(env)
             .map_err(|e| fail(e.to_string()))?
             .with_optimization_level(GraphOptimizationLevel::Level3)
@@ -97,11 +115,11 @@ impl Model {
         let outputs: Vec<Port> = session.outputs().iter().map(|o| port(o.name(), o.dtype())).collect();
         let meta = session.metadata().map_err(|e| fail(e.to_string()))?;
         let contract = contract::check(&inputs, &outputs, &|k| meta.custom(k)).map_err(|problems| {
-            format!(
+            OpenError::Model(format!(
                 "the model {} breaks the vlnbound-point-classifier contract (see plugins/onnx-detector/CONTRACT.md):\n  {}",
                 path.display(),
                 problems.join("\n  ")
-            )
+            ))
         })?;
         drop(meta);
         let sha256 = Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect();
