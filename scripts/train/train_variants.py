@@ -158,6 +158,8 @@ def main():
         v = variants.get(name) or sys.exit(f"no variant {name} in variants.toml")
         data = dataset(v["dataset"], spec["datasets"][v["dataset"]], bins, a.data_dir)
         onnx, card_path = MODELS / f"{name}.onnx", MODELS / f"{name}.card.json"
+        # A fresh card: the trainer would carry an old card's metrics over (with a warning).
+        card_path.unlink(missing_ok=True)
         train(v, data, onnx, card_path, MODELS / f"{name}.card.md", a.python)
         vocabulary = spec["datasets"][v["dataset"]]["vocabulary"]
         scratch = ROOT / "target/detector-eval"
