@@ -197,3 +197,44 @@ fn the_scene_scope_fuses_every_viewpoint_into_one_scene() {
     ]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--scope `scan`"));
 }
+
+#[test]
+fn a_detector_vocabulary_maps_the_ground_truth_over_several_houses() {
+    require_cdylib("vlnbound_ideal_masking");
+    let dir = vlnbound_testkit::TempDir::new("perception-measure", "vocabulary");
+    let sensor = dir.0.join("sensor.toml");
+    std::fs::write(&sensor, SENSOR).unwrap();
+    let map = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/onnx-detector/synth_labels.tsv");
+    let json = dir.0.join("m.json");
+    let classes = format!("{}:scannet20", map.display());
+    let base = ["perception", "measure", "--plugin", "ideal-masking", "--params", "retention = 1.0", "--houses", "3"];
+    let (s, j) = (sensor.to_str().unwrap(), json.to_str().unwrap());
+    let out = vlnbound(
+        &[
+            &base[..],
+            &["--measure-houses", "2", "--viewpoints", "4", "--sensor", s, "--classes", &classes, "--json", j],
+        ]
+        .concat(),
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let m: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(m["scans"].as_array().unwrap().len(), 2, "{m}");
+    assert_eq!(m["viewpoints"].as_array().unwrap().len(), 8);
+    // GT classes are ScanNet20 names: `couch` is `sofa`, `dresser` has no class.
+    let names: Vec<&str> =
+        m["report"]["instance"]["classes"].as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap()).collect();
+    assert!(names.iter().all(|n| !["couch", "dresser", "lamp"].contains(n)), "{names:?}");
+    assert!(names.iter().any(|n| ["sofa", "chair", "table", "cabinet", "bed"].contains(n)), "{names:?}");
+    // Ideal detections (raw names) reach their ScanNet20 class through the same map.
+    assert!(num(&m, &["report", "instance", "ap25"]) > 0.5, "{}", m["report"]["instance"]);
+    // Bad class maps and house counts are named.
+    for (extra, needle) in [
+        (vec!["--classes", &format!("{}:nope", map.display())], "no column `nope`"),
+        (vec!["--classes", "/nonexistent.tsv:scannet20"], "/nonexistent.tsv"),
+        (vec!["--measure-houses", "7"], "--measure-houses 7 exceeds the world's 3 houses"),
+    ] {
+        let out = vlnbound(&[&base[..], &["--viewpoints", "2", "--sensor", s], &extra[..]].concat());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(needle), "{extra:?}: {err}");
+    }
+}
