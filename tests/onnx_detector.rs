@@ -96,7 +96,10 @@ fn bad_models_fail_when_the_plugin_is_created_naming_the_file_and_the_difference
         "model = \"{}\", ort_library = \"/nonexistent/libonnxruntime.so.1.32.0\"",
         model.display()
     ));
-    assert!(!ok && out.contains("parameter `ort_library`") && out.contains("/nonexistent/libonnxruntime.so.1.32.0"), "{out}");
+    assert!(
+        !ok && out.contains("parameter `ort_library`") && out.contains("/nonexistent/libonnxruntime.so.1.32.0"),
+        "{out}"
+    );
     assert!(out.contains("does not exist"), "{out}");
     // So is a file that is not ONNX Runtime (any other shared library).
     let other = bin().parent().unwrap().join(format!(

@@ -31,7 +31,7 @@ fn every_ideal_set_is_what_the_turn_sees() {
     let Geometry::Synthetic(world) = &table_mode.geometry else { panic!("synthetic geometry expected") };
     let world = world.clone();
     let min_pixels = 30;
-    let (sensed, cmp) = episodes().with_sensor_visible(&small_sensor(), min_pixels).unwrap();
+    let (sensed, cmp) = episodes().with_sensor_visible(&small_sensor(), min_pixels, None).unwrap();
     let sensor = Sensor::new(small_sensor()).unwrap();
     let (mut table_pairs, mut sensor_pairs, mut viewpoints, mut changed) = (0, 0, 0, 0);
     for (scan, scene) in &sensed.scenes {
@@ -84,4 +84,24 @@ fn a_run_with_sensor_visible_ideal_objects_goes_through() {
     let results = std::fs::read_to_string(out.join("results.jsonl")).unwrap();
     assert_eq!(results.lines().count(), 9);
     assert!(results.lines().all(|l| !l.contains("\"outcome\":\"failed\"")));
+}
+
+#[test]
+fn the_turns_rendered_for_visibility_serve_the_detector_arms_without_rendering_again() {
+    use vlnbound_core::FrameSource as _;
+    let world = episodes();
+    let frames = vlnbound::run::frames::SensorFrames::new(&small_sensor(), 1 << 30, &world, "test").unwrap();
+    let (sensed, cmp) = world.with_sensor_visible(&small_sensor(), 30, Some(&frames)).unwrap();
+    let s = frames.stats();
+    assert_eq!((s.renders, s.cached_turns), (0, cmp.viewpoints), "{s:?}");
+    // A viewpoint's frames come from the cache, and are the turn the sensor renders there.
+    let (scan, scene) = sensed.scenes.iter().next().unwrap();
+    let (vp, at) = (scene.graph().id(0), scene.graph().position(0));
+    let got = frames.frames(scan, vp, &at).unwrap();
+    let Geometry::Synthetic(w) = &sensed.geometry else { panic!("synthetic geometry expected") };
+    let solids = SensorScene::from_synth_house(w.house(scan).unwrap()).unwrap();
+    let fresh = Sensor::new(small_sensor()).unwrap().render_turn(&solids, scan, vp, &at).unwrap();
+    assert_eq!(&got[..], &fresh.frames[..]);
+    let s = frames.stats();
+    assert_eq!((s.renders, s.hits), (0, 1), "{s:?}");
 }

@@ -158,7 +158,7 @@ fn visible(a: VisibleArgs) -> anyhow::Result<()> {
     let episodes = vlnbound::run::ExperimentEpisodes::load(&exp.dataset, a.data.as_deref())?;
     let scans = episodes.scenes.len();
     let start = Instant::now();
-    let (_, c) = episodes.with_sensor_visible(&spec.config, min_pixels)?;
+    let (_, c) = episodes.with_sensor_visible(&spec.config, min_pixels, None)?;
     let secs = start.elapsed().as_secs_f64();
     let per_vp = |pairs: usize| pairs as f64 / c.viewpoints.max(1) as f64;
     let q = |v: &[f64], p: f64| if v.is_empty() { f64::NAN } else { v[((v.len() - 1) as f64 * p).round() as usize] };

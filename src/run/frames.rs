@@ -126,15 +126,27 @@ impl FrameSource for SensorFrames {
             .sensor
             .render_turn(scene, scan, viewpoint, position_in_world)
             .map_err(|e| ModuleError::failed(e.to_string()))?;
-        let frames = Frames::new(turn.frames);
+        Ok(self.insert(key, Frames::new(turn.frames), true))
+    }
+}
+
+impl SensorFrames {
+    /// Keeps a turn rendered elsewhere with this sensor's settings (the sensor-visible ideal
+    /// sets render every viewpoint once already), so the arms that read frames find it.
+    pub fn seed(&self, scan: &str, viewpoint: &str, frames: Frames) {
+        self.insert((scan.to_string(), viewpoint.to_string()), frames, false);
+    }
+
+    /// Inserts a turn (counted as a render when `rendered`), evicting the least recently used
+    /// past the capacity; another copy already there wins, so all share one.
+    fn insert(&self, key: (String, String), frames: Frames, rendered: bool) -> Frames {
         let mut c = self.cache.lock().unwrap_or_else(|p| p.into_inner());
-        c.renders += 1;
+        c.renders += u64::from(rendered);
         c.clock += 1;
         let now = c.clock;
-        // Another worker may have rendered it meanwhile: keep the first, so all share one.
         if let Some((existing, used)) = c.turns.get_mut(&key) {
             *used = now;
-            return Ok(existing.clone());
+            return existing.clone();
         }
         c.bytes += frames.pixel_bytes();
         c.turns.insert(key.clone(), (frames.clone(), now));
@@ -146,6 +158,6 @@ impl FrameSource for SensorFrames {
                 c.bytes -= f.pixel_bytes();
             }
         }
-        Ok(frames)
+        frames
     }
 }

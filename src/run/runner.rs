@@ -112,9 +112,19 @@ fn load(
     started: Instant,
 ) -> Result<(Arc<ExperimentEpisodes>, Arc<ModuleFactory>), HarnessError> {
     let mut world = ExperimentEpisodes::load(&exp.dataset, opts.data_dir.as_deref())?;
+    let mut factory = ModuleFactory::new(exp)?;
+    let users = factory.frame_users();
+    let spec = exp.sensor.clone().unwrap_or_default();
+    let frames = match users.first() {
+        Some((arm, plugin)) => {
+            // Every scene must have geometry: refused here, before the run directory is touched.
+            let who = format!("{}: arm `{}` (plugin `{plugin}`)", exp.source.display(), exp.arms[*arm].name);
+            Some(SensorFrames::new(&spec.config, spec.cache_mb << 20, &world, &who)?)
+        }
+        None => None,
+    };
     if let Some(min_pixels) = exp.sensor_visible_min_pixels {
-        let spec = exp.sensor.clone().unwrap_or_default();
-        let (sensed, cmp) = world.with_sensor_visible(&spec.config, min_pixels)?;
+        let (sensed, cmp) = world.with_sensor_visible(&spec.config, min_pixels, frames.as_ref())?;
         world = sensed;
         tracing::info!(
             viewpoints = cmp.viewpoints,
@@ -132,13 +142,7 @@ fn load(
         world.source,
         started.elapsed().as_secs_f64()
     );
-    let mut factory = ModuleFactory::new(exp)?;
-    let users = factory.frame_users();
-    if let Some((arm, plugin)) = users.first() {
-        // Every scene must have geometry: refused here, before the run directory is touched.
-        let who = format!("{}: arm `{}` (plugin `{plugin}`)", exp.source.display(), exp.arms[*arm].name);
-        let spec = exp.sensor.clone().unwrap_or_default();
-        let frames = SensorFrames::new(&spec.config, spec.cache_mb << 20, &world, &who)?;
+    if let Some(frames) = frames {
         tracing::info!(arms = users.len(), scenes = world.scenes.len(), "sensor frames for the arms that read them");
         factory.attach_frames(Arc::new(frames));
     }

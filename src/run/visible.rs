@@ -10,11 +10,11 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use vlnbound_agent::Scene;
-use vlnbound_core::{ObjectTable, SceneObject};
+use vlnbound_core::{Frames, ObjectTable, SceneObject};
 use vlnbound_sensor::{Sensor, SensorConfig, is_open_class, visible_objects};
 
 use super::ExperimentEpisodes;
-use super::frames::scene_of;
+use super::frames::{SensorFrames, scene_of};
 use crate::HarnessError;
 
 /// How the sensor-visible sets compare with the table's, over all viewpoints of a run.
@@ -36,17 +36,19 @@ pub struct VisibleComparison {
 
 impl ExperimentEpisodes {
     /// Replaces every scene's ideal observations with the sensor-visible ones; returns how the
-    /// two compare.
+    /// two compare. With `frames` (the run's frame source, same sensor settings), every turn
+    /// rendered here is kept there too, so detector arms do not render it again.
     pub fn with_sensor_visible(
         mut self,
         config: &SensorConfig,
         min_pixels: u64,
+        frames: Option<&SensorFrames>,
     ) -> Result<(Self, VisibleComparison), HarnessError> {
         let sensor = Sensor::new(config.clone()).map_err(|e| HarnessError::Other(format!("sensor: {e}")))?;
         let mut cmp = VisibleComparison::default();
         let mut scenes = BTreeMap::new();
         for (scan, scene) in &self.scenes {
-            let rebuilt = sensor_visible_scene(&sensor, &self, scan, scene, min_pixels, &mut cmp)?;
+            let rebuilt = sensor_visible_scene(&sensor, &self, scan, scene, min_pixels, frames, &mut cmp)?;
             scenes.insert(scan.clone(), Arc::new(rebuilt));
         }
         self.scenes = scenes;
@@ -62,6 +64,7 @@ fn sensor_visible_scene(
     scan: &str,
     scene: &Scene,
     min_pixels: u64,
+    frames: Option<&SensorFrames>,
     cmp: &mut VisibleComparison,
 ) -> Result<Scene, HarnessError> {
     let who = "`dataset.ideal = \"sensor\"`";
@@ -95,6 +98,9 @@ fn sensor_visible_scene(
         cmp.sensor_distances_m.extend(seen.iter().map(distance));
         for i in seen {
             seen_by[i as usize].push(vp.to_string());
+        }
+        if let Some(f) = frames {
+            f.seed(scan, vp, Frames::new(turn.frames));
         }
     }
     let objects: Vec<SceneObject> = table
