@@ -304,3 +304,48 @@ fn quickstart_runs_and_its_report_has_every_figure_and_table() {
         .collect();
     assert!(leftovers.is_empty());
 }
+
+/// Issue 14, item 4: detections with NaN coordinates, boxes far outside the scene or unknown
+/// object ids fail the episode with the plugin's name and the reason; other arms go on.
+#[test]
+fn invalid_plugin_output_fails_the_episode_naming_the_plugin_and_the_reason() {
+    require_plugins();
+    let d = scratch("invalid-output");
+    let mut arms = String::new();
+    for output in ["nan", "outside", "foreign_id"] {
+        arms.push_str(&format!(
+            "[[arms]]\nname = \"{output}\"\n[[arms.perception]]\nplugin = \"misbehaving\"\nparams = {{ output = \"{output}\" }}\n"
+        ));
+    }
+    let exp = experiment(&d, &arms);
+    let text = std::fs::read_to_string(&exp)
+        .unwrap()
+        .replace("sample = 40", "sample = 3")
+        .replace("seeds = [0, 1]", "seeds = [0]");
+    std::fs::write(&exp, text).unwrap();
+    let out_dir = d.join("out");
+    run(&["run", exp.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "-q"]);
+    let results = String::from_utf8(read(&out_dir.join("results.jsonl"))).unwrap();
+    let recs: Vec<serde_json::Value> = results.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    for r in &recs {
+        let (arm, failure) = (r["arm"].as_str().unwrap(), r["failure"].as_str().unwrap_or(""));
+        let why = match arm {
+            "nan" => "non-finite",
+            "outside" => "from the camera",
+            "foreign_id" => "object id `not-in-scene`",
+            _ => {
+                assert_ne!(r["outcome"], "failed", "{arm}: {failure}");
+                continue;
+            }
+        };
+        assert_eq!(r["outcome"], "failed", "{arm}");
+        assert!(
+            failure.contains("misbehaving") && failure.contains("invalid output") && failure.contains(why),
+            "{failure}"
+        );
+    }
+    assert!(
+        recs.iter().any(|r| r["arm"] == "nan")
+            && recs.iter().any(|r| !["nan", "outside", "foreign_id"].contains(&r["arm"].as_str().unwrap()))
+    );
+}

@@ -24,7 +24,8 @@ pub struct Recorded {
     pub min: [f64; 3],
     /// Maximum corner `(x2, y2, z2)`, world metres.
     pub max: [f64; 3],
-    /// The recorded instance id, if any (passed on as `Detection::object_id`).
+    /// The recorded instance id, if any (passed on as `Detection::object_id` when it names one
+    /// of the viewpoint's objects).
     pub instance: Option<String>,
 }
 

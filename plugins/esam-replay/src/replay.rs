@@ -131,7 +131,14 @@ impl EsamReplay {
 
 impl Perception for EsamReplay {
     fn observe(&mut self, input: &PerceptionInput) -> Result<Observation, ModuleError> {
-        let detections = self.detections(&input.scan, &input.viewpoint)?;
+        let mut detections = self.detections(&input.scan, &input.viewpoint)?;
+        // `object_id` names ground-truth objects: a recorded instance id is passed on only when
+        // it is one of the viewpoint's objects (a recording matched to the scan's ids).
+        for d in &mut detections {
+            if d.object_id.as_ref().is_some_and(|id| !input.ideal.iter().any(|o| o.id == *id)) {
+                d.object_id = None;
+            }
+        }
         Ok(Observation { vocabulary: self.params.vocabulary.clone(), detections })
     }
 }

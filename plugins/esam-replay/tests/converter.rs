@@ -144,10 +144,11 @@ fn esam_scenes_become_a_recording_the_plugin_replays() {
         ("coffee table".into(), 1.0, [-3.5, -1.0, 0.0], [-2.5, 1.0, 1.0], None),
     ];
     let mut m = module(&out, json!({"missing": "error"}));
-    let vp1 = summary(&m.observe(&input("scanA", "vp1")).unwrap().detections);
+    // The converted instance ids name the viewpoint's objects here, so they pass on.
+    let vp1 = summary(&m.observe(&input_with_objects("scanA", "vp1", &["11", "12", "13"])).unwrap().detections);
     assert!(close(&vp1, &sorted([scene0.clone(), scene1].concat())), "{vp1:?}");
     assert!(m.observe(&input("scanA", "vp_empty")).unwrap().detections.is_empty());
-    let vp9 = summary(&m.observe(&input("scanB", "vp9")).unwrap().detections);
+    let vp9 = summary(&m.observe(&input_with_objects("scanB", "vp9", &["11", "12", "13"])).unwrap().detections);
     assert!(close(&vp9, &sorted(scene0)), "{vp9:?}");
 }
 

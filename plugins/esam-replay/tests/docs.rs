@@ -27,7 +27,8 @@ fn labels(o: &Observation) -> Vec<&str> {
 
 /// What the README says the example replays.
 fn check(dir: &std::path::Path, door_id: &str) {
-    let obs = module(dir, json!({})).observe(&input(SCAN, VP)).unwrap();
+    // Recorded instance ids pass on as object ids when they name the viewpoint's objects...
+    let obs = module(dir, json!({})).observe(&input_with_objects(SCAN, VP, &[door_id, "17"])).unwrap();
     assert_eq!(labels(&obs), ["door", "chair", "table"]);
     let near = |a: [f64; 3], b: [f64; 3]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9);
     let (door, chair) = (&obs.detections[0], &obs.detections[1]);
@@ -38,6 +39,9 @@ fn check(dir: &std::path::Path, door_id: &str) {
         near(chair.bbox.center.coords.into(), [1.5, -0.15, 0.475]) && near(chair.bbox.size.into(), [0.6, 0.6, 0.95])
     );
     assert_eq!(obs.detections[2].object_id, None);
+    // ... and are dropped when they name nothing there (ESAM's own instance numbers).
+    let bare = module(dir, json!({})).observe(&input(SCAN, VP)).unwrap();
+    assert!(bare.detections.iter().all(|d| d.object_id.is_none()));
     let kept = module(dir, json!({"score_threshold": 0.7})).observe(&input(SCAN, VP)).unwrap();
     assert_eq!(labels(&kept), ["door", "chair"]);
     assert_eq!(labels(&module(dir, json!({"top_k": 1})).observe(&input(SCAN, VP)).unwrap()), ["door"]);

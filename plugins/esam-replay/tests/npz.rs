@@ -141,9 +141,11 @@ fn a_numpy_recording_replays_like_its_json_twin() {
     let mut from_npz = module(&tmp.0.join("npz"), json!({}));
     let mut from_json = module(&tmp.0.join("json"), json!({"missing": "error"}));
     let mut total = 0;
+    let sevens: Vec<String> = (0..2000).map(|k| (7 * k).to_string()).collect();
+    let ids: Vec<&str> = sevens.iter().map(String::as_str).collect();
     for vp in ["v0", "v1", "v2", "v_none"] {
-        let a = from_npz.observe(&input("s", vp)).unwrap();
-        assert_eq!(a, from_json.observe(&input("s", vp)).unwrap(), "{vp}");
+        let a = from_npz.observe(&input_with_objects("s", vp, &ids)).unwrap();
+        assert_eq!(a, from_json.observe(&input_with_objects("s", vp, &ids)).unwrap(), "{vp}");
         assert!(a.detections.windows(2).all(|w| w[0].score >= w[1].score));
         assert!(
             a.detections.iter().all(|d| d.object_id.as_ref().is_some_and(|id| id.parse::<i64>().unwrap() % 7 == 0))

@@ -49,8 +49,8 @@ fn json_and_npz_recordings_replay_the_same_detections() {
         let (mut from_json, mut from_npz) = (module(&json_dir, json!({})), module(&npz_dir, json!({})));
         let mut total = 0;
         for vp in VIEWPOINTS {
-            let a = from_json.observe(&input("scanA", vp)).unwrap();
-            let b = from_npz.observe(&input("scanA", vp)).unwrap();
+            let a = from_json.observe(&input_seeing_ids("scanA", vp)).unwrap();
+            let b = from_npz.observe(&input_seeing_ids("scanA", vp)).unwrap();
             assert_eq!(a, b, "seed {seed} {vp}");
             assert_eq!(a.vocabulary, "scannet200");
             assert_eq!(summary(&a.detections), expected(&dets, vp), "seed {seed} {vp}");
@@ -76,8 +76,8 @@ fn float32_boxes_replay_their_float32_values() {
     write_json(&twin, "s", &json_recording(None, &VIEWPOINTS, &widened));
     let (mut npz, mut json) = (module(&tmp.0, json!({})), module(&twin, json!({})));
     for vp in VIEWPOINTS {
-        let a = npz.observe(&input("s", vp)).unwrap();
-        assert_eq!(a, json.observe(&input("s", vp)).unwrap(), "{vp}");
+        let a = npz.observe(&input_seeing_ids("s", vp)).unwrap();
+        assert_eq!(a, json.observe(&input_seeing_ids("s", vp)).unwrap(), "{vp}");
         assert_eq!(summary(&a.detections), expected(&widened, vp));
         // And they differ from the float64 originals somewhere: the test can tell them apart.
         if vp == "vp_a" {

@@ -20,6 +20,7 @@ mod input_cache;
 mod instance;
 mod library;
 mod modules;
+pub mod output_check;
 mod params;
 mod search;
 

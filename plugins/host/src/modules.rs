@@ -180,7 +180,23 @@ impl PluginPerception {
 
     /// Observes the scene at one viewpoint. A revisit sends only what changed (see
     /// `input_cache`): neither the ideal objects nor the frames cross the boundary again.
+    /// The output is checked ([`crate::output_check`]): an invalid detection is an error naming
+    /// the plugin and the reason.
     pub fn try_observe(&mut self, input: &PerceptionInput) -> Result<Observation, HostError> {
+        let obs = self.observe_unchecked(input)?;
+        match crate::output_check::check_observation(input, &obs) {
+            Ok(()) => Ok(obs),
+            Err(reason) => Err(HostError::Module {
+                plugin: self.inner.plugin().to_string(),
+                method: "observe",
+                error: ModuleError::failed(format!("invalid output: {reason}")),
+            }),
+        }
+    }
+
+    /// [`PluginPerception::try_observe`] without the output check: the conformance suite
+    /// reports a bad output in its own check.
+    pub(crate) fn observe_unchecked(&mut self, input: &PerceptionInput) -> Result<Observation, HostError> {
         let plan = self.cache.plan(input);
         let request = match plan {
             Plan::Cached { slot, frames_kept } => ObserveRequestRef::Cached {

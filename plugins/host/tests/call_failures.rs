@@ -145,3 +145,22 @@ fn the_timeout_is_configurable_per_instance() {
     assert_eq!(r.unwrap().unwrap(), 3);
     assert_eq!(exec.replaced_workers(), 0);
 }
+
+#[test]
+fn invalid_detections_fail_the_call_naming_the_plugin_and_the_reason() {
+    for (output, needle) in [
+        ("nan", "non-finite"),
+        ("outside", "from the camera (at most 50 m)"),
+        ("foreign_id", "object id `not-in-scene` is not one of viewpoint"),
+    ] {
+        let mut p = instance(json!({ "output": output })).unwrap();
+        p.try_reset(&episode()).unwrap();
+        let input = Scene::room(5).input(0, 0, 0.0);
+        let e = p.try_observe(&input).unwrap_err().to_string();
+        assert!(e.contains("misbehaving") && e.contains("invalid output") && e.contains(needle), "{output}: {e}");
+    }
+    // The fixture's ordinary answer passes.
+    let mut p = instance(json!({})).unwrap();
+    p.try_reset(&episode()).unwrap();
+    assert!(p.try_observe(&Scene::room(5).input(0, 0, 0.0)).is_ok());
+}

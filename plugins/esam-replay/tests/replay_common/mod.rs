@@ -147,13 +147,38 @@ pub fn module(dir: &Path, extra: Value) -> EsamReplay {
 }
 
 pub fn input(scan: &str, viewpoint: &str) -> PerceptionInput {
+    input_with_objects(scan, viewpoint, &[])
+}
+
+/// An input whose viewpoint sees objects `"0"` to `"999"` (every id the generated recordings
+/// use), so recorded instance ids pass on as object ids.
+pub fn input_seeing_ids(scan: &str, viewpoint: &str) -> PerceptionInput {
+    let ids: Vec<String> = (0..1000).map(|k| k.to_string()).collect();
+    input_with_objects(scan, viewpoint, &ids.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
+/// An input whose viewpoint sees objects with these ids (recorded instance ids that name them
+/// are passed on as `object_id`).
+pub fn input_with_objects(scan: &str, viewpoint: &str, ids: &[&str]) -> PerceptionInput {
+    let object = |id: &&str| vlnbound_plugin_sdk::core::SceneObject {
+        id: id.to_string(),
+        raw_name: "chair".into(),
+        category: "chair".into(),
+        nyu40: None,
+        bbox: vlnbound_plugin_sdk::core::OrientedBox::axis_aligned(
+            Point3::origin(),
+            vlnbound_plugin_sdk::nalgebra::Vector3::repeat(0.5),
+        ),
+        provenance: vlnbound_plugin_sdk::core::BoxProvenance::Synthetic,
+        visible_from: vec![viewpoint.to_string()],
+    };
     PerceptionInput {
         scan: scan.into(),
         viewpoint: viewpoint.into(),
         t: 0,
         position_in_world: Point3::origin(),
         heading_rad: 0.0,
-        ideal: Vec::new(),
+        ideal: ids.iter().map(object).collect(),
         frames: Default::default(),
     }
 }

@@ -230,7 +230,7 @@ impl Ctx {
     fn run_episode(&self, p: &mut PluginPerception) -> Result<Vec<Observation>, HostError> {
         p.try_reset(&self.episode())?;
         let scene = &self.options.scene;
-        (0..scene.viewpoints.len()).map(|k| p.try_observe(&self.input(k, k as u32, 0.5 * k as f64)?)).collect()
+        (0..scene.viewpoints.len()).map(|k| p.observe_unchecked(&self.input(k, k as u32, 0.5 * k as f64)?)).collect()
     }
 }
 
@@ -260,7 +260,7 @@ fn frames(c: &Ctx) -> Result<String, String> {
     p.try_reset(&c.episode()).map_err(|e| e.to_string())?;
     let mut bare = c.options.scene.input(0, 0, 0.0);
     bare.frames = Frames::default();
-    let without = match p.try_observe(&bare) {
+    let without = match p.observe_unchecked(&bare) {
         Err(HostError::Module { error: ModuleError { kind: ModuleErrorKind::Incompatible, .. }, .. }) => {
             "refuses an input without frames as incompatible".to_string()
         }
@@ -275,7 +275,7 @@ fn frames(c: &Ctx) -> Result<String, String> {
     };
     let input = c.input(0, 0, 0.0).map_err(|e| e.to_string())?;
     let n = input.frames.len();
-    let o = p.try_observe(&input).map_err(|e| format!("with {n} frames: {e}"))?;
+    let o = p.observe_unchecked(&input).map_err(|e| format!("with {n} frames: {e}"))?;
     Ok(format!("{without}; reads a turn of {n} frames ({} detections)", o.detections.len()))
 }
 
@@ -285,7 +285,7 @@ fn create(c: &Ctx) -> Result<String, String> {
 
 fn lifecycle(c: &Ctx) -> Result<String, String> {
     let mut p = c.instance(&c.options.params).map_err(|e| e.to_string())?;
-    let early = match p.try_observe(&c.input(0, 0, 0.0).map_err(|e| e.to_string())?) {
+    let early = match p.observe_unchecked(&c.input(0, 0, 0.0).map_err(|e| e.to_string())?) {
         Ok(o) => format!("observe before reset answers ({} detections)", o.detections.len()),
         Err(HostError::Module { error, .. }) => format!("observe before reset is an error ({:?})", error.kind),
         Err(e) => return Err(format!("observe before reset: {e}")),
@@ -408,7 +408,7 @@ fn timing(c: &Ctx) -> Result<String, String> {
     let mut times = Vec::with_capacity(c.options.timing_calls);
     for _ in 0..c.options.timing_calls.max(1) {
         let start = Instant::now();
-        p.try_observe(&input).map_err(|e| e.to_string())?;
+        p.observe_unchecked(&input).map_err(|e| e.to_string())?;
         times.push(start.elapsed());
     }
     times.sort();
