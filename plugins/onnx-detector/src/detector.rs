@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use nalgebra::{Point3, Vector3};
-use vlnbound_plugin_sdk::core::{Detection, ModuleError, Observation, OrientedBox, Perception, PerceptionInput};
+use vlnbound_plugin_sdk::core::{
+    Detection, Frames, ModuleError, Observation, OrientedBox, Perception, PerceptionInput,
+};
 use vlnbound_plugin_sdk::{Inputs, Manifest, PluginInfo, bad_param};
 
 use crate::cache::{DiskCache, fingerprint};
@@ -27,6 +29,9 @@ pub struct OnnxDetector {
     memory: HashMap<u64, Arc<Vec<Instance>>>,
     disk: Option<DiskCache>,
     episode: Option<EpisodeMap>,
+    /// The last turn's cache key by the turn's identity: a revisit hands the plugin the very
+    /// same frames (the host's frame slots), so the key is not hashed again.
+    last_key: Option<(Frames, String, String, u64)>,
 }
 
 /// The objects of the episode so far (ESAM's scene map, built online over time nodes).
@@ -80,6 +85,7 @@ impl OnnxDetector {
             memory: HashMap::new(),
             disk,
             episode: None,
+            last_key: None,
         })
     }
 
@@ -95,7 +101,18 @@ impl OnnxDetector {
 
     /// The instances of one viewpoint's turn, from the caches or computed.
     pub fn viewpoint_instances(&mut self, input: &PerceptionInput) -> Result<Arc<Vec<Instance>>, String> {
-        let key = fingerprint(&self.key_prefix, &input.scan, &input.viewpoint, &input.frames);
+        let key = match &self.last_key {
+            Some((frames, scan, vp, key))
+                if frames.same_as(&input.frames) && *scan == input.scan && *vp == input.viewpoint =>
+            {
+                *key
+            }
+            _ => {
+                let key = fingerprint(&self.key_prefix, &input.scan, &input.viewpoint, &input.frames);
+                self.last_key = Some((input.frames.clone(), input.scan.clone(), input.viewpoint.clone(), key));
+                key
+            }
+        };
         if let Some(hit) = self.memory.get(&key) {
             return Ok(hit.clone());
         }
