@@ -168,12 +168,7 @@ fn class_rule(spec: &str) -> anyhow::Result<NameOf> {
             return Ok(Box::new(move |raw: &str, _: &str| map.get(&normalize_label(raw)).cloned().flatten()));
         }
     };
-    Ok(Box::new(move |raw: &str, category: &str| match vocabulary {
-        ClassVocabulary::RawName => Some(normalize_label(raw)),
-        ClassVocabulary::Category => {
-            Some(normalize_label(category)).filter(|c| !c.is_empty() && c != "unknown" && c != "void")
-        }
-    }))
+    Ok(Box::new(move |raw: &str, category: &str| vocabulary.class_of(raw, category)))
 }
 
 /// A raw-name -> class table from `file`'s `raw` and `column` columns.

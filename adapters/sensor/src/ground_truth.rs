@@ -131,6 +131,18 @@ pub enum ClassVocabulary {
     Category,
 }
 
+impl ClassVocabulary {
+    /// The class of an object with this raw name and category (`None`: no class).
+    pub fn class_of(self, raw: &str, category: &str) -> Option<String> {
+        match self {
+            ClassVocabulary::RawName => Some(normalize_label(raw)),
+            ClassVocabulary::Category => {
+                Some(normalize_label(category)).filter(|c| !c.is_empty() && c != "unknown" && c != "void")
+            }
+        }
+    }
+}
+
 /// The evaluated classes of a scan and the class of each object-table entry.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClassTable {
@@ -143,12 +155,7 @@ impl ClassTable {
     /// The classes of `table`'s solid objects (openings never reach the sensor), sorted by
     /// normalised name; class ids start at 1.
     pub fn from_objects(table: &ObjectTable, vocabulary: ClassVocabulary) -> Self {
-        Self::from_objects_with(table, |raw, category| match vocabulary {
-            ClassVocabulary::RawName => Some(normalize_label(raw)),
-            ClassVocabulary::Category => {
-                Some(normalize_label(category)).filter(|c| !c.is_empty() && c != "unknown" && c != "void")
-            }
-        })
+        Self::from_objects_with(table, |raw, category| vocabulary.class_of(raw, category))
     }
 
     /// The classes `name_of(raw name, category)` gives `table`'s solid objects (`None`: no
