@@ -3,7 +3,14 @@
 //! The real-data rule: tests that need the real data read `VLNBOUND_DATA`; when it is not a
 //! directory they print a notice and skip, unless `VLNBOUND_REQUIRE_DATA=1` (CI), which makes
 //! a missing data directory a failure.
+//!
+//! Fuzzing ([`fuzz`]): the parser tests (`tests/fuzz_config.rs`, `tests/fuzz_r2r.rs`,
+//! `plugins/ideal-masking/tests/fuzz_wire.rs`) feed seeded mutations of the real files to the
+//! parsers on the stable toolchain; by default a fixed number of cases (CI), with
+//! `VLNBOUND_FUZZ_SECS=600` ten minutes per target (by hand, with `--nocapture` for the report).
 #![deny(missing_docs)]
+
+pub mod fuzz;
 
 use std::path::PathBuf;
 
