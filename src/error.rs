@@ -10,13 +10,22 @@ pub enum HarnessError {
     /// A bad experiment file.
     #[error(transparent)]
     Config(#[from] ConfigError),
-    /// Reading or writing a file failed.
-    #[error("{path}: {source}")]
-    Io {
+    /// A file or directory could not be read.
+    #[error("cannot read {path}: {error}")]
+    Read {
         /// The file.
         path: PathBuf,
-        /// What failed.
-        source: std::io::Error,
+        /// What failed (in the message only, not as the error's source: a chain printed with
+        /// `{:#}` would repeat it).
+        error: std::io::Error,
+    },
+    /// A file or directory could not be written (created, truncated, appended to, renamed).
+    #[error("cannot write {path}: {error}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// What failed (in the message only, as for `Read`).
+        error: std::io::Error,
     },
     /// A damaged results journal.
     #[error("{path}: line {line}: {message}")]
@@ -45,14 +54,22 @@ pub enum HarnessError {
         /// What is wrong.
         message: String,
     },
+    /// The run directory is locked by another process (or the lock could not be taken).
+    #[error(transparent)]
+    Locked(#[from] vlnbound_io::LockError),
     /// Anything else, with its message.
     #[error("{0}")]
     Other(String),
 }
 
 impl HarnessError {
-    /// An I/O error on `path`.
-    pub fn io(path: &Path, source: std::io::Error) -> Self {
-        HarnessError::Io { path: path.to_path_buf(), source }
+    /// Reading `path` failed.
+    pub fn read(path: &Path, error: std::io::Error) -> Self {
+        HarnessError::Read { path: path.to_path_buf(), error }
+    }
+
+    /// Writing `path` (or creating it, or a directory) failed.
+    pub fn write(path: &Path, error: std::io::Error) -> Self {
+        HarnessError::Write { path: path.to_path_buf(), error }
     }
 }

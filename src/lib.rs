@@ -7,6 +7,7 @@
 pub mod analysis;
 pub mod config;
 mod error;
+pub mod exit;
 pub mod plot;
 pub mod report;
 pub mod run;

@@ -4,6 +4,7 @@
 mod cli;
 
 use clap::{Parser, Subcommand};
+use vlnbound::exit;
 
 /// How good must 3D perception be for a zero-shot VLN agent to succeed?
 #[derive(Parser)]
@@ -69,7 +70,9 @@ fn main() -> std::process::ExitCode {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            std::process::ExitCode::FAILURE
+            // The one documented set of codes: `vlnbound::exit`.
+            let code = e.downcast_ref::<vlnbound::exit::ArmsFailed>().map_or(exit::ERROR, |f| f.code());
+            std::process::ExitCode::from(code)
         }
     }
 }

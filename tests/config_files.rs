@@ -115,3 +115,19 @@ plugin = "ideal-masking"
     // The output directory stays relative to where vlnbound runs.
     assert_eq!(exp.output_dir, PathBuf::from("runs/rel"));
 }
+
+#[test]
+fn an_arms_planner_and_vocabulary_sweep_with_its_stages() {
+    let f = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/config/valid-module-sweeps.toml");
+    let exp = config::load(&f).unwrap();
+    let names: Vec<&str> = exp.arms.iter().map(|a| a.name.as_str()).collect();
+    assert_eq!(names.len(), 8);
+    assert_eq!(names[0], "modes[retention=0.5,grounded=false,core_k=5]");
+    assert_eq!(names[7], "modes[retention=1.0,grounded=true,core_k=40]");
+    let last = &exp.arms[7];
+    assert_eq!(last.planner.as_ref().unwrap().params["grounded"], true);
+    assert_eq!(last.vocabulary.as_ref().unwrap().params["core_k"], 40);
+    assert_eq!(last.stages[0].params["retention"], 1.0);
+    assert_eq!(last.swept["core_k"], 40);
+    assert_eq!(exp.arms[0].planner.as_ref().unwrap().params["grounded"], false);
+}

@@ -9,7 +9,7 @@ mod harness_common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use harness_common::{assert_valid_trajectories, bin, results, run};
+use harness_common::{assert_valid_trajectories, bin, results, run, run_with_failed_arms};
 use vlnbound_core::Split;
 
 /// A plugin directory holding the misbehaving library under its `fixture_frames` file name.
@@ -77,8 +77,13 @@ fn an_arm_that_reads_frames_gets_a_rendered_turn_at_every_viewpoint() {
 fn a_turn_of_the_wrong_size_fails_the_episode_with_the_plugin_named() {
     let dir = vlnbound_testkit::TempDir::new("harness", "frames-short");
     let exp = experiment(&dir.0, SYNTHETIC, "width = 32\nheight = 24\nframes_per_turn = 4");
+    // Every episode's own failure is checked below: no circuit breaker.
+    let text = std::fs::read_to_string(&exp)
+        .unwrap()
+        .replace("[experiment]\n", "[experiment]\nmax_consecutive_failures = 0\n");
+    std::fs::write(&exp, text).unwrap();
     let out = dir.0.join("run");
-    run(&exp, &out);
+    run_with_failed_arms(&exp, &out, &["reads-frames"]);
     let lines = results(&out);
     let failed: Vec<_> = lines.iter().filter(|r| r["arm"] == "reads-frames").collect();
     assert!(!failed.is_empty());

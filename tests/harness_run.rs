@@ -64,6 +64,19 @@ fn run(args: &[&str]) -> std::process::Output {
     out
 }
 
+/// `vlnbound run` whose arms `failed` fail every episode: exit code 3 (`vlnbound::exit`), every
+/// output written, and the message names each failed arm.
+fn run_with_failed_arms(args: &[&str], failed: &[&str]) -> std::process::Output {
+    let out = Command::new(bin()).args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(vlnbound::exit::ARMS_FAILED.into()), "vlnbound {args:?}:\n{err}");
+    assert!(err.contains(&format!("{} arm(s) failed", failed.len())), "{err}");
+    for arm in failed {
+        assert!(err.contains(&format!("arm `{arm}`: ")), "{arm} is not named: {err}");
+    }
+    out
+}
+
 fn read(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
@@ -210,12 +223,17 @@ params = { observe_sleep_ms = 600000 }
     let text = std::fs::read_to_string(&exp)
         .unwrap()
         .replace("sample = 40", "sample = 3")
-        .replace("seeds = [0, 1]", "seeds = [0]\ncall_timeout_s = 2.0");
+        .replace("seeds = [0, 1]", "seeds = [0]\ncall_timeout_s = 2.0\nmax_consecutive_failures = 0");
     std::fs::write(&exp, text).unwrap();
     let out_dir = d.join("out");
     let t0 = Instant::now();
-    run(&["run", exp.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "-q", "--workers", "2"]);
+    let out = run_with_failed_arms(
+        &["run", exp.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "-q", "--workers", "2"],
+        &["panics", "hangs"],
+    );
     assert!(t0.elapsed() < Duration::from_secs(60), "the hanging plugin must be cut off by the timeout");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("arm `hangs`: a plugin call timed out (deadline 2.0 s"), "the timeout is announced: {err}");
     let results = String::from_utf8(read(&out_dir.join("results.jsonl"))).unwrap();
     let recs: Vec<serde_json::Value> = results.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
     assert_eq!(recs.len(), 3 * 7);
@@ -321,10 +339,13 @@ fn invalid_plugin_output_fails_the_episode_naming_the_plugin_and_the_reason() {
     let text = std::fs::read_to_string(&exp)
         .unwrap()
         .replace("sample = 40", "sample = 3")
-        .replace("seeds = [0, 1]", "seeds = [0]");
+        .replace("seeds = [0, 1]", "seeds = [0]\nmax_consecutive_failures = 0");
     std::fs::write(&exp, text).unwrap();
     let out_dir = d.join("out");
-    run(&["run", exp.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "-q"]);
+    run_with_failed_arms(
+        &["run", exp.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "-q"],
+        &["nan", "outside", "foreign_id"],
+    );
     let results = String::from_utf8(read(&out_dir.join("results.jsonl"))).unwrap();
     let recs: Vec<serde_json::Value> = results.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
     for r in &recs {

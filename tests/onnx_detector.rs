@@ -11,7 +11,7 @@ mod harness_common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use harness_common::{bin, results, run};
+use harness_common::{bin, results, run_with_failed_arms};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -150,6 +150,7 @@ fn an_inference_error_fails_the_episode_with_the_reason_and_the_run_goes_on() {
         r#"
 [experiment]
 name = "onnx-runtime-error"
+max_consecutive_failures = 0
 [dataset]
 kind = "synthetic"
 seed = 5
@@ -176,7 +177,7 @@ params = {{ retention = 1.0 }}
     );
     std::fs::write(&exp, text).unwrap();
     let out = dir.0.join("run");
-    run(&exp, &out);
+    run_with_failed_arms(&exp, &out, &["broken"]);
     let lines = results(&out);
     assert_eq!(lines.len(), 12, "6 episodes x 2 arms, none lost");
     for r in lines.iter().filter(|r| r["arm"] == "broken") {

@@ -28,6 +28,10 @@ pub struct RunArgs {
     /// No progress bars.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Exit with code 3 (after writing every output) when more than this share of an arm's
+    /// episode runs failed.
+    #[arg(long, default_value_t = vlnbound::exit::DEFAULT_MAX_FAILED_SHARE, value_parser = share)]
+    pub max_failed_share: f64,
 }
 
 /// Arguments of `vlnbound merge`.
@@ -39,6 +43,16 @@ pub struct MergeArgs {
     /// Where to write the merged run.
     #[arg(long)]
     pub out: PathBuf,
+    /// As for `run`: exit with code 3 when more than this share of an arm's runs failed.
+    #[arg(long, default_value_t = vlnbound::exit::DEFAULT_MAX_FAILED_SHARE, value_parser = share)]
+    pub max_failed_share: f64,
+}
+
+fn share(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
+        _ => Err(format!("expected a share in [0, 1], got `{text}`")),
+    }
 }
 
 /// Runs `vlnbound run`.
@@ -64,13 +78,19 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         report.wall_s,
         report.episodes_s
     );
-    Ok(())
+    match vlnbound::exit::ArmsFailed::check(report.arm_failures, args.max_failed_share) {
+        Some(failed) => Err(failed.into()),
+        None => Ok(()),
+    }
 }
 
 /// Runs `vlnbound merge`.
 pub fn merge(args: MergeArgs) -> anyhow::Result<()> {
-    let analysis = vlnbound::run::merge(&args.shards, &args.out)?;
+    let (analysis, arm_failures) = vlnbound::run::merge(&args.shards, &args.out)?;
     print!("{}", vlnbound::report::table(&analysis));
     eprintln!("merged {} shard(s) into {}", args.shards.len(), args.out.display());
-    Ok(())
+    match vlnbound::exit::ArmsFailed::check(arm_failures, args.max_failed_share) {
+        Some(failed) => Err(failed.into()),
+        None => Ok(()),
+    }
 }

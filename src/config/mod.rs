@@ -7,6 +7,7 @@
 //! validated by the plugins themselves when the harness instantiates them.
 
 mod error;
+mod finite;
 pub mod raw;
 mod sensor;
 mod spec;
@@ -17,15 +18,20 @@ use std::path::Path;
 pub use error::{ConfigError, Location};
 pub use sensor::SensorSpec;
 pub use spec::{ArmSpec, DatasetSpec, Experiment, ModuleSource, ModuleSpec, Role, StageSpec};
-pub use validate::{BUILTIN_NAVIGATORS, BUILTIN_PLANNERS, BUILTIN_VOCABULARIES, CONTROLS, toml_to_json};
+pub use validate::{
+    BUILTIN_NAVIGATORS, BUILTIN_PLANNERS, BUILTIN_VOCABULARIES, CONTROLS, DEFAULT_CALL_TIMEOUT, toml_to_json,
+};
 
 /// Reads, parses and validates an experiment file.
 pub fn load(path: &Path) -> Result<Experiment, ConfigError> {
-    let source = std::fs::read_to_string(path).map_err(|e| ConfigError {
-        file: path.to_path_buf(),
-        location: None,
-        key_path: String::new(),
-        message: format!("cannot read the file: {e}"),
+    let error =
+        |location, message| ConfigError { file: path.to_path_buf(), location, key_path: String::new(), message };
+    let bytes = std::fs::read(path).map_err(|e| error(None, format!("cannot read the file: {e}")))?;
+    let source = String::from_utf8(bytes).map_err(|e| {
+        // Point at the first byte that is not UTF-8 (the text before it is valid).
+        let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        let before = std::str::from_utf8(valid).unwrap_or_default();
+        error(Some(Location::of_offset(before, before.len())), "not UTF-8 text; experiment files are UTF-8".into())
     })?;
     parse(path, &source)
 }
@@ -38,6 +44,7 @@ pub fn parse(path: &Path, source: &str) -> Result<Experiment, ConfigError> {
 
 /// Phase one only.
 pub fn parse_raw(path: &Path, source: &str) -> Result<raw::RawExperiment, ConfigError> {
+    finite::check(path, source)?;
     let de = toml::de::Deserializer::parse(source).map_err(|e| toml_error(path, source, String::new(), &e))?;
     serde_path_to_error::deserialize(de).map_err(|e| {
         // Spanned<T> shows up as a private field in serde's path: drop it.

@@ -65,10 +65,17 @@ pub struct RawMeta {
     /// Extra directories searched for plugins (relative paths: from the experiment file).
     #[serde(default)]
     pub plugin_dirs: Vec<PathBuf>,
-    /// Per plugin call timeout in seconds (default 30; 0 disables it).
+    /// Per plugin call deadline in seconds (default 10; 0 disables it). A call past it fails
+    /// its episode and abandons the instance.
     #[serde(default)]
     #[schemars(with = "Option<f64>")]
     pub call_timeout_s: Option<Spanned<f64>>,
+    /// An arm stops after this many of its episode runs failed in a row (default 5; 0: never),
+    /// instead of failing every episode of a sweep against a dead endpoint for hours: its
+    /// remaining runs are recorded as not run, and `--resume` runs them.
+    #[serde(default)]
+    #[schemars(with = "Option<u32>")]
+    pub max_consecutive_failures: Option<Spanned<u32>>,
     /// Worker threads (default: all cores).
     #[serde(default)]
     #[schemars(with = "Option<usize>")]
@@ -151,6 +158,11 @@ pub struct RawModule {
     #[serde(default)]
     #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub params: Option<Spanned<toml::Table>>,
+    /// Swept parameters, as for a perception stage: only in an arm's `planner` or
+    /// `vocabulary` (`sweep = { grounded = [false, true] }`, `sweep = { core_k = [5, 10] }`).
+    #[serde(default)]
+    #[schemars(with = "Option<BTreeMap<String, Vec<serde_json::Value>>>")]
+    pub sweep: Option<Spanned<BTreeMap<String, Vec<toml::Value>>>>,
 }
 
 /// `[[arms]]`: one perception configuration (a chain of stages) and its sweeps.
@@ -174,6 +186,10 @@ pub struct RawArm {
     /// A planner for this arm only.
     #[serde(default)]
     pub planner: Option<RawModule>,
+    /// A vocabulary mapper for this arm's detections only (the planner still maps instruction
+    /// words with the experiment's), e.g. the vocab-mapper's core vocabulary (`core_k`).
+    #[serde(default)]
+    pub vocabulary: Option<RawModule>,
 }
 
 /// One perception stage.

@@ -31,6 +31,10 @@ pub struct Experiment {
     /// Per plugin call timeout (`None`: no timeout).
     #[serde(with = "opt_secs")]
     pub call_timeout: Option<Duration>,
+    /// The circuit breaker: an arm stops after this many failed episode runs in a row (0:
+    /// never).
+    #[serde(default)]
+    pub max_consecutive_failures: u32,
     /// Worker threads (0: all cores).
     pub workers: usize,
     /// Concurrent LLM requests at most.
@@ -160,11 +164,15 @@ pub struct ArmSpec {
     pub measured: BTreeMap<String, f64>,
     /// Planner override.
     pub planner: Option<ModuleSpec>,
+    /// Vocabulary override for the arm's detections (sweep values included).
+    #[serde(default)]
+    pub vocabulary: Option<ModuleSpec>,
 }
 
 impl ArmSpec {
     /// The value of control variable `key` (`retention` or `target_iou`) for this arm: the
-    /// measured proxy for real arms, else the swept or fixed parameter of any stage.
+    /// measured proxy for real arms, else the swept (stage, planner or vocabulary) or fixed
+    /// parameter of any stage.
     pub fn control(&self, key: &str) -> Option<f64> {
         if let Some(v) = self.measured.get(key) {
             return Some(*v);

@@ -12,6 +12,19 @@ use super::{ArmSpec, ConfigError, DatasetSpec, Experiment, Location, ModuleSourc
 
 /// Built-in planners.
 pub const BUILTIN_PLANNERS: [&str; 4] = ["landmark", "llm", "random-walk", "oracle"];
+/// The default deadline of one plugin call (`experiment.call_timeout_s`). A perception call
+/// takes microseconds (ideal plugins) to ~50 ms (the ONNX detector over a viewpoint's 40
+/// frames, 2 cores), creation under a second (loading a model), so 10 s is two hundred times the
+/// slowest shipped call while a hanging plugin costs each episode 10 s, not 30. A planner
+/// plugin that asks a slow LLM should raise it.
+pub const DEFAULT_CALL_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// The default circuit breaker (`experiment.max_consecutive_failures`): five failed episode
+/// runs in a row are a broken module or a dead endpoint, not bad luck (a healthy arm's
+/// failures are rare and scattered), and stopping there costs five episodes' retries, not a
+/// sweep's.
+pub const DEFAULT_MAX_CONSECUTIVE_FAILURES: u32 = 5;
+
 /// Built-in navigators.
 pub const BUILTIN_NAVIGATORS: [&str; 1] = ["skills"];
 /// Built-in vocabulary mappers.
@@ -83,11 +96,24 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
         &cx,
         &meta.call_timeout_s,
         "experiment.call_timeout_s",
-        Some(Duration::from_secs(30)),
+        Some(DEFAULT_CALL_TIMEOUT),
         "expected seconds > 0, or 0 to disable the timeout",
         |v| {
-            if v == 0.0 { Some(None) } else { (v.is_finite() && v > 0.0).then(|| Some(Duration::from_secs_f64(v))) }
+            // `try_from` refuses what no `Duration` holds (1e300 s): `from_secs_f64` would panic.
+            if v == 0.0 {
+                Some(None)
+            } else {
+                (v > 0.0).then(|| Duration::try_from_secs_f64(v).ok()).flatten().map(Some)
+            }
         },
+    )?;
+    let max_consecutive_failures = setting(
+        &cx,
+        &meta.max_consecutive_failures,
+        "experiment.max_consecutive_failures",
+        DEFAULT_MAX_CONSECUTIVE_FAILURES,
+        "expected a count (0: never stop an arm)",
+        Some,
     )?;
     let workers =
         setting(&cx, &meta.workers, "experiment.workers", 0, "expected at least 1 worker", |v| (v >= 1).then_some(v))?;
@@ -121,7 +147,7 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
                 format!("arm name `{}` is used twice", arm.name.get_ref()),
             ));
         }
-        arms.extend(expand_arm(&cx, i, arm)?);
+        arms.extend(expand_arm(&cx, i, arm, MAX_ARMS - arms.len())?);
     }
     let mut names = BTreeSet::new();
     let mut files: BTreeMap<String, &str> = BTreeMap::new();
@@ -165,6 +191,7 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
         lambda,
         plugin_dirs: meta.plugin_dirs.iter().map(|d| relative_to_file(file, d)).collect(),
         call_timeout,
+        max_consecutive_failures,
         workers,
         max_concurrent_llm,
         record_steps: meta.record_steps,
@@ -319,6 +346,9 @@ fn module(
             location: None,
         });
     };
+    if let Some(sweep) = &m.sweep {
+        return Err(cx.at(sweep, format!("{key}.sweep"), "only an arm's `planner` or `vocabulary` can be swept"));
+    }
     let source = match (&m.kind, &m.plugin) {
         (Some(k), None) => {
             if !builtins.contains(&k.get_ref().as_str()) {
@@ -342,8 +372,14 @@ fn module(
     })
 }
 
-/// Expands one arm's sweeps (cartesian product over stages and keys, in file order).
-fn expand_arm(cx: &Ctx<'_>, i: usize, arm: &RawArm) -> Result<Vec<ArmSpec>, ConfigError> {
+/// Most arms an experiment may expand into. A few lines of sweeps can multiply into billions
+/// of arms (ten stages of ten values are 10^10), which would hang the validator and then
+/// exhaust memory; the paper's experiments have a few dozen.
+pub const MAX_ARMS: usize = 10_000;
+
+/// Expands one arm's sweeps (cartesian product over stages and keys, in file order) into at
+/// most `budget` arms.
+fn expand_arm(cx: &Ctx<'_>, i: usize, arm: &RawArm, budget: usize) -> Result<Vec<ArmSpec>, ConfigError> {
     let base = arm.name.get_ref().clone();
     if base.is_empty() || base.contains(['[', ']', '/', '\\']) {
         return Err(cx.at(
@@ -377,27 +413,54 @@ fn expand_arm(cx: &Ctx<'_>, i: usize, arm: &RawArm) -> Result<Vec<ArmSpec>, Conf
     if stages.is_empty() {
         return Err(cx.at(&arm.perception, format!("arms[{i}].perception"), "expected at least one perception stage"));
     }
-    // Axes of the sweep: (stage index, key, values).
-    let mut axes: Vec<(usize, String, Vec<serde_json::Value>)> = Vec::new();
-    for (s, stage) in stages.iter().enumerate() {
-        let Some(sweep) = &stage.sweep else { continue };
+    // Axes of the sweep: (what it sets, key, values).
+    let mut axes: Vec<(Swept, String, Vec<serde_json::Value>)> = Vec::new();
+    let mut add_axes = |target: Swept,
+                        prefix: String,
+                        sweep: &Spanned<BTreeMap<String, Vec<toml::Value>>>,
+                        fixed: Option<&Spanned<toml::Table>>|
+     -> Result<(), ConfigError> {
         for (key, values) in sweep.get_ref() {
-            let kp = format!("arms[{i}].perception[{s}].sweep.{key}");
+            let kp = format!("{prefix}.sweep.{key}");
             if values.is_empty() {
                 return Err(cx.at(sweep, kp, "expected a non-empty list of values"));
             }
-            if stage.params.as_ref().is_some_and(|p| p.get_ref().contains_key(key)) {
+            if fixed.is_some_and(|p| p.get_ref().contains_key(key)) {
                 return Err(cx.at(sweep, kp, format!("`{key}` is both a fixed parameter and swept; keep one")));
             }
-            axes.push((s, key.clone(), values.iter().map(toml_to_json).collect()));
+            axes.push((target, key.clone(), values.iter().map(toml_to_json).collect()));
+        }
+        Ok(())
+    };
+    for (s, stage) in stages.iter().enumerate() {
+        if let Some(sweep) = &stage.sweep {
+            add_axes(Swept::Stage(s), format!("arms[{i}].perception[{s}]"), sweep, stage.params.as_ref())?;
         }
     }
-    let planner = match &arm.planner {
-        Some(p) => Some(module(cx, Some(p), &format!("arms[{i}].planner"), "landmark", &BUILTIN_PLANNERS)?),
-        None => None,
+    // An arm's planner and vocabulary may be swept too: take their sweeps out, then check
+    // the rest as any module.
+    let mut arm_module = |raw: Option<&RawModule>, target: Swept, what: &str, default: &str, builtins: &[&str]| {
+        let Some(m) = raw else { return Ok(None) };
+        let key = format!("arms[{i}].{what}");
+        if let Some(sweep) = &m.sweep {
+            add_axes(target, key.clone(), sweep, m.params.as_ref())?;
+        }
+        let unswept =
+            RawModule { kind: m.kind.clone(), plugin: m.plugin.clone(), params: m.params.clone(), sweep: None };
+        module(cx, Some(&unswept), &key, default, builtins).map(Some)
+    };
+    let planner = arm_module(arm.planner.as_ref(), Swept::Planner, "planner", "landmark", &BUILTIN_PLANNERS)?;
+    let vocabulary =
+        arm_module(arm.vocabulary.as_ref(), Swept::Vocabulary, "vocabulary", "normalizing", &BUILTIN_VOCABULARIES)?;
+    let total = axes.iter().try_fold(1usize, |n, a| n.checked_mul(a.2.len()).filter(|&n| n <= budget));
+    let Some(total) = total else {
+        return Err(cx.at(
+            &arm.perception,
+            format!("arms[{i}].perception"),
+            format!("the sweeps expand into more than {MAX_ARMS} arms in all; sweep fewer values"),
+        ));
     };
     let mut out = Vec::new();
-    let total: usize = axes.iter().map(|a| a.2.len()).product();
     for combo in 0..total {
         let mut rest = combo;
         let mut picks = vec![0usize; axes.len()];
@@ -417,9 +480,15 @@ fn expand_arm(cx: &Ctx<'_>, i: usize, arm: &RawArm) -> Result<Vec<ArmSpec>, Conf
             .collect();
         let mut swept = BTreeMap::new();
         let mut label = Vec::new();
-        for (k, (s, key, values)) in axes.iter().enumerate() {
+        let (mut planner, mut vocabulary) = (planner.clone(), vocabulary.clone());
+        for (k, (target, key, values)) in axes.iter().enumerate() {
             let v = values[picks[k]].clone();
-            if let Some(obj) = specs[*s].params.as_object_mut() {
+            let params = match target {
+                Swept::Stage(s) => Some(&mut specs[*s].params),
+                Swept::Planner => planner.as_mut().map(|m| &mut m.params),
+                Swept::Vocabulary => vocabulary.as_mut().map(|m| &mut m.params),
+            };
+            if let Some(obj) = params.and_then(serde_json::Value::as_object_mut) {
                 obj.insert(key.clone(), v.clone());
             }
             label.push(format!("{key}={}", value_label(&v)));
@@ -433,10 +502,22 @@ fn expand_arm(cx: &Ctx<'_>, i: usize, arm: &RawArm) -> Result<Vec<ArmSpec>, Conf
             stages: specs,
             swept,
             measured: arm.measured.clone(),
-            planner: planner.clone(),
+            planner,
+            vocabulary,
         });
     }
     Ok(out)
+}
+
+/// What a swept key sets in an arm.
+#[derive(Debug, Clone, Copy)]
+enum Swept {
+    /// A parameter of perception stage `s`.
+    Stage(usize),
+    /// A parameter of the arm's planner.
+    Planner,
+    /// A parameter of the arm's vocabulary mapper.
+    Vocabulary,
 }
 
 /// A path from the file, relative to the file's directory unless absolute.

@@ -96,7 +96,7 @@ impl JobContext {
         }
         let ctx = ep.context(item.seed);
         let scene = self.world.scene_of(ep);
-        let mapper = self.factory.mapper().as_ref();
+        let mapper = self.factory.mapper_of(item.arm).as_ref();
         let loop_config =
             LoopConfig { audit_perception: arm.role == Role::Real || self.exp.audit_perception, ..self.loop_config };
         let rec = state.workspace.run_episode(

@@ -26,7 +26,7 @@ pub struct Journal {
 impl Journal {
     /// Creates (truncating) a journal.
     pub fn create(path: &Path) -> Result<Self, HarnessError> {
-        let file = File::create(path).map_err(|e| HarnessError::io(path, e))?;
+        let file = File::create(path).map_err(|e| HarnessError::write(path, e))?;
         Ok(Self { path: path.to_path_buf(), file, line: Vec::with_capacity(4096) })
     }
 
@@ -36,7 +36,7 @@ impl Journal {
         let bytes = match std::fs::read(path) {
             Ok(b) => b,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
-            Err(e) => return Err(HarnessError::io(path, e)),
+            Err(e) => return Err(HarnessError::read(path, e)),
         };
         let mut records = Vec::new();
         let mut good_len = 0usize;
@@ -68,8 +68,8 @@ impl Journal {
             .write(true)
             .truncate(false)
             .open(path)
-            .map_err(|e| HarnessError::io(path, e))?;
-        file.set_len(good_len as u64).map_err(|e| HarnessError::io(path, e))?;
+            .map_err(|e| HarnessError::write(path, e))?;
+        file.set_len(good_len as u64).map_err(|e| HarnessError::write(path, e))?;
         let mut j = Self { path: path.to_path_buf(), file, line: Vec::with_capacity(4096) };
         j.seek_end()?;
         Ok((j, records))
@@ -77,7 +77,7 @@ impl Journal {
 
     fn seek_end(&mut self) -> Result<(), HarnessError> {
         use std::io::Seek;
-        self.file.seek(std::io::SeekFrom::End(0)).map(|_| ()).map_err(|e| HarnessError::io(&self.path, e))
+        self.file.seek(std::io::SeekFrom::End(0)).map(|_| ()).map_err(|e| HarnessError::write(&self.path, e))
     }
 
     /// Appends one record as a line and flushes it.
@@ -91,7 +91,7 @@ impl Journal {
     /// that a reader would keep).
     pub fn push<T: Serialize>(&mut self, record: &T) -> Result<(), HarnessError> {
         serde_json::to_writer(&mut self.line, record)
-            .map_err(|e| HarnessError::io(&self.path, std::io::Error::other(e)))?;
+            .map_err(|e| HarnessError::write(&self.path, std::io::Error::other(e)))?;
         self.line.push(b'\n');
         Ok(())
     }
@@ -106,7 +106,7 @@ impl Journal {
         if self.line.is_empty() {
             return Ok(());
         }
-        let r = self.file.write_all(&self.line).map_err(|e| HarnessError::io(&self.path, e));
+        let r = self.file.write_all(&self.line).map_err(|e| HarnessError::write(&self.path, e));
         self.line.clear();
         r
     }

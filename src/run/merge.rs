@@ -12,8 +12,9 @@ use super::{ResultRecord, RunKey, TimingRecord};
 use crate::HarnessError;
 use crate::analysis::{Analysis, analyse};
 
-/// Merges complete shard directories into `out`.
-pub fn merge(shards: &[PathBuf], out: &Path) -> Result<Analysis, HarnessError> {
+/// Merges complete shard directories into `out`; returns the analysis and the failed episode
+/// runs per arm.
+pub fn merge(shards: &[PathBuf], out: &Path) -> Result<(Analysis, Vec<crate::exit::ArmFailures>), HarnessError> {
     let bad = |p: &Path, m: String| HarnessError::RunDir { path: p.to_path_buf(), message: m };
     let mut manifests = Vec::new();
     for d in shards {
@@ -67,7 +68,7 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<Analysis, HarnessError> {
     let exp = &first.experiment;
     let ids_doc: serde_json::Value = {
         let p = manifests[0].0.episodes();
-        let bytes = std::fs::read(&p).map_err(|e| HarnessError::io(&p, e))?;
+        let bytes = std::fs::read(&p).map_err(|e| HarnessError::read(&p, e))?;
         serde_json::from_slice(&bytes).map_err(|e| bad(&p, e.to_string()))?
     };
     let ids: Vec<String> = ids_doc["instr_ids"]
@@ -85,7 +86,8 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<Analysis, HarnessError> {
         )));
     }
     let out_dir = RunDir { dir: out.to_path_buf() };
-    std::fs::create_dir_all(out.join("preds")).map_err(|e| HarnessError::io(out, e))?;
+    std::fs::create_dir_all(out.join("preds")).map_err(|e| HarnessError::write(out, e))?;
+    let _lock = vlnbound_io::DirLock::try_acquire(out, "vlnbound merge")?;
     let mut manifest = first.clone();
     manifest.shard = None;
     write_json_atomic(&out_dir.manifest(), &manifest).map_err(|e| bad(&out_dir.manifest(), e.to_string()))?;
@@ -93,5 +95,5 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<Analysis, HarnessError> {
     let all: Vec<&ResultRecord> = canonical_order(exp, &ids, &results);
     let analysis = analyse(exp, &all, ids.len(), &manifest.episode_hash);
     write_outputs(&out_dir, exp, &ids, &results, &timings, &Lines::default(), &analysis)?;
-    Ok(analysis)
+    Ok((analysis, super::runner::arm_failures(exp, &all)))
 }

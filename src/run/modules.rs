@@ -44,6 +44,8 @@ struct ArmPlan {
     planner: PlannerKind,
     /// The first stage's plugin that reads sensor frames, if any: the arm's chain gets frames.
     frames_for: Option<String>,
+    /// The arm's own vocabulary mapper for its detections, if it has one.
+    mapper: Option<Arc<dyn VocabularyMapper>>,
 }
 
 /// The modules of one arm, created per worker and reused across its episodes.
@@ -88,15 +90,39 @@ impl ModuleFactory {
             libraries.insert(name.to_string(), lib.clone());
             Ok(lib)
         };
-        let mapper: Arc<dyn VocabularyMapper> = match &exp.vocabulary.source {
-            ModuleSource::Builtin(_) => Arc::new(NormalizingMapper),
-            ModuleSource::Plugin(name) => {
-                let lib = find(name, &exp.vocabulary.key_path)?;
-                let v = PluginVocabulary::new(&lib, &expanded(exp, &exp.vocabulary)?, &options)
-                    .map_err(|e| module_error(exp, &exp.vocabulary, &e.to_string()))?;
-                Arc::new(v)
-            }
+        let mut build_mapper = |spec: &ModuleSpec| -> Result<Arc<dyn VocabularyMapper>, HarnessError> {
+            Ok(match &spec.source {
+                ModuleSource::Builtin(_) => Arc::new(NormalizingMapper),
+                ModuleSource::Plugin(name) => {
+                    let lib = find(name, &spec.key_path)?;
+                    let v = PluginVocabulary::new(&lib, &expanded(exp, spec)?, &options)
+                        .map_err(|e| module_error(exp, spec, &e.to_string()))?;
+                    Arc::new(v)
+                }
+            })
         };
+        let mapper = build_mapper(&exp.vocabulary)?;
+        // Arms with their own vocabulary (a core-vocabulary sweep): one mapper per distinct
+        // source and parameters, shared by the arms that name it.
+        let mut arm_mappers: Vec<Option<Arc<dyn VocabularyMapper>>> = Vec::with_capacity(exp.arms.len());
+        let mut built: Vec<(&ModuleSpec, Arc<dyn VocabularyMapper>)> = Vec::new();
+        for arm in &exp.arms {
+            let Some(spec) = &arm.vocabulary else {
+                arm_mappers.push(None);
+                continue;
+            };
+            let same =
+                |(s, _): &&(&ModuleSpec, Arc<dyn VocabularyMapper>)| s.source == spec.source && s.params == spec.params;
+            let m = match built.iter().find(same) {
+                Some((_, m)) => Arc::clone(m),
+                None => {
+                    let m = build_mapper(spec)?;
+                    built.push((spec, Arc::clone(&m)));
+                    m
+                }
+            };
+            arm_mappers.push(Some(m));
+        }
         let navigator = match &exp.navigator.source {
             ModuleSource::Builtin(_) => {
                 let cfg: NavigatorConfig = parse_params(exp, &exp.navigator)?;
@@ -137,7 +163,8 @@ impl ModuleFactory {
             }
             let frames_for =
                 stages.iter().find(|(lib, _)| lib.inputs().needs_frames()).map(|(lib, _)| lib.name().to_string());
-            arms.push(ArmPlan { stages, planner, frames_for });
+            let mapper = arm_mappers[arms.len()].clone();
+            arms.push(ArmPlan { stages, planner, frames_for, mapper });
         }
         Ok(Self {
             arms,
@@ -161,9 +188,15 @@ impl ModuleFactory {
         self.frames = Some(source);
     }
 
-    /// The shared vocabulary mapper.
+    /// The shared vocabulary mapper (instruction words, and the detections of every arm
+    /// without a vocabulary of its own).
     pub fn mapper(&self) -> &Arc<dyn VocabularyMapper> {
         &self.mapper
+    }
+
+    /// The mapper of arm `arm`'s detections: its own vocabulary, else the shared one.
+    pub fn mapper_of(&self, arm: usize) -> &Arc<dyn VocabularyMapper> {
+        self.arms.get(arm).and_then(|a| a.mapper.as_ref()).unwrap_or(&self.mapper)
     }
 
     /// The plugin libraries in use, by the name the file gives them.

@@ -132,7 +132,7 @@ impl RunDir {
     /// Reads `run.json`.
     pub fn read_manifest(&self) -> Result<RunManifest, HarnessError> {
         let p = self.manifest();
-        let bytes = std::fs::read(&p).map_err(|e| HarnessError::io(&p, e))?;
+        let bytes = std::fs::read(&p).map_err(|e| HarnessError::read(&p, e))?;
         serde_json::from_slice(&bytes)
             .map_err(|e| HarnessError::RunDir { path: p, message: format!("not a run manifest: {e}") })
     }

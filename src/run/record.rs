@@ -129,7 +129,7 @@ impl ResultRecord {
             planner_calls: rec.planner_calls,
             usage: rec.usage,
             fallbacks: rec.steps.iter().flat_map(|s| &s.plans).filter(|p| p.usage.fallback).count() as u32,
-            perception: rec.audit,
+            perception: rec.audit.clone(),
         }
     }
 
@@ -137,7 +137,16 @@ impl ResultRecord {
     pub fn failed(&self) -> bool {
         matches!(self.outcome, EpisodeOutcome::Failed { .. })
     }
+
+    /// Whether the episode was not run because its arm's circuit breaker had stopped it (a
+    /// failed record whose reason starts with [`NOT_RUN`]); `--resume` runs it.
+    pub fn not_run(&self) -> bool {
+        self.failed() && self.failure.as_deref().is_some_and(|f| f.starts_with(NOT_RUN))
+    }
 }
+
+/// How the failure text of a run the circuit breaker skipped begins.
+pub const NOT_RUN: &str = "not run: ";
 
 impl Serialize for ResultRecord {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {

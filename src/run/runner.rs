@@ -56,6 +56,8 @@ pub struct RunReport {
     pub episodes_s: f64,
     /// The analyses of the whole run.
     pub analysis: Analysis,
+    /// Failed episode runs per arm (resumed records included), in experiment order.
+    pub arm_failures: Vec<crate::exit::ArmFailures>,
 }
 
 /// Runs `exp`, in phases: load the world and the modules, prepare the run directory, open the
@@ -77,7 +79,8 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunReport, HarnessErro
         episodes: world.episodes.len(),
         shard: opts.shard,
     };
-    prepare_dir(&run_dir, &manifest, opts.resume)?;
+    // Held until this function returns: one writer per run directory.
+    let _lock = prepare_dir(&run_dir, &manifest, opts.resume, &exp.source)?;
     let shard_ids = write_episode_list(&run_dir, &world, &manifest, opts.shard)?;
     let mut ledger = Ledger::open(&run_dir, exp.record_steps, opts.resume)?;
     let work = WorkList::new(exp, &world, &shard_ids, &ledger.results);
@@ -89,19 +92,20 @@ pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunReport, HarnessErro
         n => n,
     };
     let names: Vec<String> = exp.arms.iter().map(|a| a.name.clone()).collect();
-    let mut progress = Progress::new(&names, &work.per_arm, &work.already, opts.quiet);
+    let mut progress = Progress::new(&names, &work.per_arm, &work.already, exp.call_timeout, opts.quiet);
     let episodes_started = Instant::now();
     let ran = work.todo.len();
     execute(&ctx, &world, workers, work.todo, &mut ledger, &mut progress)?;
     progress.close();
     let episodes_s = episodes_started.elapsed().as_secs_f64();
     tracing::info!("{ran} episode runs in {episodes_s:.3} s");
-    let (analysis, failed) = finish(exp, &run_dir, &shard_ids, &manifest, &ledger, started)?;
+    let (analysis, arm_failures) = finish(exp, &run_dir, &shard_ids, &manifest, &ledger, started)?;
+    let failed = arm_failures.iter().map(|a| a.failed).sum();
     let wall_s = started.elapsed().as_secs_f64();
     // Freeing a large run (records, lines, scenes, plugin caches) takes a noticeable fraction
     // of a fast sweep; nothing waits for it, so it happens off the caller's thread.
     let _ = std::thread::Builder::new().name("vlnbound-free".into()).spawn(move || drop((ledger, ctx, world)));
-    Ok(RunReport { dir, ran, skipped, failed, wall_s, episodes_s, analysis })
+    Ok(RunReport { dir, ran, skipped, failed, wall_s, episodes_s, analysis, arm_failures })
 }
 
 /// Loads the episodes and scenes, then finds and checks every module: plugins and parameters
@@ -223,7 +227,8 @@ impl Ledger {
             if let (Some(j), Some(steps)) = (self.steps_journal.as_mut(), &out.steps) {
                 j.push(&serde_json::json!({"arm": out.result.arm, "seed": out.result.seed, "instr_id": out.result.instr_id, "steps": steps}))?;
             }
-            progress.finish(item.arm, out.result.metrics.success);
+            let timed_out = out.result.failure.as_deref().is_some_and(vlnbound_plugin_host::is_timeout);
+            progress.finish(item.arm, out.result.metrics.success, timed_out);
             self.timings.insert(out.result.key(), out.timing);
             self.results.insert(out.result.key(), out.result);
         }
@@ -265,7 +270,7 @@ impl WorkList {
                 for &seed in &exp.seeds {
                     per_arm[a] += 1;
                     let key = RunKey { arm: arm.name.clone(), seed, instr_id: ep.instr_id.clone() };
-                    match done.get(&key) {
+                    match done.get(&key).filter(|r| !r.not_run()) {
                         Some(r) => {
                             already[a].0 += 1;
                             already[a].1 += r.metrics.success as usize;
@@ -296,7 +301,7 @@ fn execute(
 }
 
 /// Analyses the whole run (resumed records included) and writes its outputs; returns the
-/// analysis and the number of failed episode runs.
+/// analysis and the failed episode runs per arm.
 fn finish(
     exp: &Experiment,
     run_dir: &RunDir,
@@ -304,20 +309,50 @@ fn finish(
     manifest: &RunManifest,
     ledger: &Ledger,
     started: Instant,
-) -> Result<(Analysis, usize), HarnessError> {
+) -> Result<(Analysis, Vec<crate::exit::ArmFailures>), HarnessError> {
     let all: Vec<&ResultRecord> = super::output::canonical_order(exp, shard_ids, &ledger.results);
     let analysis = analyse(exp, &all, shard_ids.len(), &manifest.episode_hash);
-    std::fs::create_dir_all(run_dir.dir.join("preds")).map_err(|e| HarnessError::io(&run_dir.dir, e))?;
+    std::fs::create_dir_all(run_dir.dir.join("preds")).map_err(|e| HarnessError::write(&run_dir.dir, e))?;
     tracing::info!("analyses at {:.3} s", started.elapsed().as_secs_f64());
     write_outputs(run_dir, exp, shard_ids, &ledger.results, &ledger.timings, &ledger.lines, &analysis)?;
     tracing::info!("outputs written at {:.3} s", started.elapsed().as_secs_f64());
-    let failed = all.iter().filter(|r| r.failed()).count();
-    Ok((analysis, failed))
+    Ok((analysis, arm_failures(exp, &all)))
 }
 
-/// Creates the run directory, or checks that a resumed one holds this experiment.
-fn prepare_dir(run_dir: &RunDir, manifest: &RunManifest, resume: bool) -> Result<(), HarnessError> {
+/// Failed episode runs per arm of `records` (in canonical order, so `first_reason` is the
+/// first failure a reader of `results.jsonl` meets), in experiment order.
+pub(crate) fn arm_failures(exp: &Experiment, records: &[&ResultRecord]) -> Vec<crate::exit::ArmFailures> {
+    exp.arms
+        .iter()
+        .map(|arm| {
+            let mine: Vec<&&ResultRecord> = records.iter().filter(|r| r.arm == arm.name).collect();
+            let failed: Vec<&&&ResultRecord> = mine.iter().filter(|r| r.failed()).collect();
+            // A stopped arm is named by what stopped it: the breaker's note on a skipped run.
+            let stop = mine.iter().find(|r| r.not_run()).and_then(|r| r.failure.clone());
+            crate::exit::ArmFailures {
+                arm: arm.name.clone(),
+                failed: failed.len(),
+                total: mine.len(),
+                first_reason: failed.first().and_then(|r| r.failure.clone()).unwrap_or_default(),
+                stopped: stop,
+            }
+        })
+        .collect()
+}
+
+/// Creates and locks the run directory, or checks that a resumed one holds this experiment.
+/// The lock is taken before anything is checked, so two runs started together cannot both
+/// find the directory empty.
+fn prepare_dir(
+    run_dir: &RunDir,
+    manifest: &RunManifest,
+    resume: bool,
+    source: &std::path::Path,
+) -> Result<vlnbound_io::DirLock, HarnessError> {
     let dir = &run_dir.dir;
+    std::fs::create_dir_all(dir).map_err(|e| HarnessError::write(dir, e))?;
+    let verb = if resume { "run --resume" } else { "run" };
+    let lock = vlnbound_io::DirLock::try_acquire(dir, &format!("vlnbound {verb} {}", source.display()))?;
     let has_results = run_dir.journal().exists() || run_dir.results().exists();
     if run_dir.manifest().exists() {
         let old = run_dir.read_manifest()?;
@@ -342,7 +377,6 @@ fn prepare_dir(run_dir: &RunDir, manifest: &RunManifest, resume: bool) -> Result
             message: "has results but no run.json; cannot resume".into(),
         });
     }
-    std::fs::create_dir_all(dir).map_err(|e| HarnessError::io(dir, e))?;
     if resume {
         // A kill during the final writes leaves temporaries beside the outputs.
         let stale = vlnbound_io::atomic::remove_stale_temporaries(dir)?
@@ -352,5 +386,5 @@ fn prepare_dir(run_dir: &RunDir, manifest: &RunManifest, resume: bool) -> Result
         }
     }
     write_json_atomic(&run_dir.manifest(), manifest)?;
-    Ok(())
+    Ok(lock)
 }

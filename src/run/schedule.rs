@@ -5,6 +5,13 @@
 //! and results stream back item by item. When a chunk fails (a plugin call timed out or the
 //! job panicked), the item it was on is recorded as failed and the items after it go out as a
 //! new chunk; the old job is cancelled and anything it still sends is ignored.
+//!
+//! **Circuit breaker.** When `experiment.max_consecutive_failures` results of one arm in a row
+//! (in the order they arrive) are failures, the arm stops: its chunks are cancelled, and every
+//! item they had not run is recorded as failed with a reason starting [`NOT_RUN`], which names
+//! the breaker and the last failure. `--resume` runs those items. Which items were still
+//! unrun when the breaker tripped depends on timing with several workers, so a stopped arm's
+//! records are the one exception to byte-identical results.
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -14,6 +21,7 @@ use vlnbound_plugin_host::Executor;
 
 use super::ExperimentEpisodes;
 use super::job::{JobContext, JobOutput, WorkItem};
+use super::record::NOT_RUN;
 
 /// The longest a finished result waits before it is committed to the journal.
 const COMMIT_INTERVAL: std::time::Duration = std::time::Duration::from_millis(3);
@@ -49,6 +57,45 @@ struct Dispatch<'a> {
     tx: mpsc::Sender<Msg>,
     chunks: Vec<Chunk>,
     live: usize,
+    breaker: Breaker,
+}
+
+/// Per arm: failed results in a row, and once stopped, the note its skipped items carry.
+struct Breaker {
+    limit: u32,
+    streak: Vec<u32>,
+    stopped: Vec<Option<String>>,
+}
+
+impl Breaker {
+    fn new(limit: u32, arms: usize) -> Self {
+        Self { limit, streak: vec![0; arms], stopped: vec![None; arms] }
+    }
+
+    /// Counts one result; `true` when it stops its arm now.
+    fn count(&mut self, ctx: &JobContext, f: &Finished) -> bool {
+        let arm = f.item.arm;
+        if self.limit == 0 || self.stopped[arm].is_some() {
+            return false;
+        }
+        if !f.output.result.failed() {
+            self.streak[arm] = 0;
+            return false;
+        }
+        self.streak[arm] += 1;
+        if self.streak[arm] < self.limit {
+            return false;
+        }
+        let last = f.output.result.failure.as_deref().unwrap_or_default();
+        let name = &ctx.exp.arms[arm].name;
+        self.stopped[arm] = Some(format!(
+            "{NOT_RUN}arm `{name}` stopped after {} failed episode runs in a row \
+             (experiment.max_consecutive_failures); the last: {last}",
+            self.limit
+        ));
+        tracing::error!("arm `{name}`: stopped after {} failed episode runs in a row; the last: {last}", self.limit);
+        true
+    }
 }
 
 /// Runs `items` on `executor`; `on_batch` receives the items that finished together (a group
@@ -61,7 +108,8 @@ pub(crate) fn run_chunked<E>(
     mut on_batch: impl FnMut(Vec<Finished>) -> Result<(), E>,
 ) -> Result<(), E> {
     let (tx, rx) = mpsc::channel::<Msg>();
-    let mut dispatch = Dispatch { executor, ctx, tx, chunks: Vec::new(), live: 0 };
+    let breaker = Breaker::new(ctx.exp.max_consecutive_failures, ctx.exp.arms.len());
+    let mut dispatch = Dispatch { executor, ctx, tx, chunks: Vec::new(), live: 0, breaker };
     for chunk in by_scan_and_arm(world, items) {
         dispatch.submit(chunk);
     }
@@ -79,8 +127,16 @@ pub(crate) fn run_chunked<E>(
         for m in msgs {
             dispatch.receive(m, &mut finished, &mut resubmit);
         }
+        for f in &finished {
+            if dispatch.breaker.count(ctx, f) {
+                dispatch.cancel_arm(f.item.arm);
+            }
+        }
         for chunk in resubmit {
-            dispatch.submit(chunk);
+            match chunk.first().and_then(|it| dispatch.breaker.stopped[it.arm].clone()) {
+                Some(note) => finished.extend(chunk.into_iter().map(|item| dispatch.not_run(item, &note))),
+                None => dispatch.submit(chunk),
+            }
         }
         on_batch(finished)?;
         // Let results pile up for a moment: senders do not wake a receiver that is not
@@ -107,6 +163,19 @@ fn by_scan_and_arm(world: &ExperimentEpisodes, items: Vec<WorkItem>) -> Vec<Vec<
 }
 
 impl Dispatch<'_> {
+    /// Stops every chunk of `arm`: running ones finish their current item, queued ones run
+    /// none.
+    fn cancel_arm(&mut self, arm: usize) {
+        for c in self.chunks.iter().filter(|c| c.live && c.items.first().is_some_and(|it| it.arm == arm)) {
+            c.cancel.store(true, Ordering::Release);
+        }
+    }
+
+    /// The record of an item its arm's breaker skipped.
+    fn not_run(&self, item: WorkItem, note: &str) -> Finished {
+        Finished { item, output: self.ctx.failed(item, note) }
+    }
+
     /// Hands a chunk to the executor: one job running its items in order, streaming each
     /// result back, until the chunk is cancelled.
     fn submit(&mut self, items: Vec<WorkItem>) {
@@ -153,6 +222,12 @@ impl Dispatch<'_> {
                 }
                 c.live = false;
                 self.live -= 1;
+                // A chunk of a stopped arm: what it did not run is recorded as not run.
+                if let Some(note) = c.items.first().and_then(|it| self.breaker.stopped[it.arm].clone()) {
+                    let unrun = c.items[c.received.min(c.items.len())..].to_vec();
+                    finished.extend(unrun.into_iter().map(|item| self.not_run(item, &note)));
+                    return;
+                }
                 let Some(reason) = err else { return };
                 c.cancel.store(true, Ordering::Release);
                 let (failed, rest) =

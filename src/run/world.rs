@@ -118,9 +118,17 @@ impl ExperimentEpisodes {
         for e in &episodes {
             let g = scenes[e.scan.as_str()].graph();
             let path: Result<Vec<NodeIdx>, _> = e.path.iter().map(|v| g.require(v)).collect();
-            references.push(
-                path.map_err(|err| HarnessError::Data(R2rError::invalid(origin, format!("{}: {err}", e.instr_id))))?,
-            );
+            let path =
+                path.map_err(|err| HarnessError::Data(R2rError::invalid(origin, format!("{}: {err}", e.instr_id))))?;
+            // A path with a missing edge has an unreachable goal, so its metrics would be NaN
+            // (CLS, nDTW): refused here, before anything runs, as `data check` refuses it.
+            vlnbound_r2r::check::check_reference_path(g, &e.path, split != Split::Test).map_err(|why| {
+                HarnessError::Data(R2rError::invalid(
+                    origin,
+                    format!("instr_id {} (scan `{}`): {why}", e.instr_id, e.scan),
+                ))
+            })?;
+            references.push(path);
         }
         Ok(Self { source, split, scenes, episodes, references, geometry: Geometry::Data(PathBuf::new()) })
     }

@@ -22,6 +22,20 @@ pub fn run(exp: &Path, out: &Path) {
     assert!(o.status.success(), "vlnbound run {} failed:\n{}", exp.display(), String::from_utf8_lossy(&o.stderr));
 }
 
+/// `vlnbound run <exp> --out <out> -q` whose arms `failed` fail beyond the allowed share: exit
+/// code 3 (`vlnbound::exit::ARMS_FAILED`) after every output is written, each arm named.
+pub fn run_with_failed_arms(exp: &Path, out: &Path, failed: &[&str]) {
+    let o = Command::new(bin())
+        .args(["run", &exp.to_string_lossy(), "--out", &out.to_string_lossy(), "-q"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(vlnbound::exit::ARMS_FAILED.into()), "vlnbound run {}:\n{err}", exp.display());
+    for arm in failed {
+        assert!(err.contains(&format!("arm `{arm}`: ")), "arm `{arm}` is not named: {err}");
+    }
+}
+
 /// The lines of `results.jsonl`.
 pub fn results(out: &Path) -> Vec<serde_json::Value> {
     let text = std::fs::read_to_string(out.join("results.jsonl")).unwrap();

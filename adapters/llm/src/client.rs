@@ -137,6 +137,8 @@ impl ChatClient {
         let start = Instant::now();
         let body = request_body(&self.config, messages, constraint);
         let key = ResponseCache::key(&body);
+        // One identical request in flight at a time, so all of them get the first one's answer.
+        let _claim = self.cache.as_ref().map(|c| c.claim(&key));
         if let Some(cache) = &self.cache
             && let Some(raw) = cache.get(&key)
             && let Ok(parsed) = parse_response(&raw)
@@ -185,7 +187,9 @@ impl ChatClient {
         let status = resp.status();
         let retry_after = resp.headers().get("retry-after").and_then(|v| v.to_str().ok()).and_then(parse_retry_after);
         let text = match resp.text() {
-            Ok(t) => t,
+            // Everything below may store or log the body (errors, the cache): a server that
+            // echoes the key (a 401 quoting the Authorization header) must not leak it.
+            Ok(t) => self.redact(t),
             Err(e) => return Err(self.transport_error(&e)),
         };
         if status == StatusCode::TOO_MANY_REQUESTS {
@@ -218,8 +222,18 @@ impl ChatClient {
             AttemptError::Retry { why: format!("timed out after {} s", self.config.timeout_s), retry_after: None }
         } else {
             self.stats.connection_errors += 1;
-            // reqwest's message names the URL, never the headers.
-            AttemptError::Retry { why: format!("transport error: {e}"), retry_after: None }
+            // reqwest's message names the URL, never the headers; redacted all the same.
+            AttemptError::Retry { why: self.redact(format!("transport error: {e}")), retry_after: None }
+        }
+    }
+
+    /// `text` with every occurrence of the API key's value replaced by `<redacted>`.
+    fn redact(&self, text: String) -> String {
+        match &self.api_key {
+            Some(Secret(key)) if !key.is_empty() && text.contains(key.as_str()) => {
+                text.replace(key.as_str(), "<redacted>")
+            }
+            _ => text,
         }
     }
 }

@@ -179,3 +179,24 @@ fn a_missing_key_variable_is_named() {
     let e = ChatClient::new(cfg).unwrap_err();
     assert!(e.to_string().contains("VLNBOUND_TEST_UNSET_KEY_VAR_H5"), "{e}");
 }
+
+#[test]
+fn an_error_body_echoing_the_api_key_is_redacted() {
+    const VAR: &str = "VLNBOUND_TEST_LLM_KEY_ECHO";
+    const SECRET: &str = "sk-echo-5d1e-do-not-store";
+    // SAFETY: this variable is used by this test only; no other thread reads it.
+    unsafe { std::env::set_var(VAR, SECRET) };
+    let echo = format!(r#"{{"error": "invalid key Bearer {SECRET}"}}"#);
+    // A 401 that quotes the key, and a 5xx that does too (retried, then exhausted).
+    let server = ScriptedServer::start(vec![Reply::status(401, &echo)]);
+    let mut client = ChatClient::new(LlmConfig { api_key_env: Some(VAR.into()), ..config(&server) }).unwrap();
+    let e = ask(&mut client).unwrap_err();
+    let (shown, debug) = (e.to_string(), format!("{e:?}"));
+    assert!(shown.contains("401") && shown.contains("<redacted>"), "{shown}");
+    assert!(!shown.contains(SECRET) && !debug.contains(SECRET), "{shown} / {debug}");
+    let server = ScriptedServer::start(vec![Reply::status(503, &echo), Reply::status(200, &echo)]);
+    let mut client =
+        ChatClient::new(LlmConfig { api_key_env: Some(VAR.into()), max_retries: 1, ..config(&server) }).unwrap();
+    let e = ask(&mut client).unwrap_err();
+    assert!(!e.to_string().contains(SECRET) && !format!("{e:?}").contains(SECRET), "{e}");
+}

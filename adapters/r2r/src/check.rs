@@ -269,9 +269,11 @@ fn listed_scans(data_dir: &Path, problems: &mut Vec<String>) -> BTreeSet<String>
     scans
 }
 
-/// Checks that a reference path uses known viewpoints joined by edges; returns its length and
-/// the shortest-path distance from its start to its goal.
-fn check_reference_path(graph: &NavGraph, path: &[String], needs_goal: bool) -> Result<(f64, f64), String> {
+/// Checks that a reference path uses known viewpoints joined by edges (so its goal is
+/// reachable from its start, and every path metric is finite); returns its length and the
+/// shortest-path distance from its start to its goal. `data check` and `vlnbound run` both use
+/// it, so a path one accepts the other accepts.
+pub fn check_reference_path(graph: &NavGraph, path: &[String], needs_goal: bool) -> Result<(f64, f64), String> {
     let mut nodes = Vec::with_capacity(path.len());
     for vp in path {
         nodes.push(graph.index_of(vp).ok_or_else(|| format!("viewpoint `{vp}` is not an included viewpoint"))?);

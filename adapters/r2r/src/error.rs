@@ -9,20 +9,21 @@ use vlnbound_io::IoError;
 #[derive(Debug, Error)]
 pub enum R2rError {
     /// The file could not be read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
+        /// The I/O error (in the message only, not as the error's source: a chain printed
+        /// with `{:#}` would repeat it).
+        error: std::io::Error,
     },
     /// The file could not be written.
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}: {error}")]
     Write {
         /// The file.
         path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
+        /// The I/O error (in the message only, as for `Io`).
+        error: std::io::Error,
     },
     /// The file is not valid JSON or does not have the expected shape.
     #[error("{path}:{line}:{column}: {message}")]
@@ -88,12 +89,13 @@ pub enum R2rError {
     },
     /// A trajectory the official evaluation rejects (wrong start, move without an edge, empty,
     /// malformed point).
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Trajectory {
         /// The predictions file.
         path: PathBuf,
-        /// What is wrong, naming the instr_id and the viewpoints.
-        source: CoreError,
+        /// What is wrong, naming the instr_id and the viewpoints (in the message only, not
+        /// as the error's source, so a `{:#}` chain does not repeat it).
+        error: CoreError,
     },
     /// A split without goals (the R2R test split) cannot be scored locally.
     #[error(
@@ -120,8 +122,8 @@ impl R2rError {
     }
 
     /// Wraps an I/O error with the file it came from.
-    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        R2rError::Io { path: path.into(), source }
+    pub fn io(path: impl Into<PathBuf>, error: std::io::Error) -> Self {
+        R2rError::Io { path: path.into(), error }
     }
 
     /// A semantic error in `path`.
@@ -133,8 +135,8 @@ impl R2rError {
 impl From<IoError> for R2rError {
     fn from(e: IoError) -> Self {
         match e {
-            IoError::Read { path, error } => R2rError::Io { path, source: error },
-            IoError::Write { path, error } => R2rError::Write { path, source: error },
+            IoError::Read { path, error } => R2rError::Io { path, error },
+            IoError::Write { path, error } => R2rError::Write { path, error },
             IoError::Json { path, line, column, message } => R2rError::Json { path, line, column, message },
             IoError::Serialize { path, message } => {
                 R2rError::Invalid { path, message: format!("cannot serialise JSON: {message}") }

@@ -182,7 +182,7 @@ fn score_entry(
         })
         .collect::<Result<Vec<_>, _>>()?;
     validate_trajectory(graph, &episode.instr_id, reference, &nodes)
-        .map_err(|source| R2rError::Trajectory { path: preds_path.to_path_buf(), source })?;
+        .map_err(|error| R2rError::Trajectory { path: preds_path.to_path_buf(), error })?;
     Ok(EpisodeResult {
         instr_id: episode.instr_id.clone(),
         path_id: episode.path_id,

@@ -25,20 +25,20 @@ pub enum SynthError {
     #[error("embedded category_sizes.json: {0}")]
     Sizes(String),
     /// An output file could not be written.
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}: {error}")]
     Io {
         /// The file or directory.
         path: PathBuf,
         /// The I/O error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// A value could not be serialised.
-    #[error("cannot serialise {path}: {source}")]
+    #[error("cannot serialise {path}: {error}")]
     Json {
         /// The file being written.
         path: PathBuf,
         /// The serde_json error.
-        source: serde_json::Error,
+        error: serde_json::Error,
     },
 }
 

@@ -40,14 +40,13 @@ pub const WRITTEN_SPLITS: [Split; 3] = [Split::Train, Split::ValSeen, Split::Val
 
 fn write_file(path: &Path, bytes: &[u8]) -> Result<(), SynthError> {
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|source| SynthError::Io { path: dir.to_path_buf(), source })?;
+        std::fs::create_dir_all(dir).map_err(|error| SynthError::Io { path: dir.to_path_buf(), error })?;
     }
-    std::fs::write(path, bytes).map_err(|source| SynthError::Io { path: path.to_path_buf(), source })
+    std::fs::write(path, bytes).map_err(|error| SynthError::Io { path: path.to_path_buf(), error })
 }
 
 fn json<T: Serialize>(path: &Path, value: &T) -> Result<Vec<u8>, SynthError> {
-    let mut bytes =
-        serde_json::to_vec(value).map_err(|source| SynthError::Json { path: path.to_path_buf(), source })?;
+    let mut bytes = serde_json::to_vec(value).map_err(|error| SynthError::Json { path: path.to_path_buf(), error })?;
     bytes.push(b'\n');
     Ok(bytes)
 }

@@ -10,13 +10,12 @@ use vlnbound_plugin_sdk::core::ModuleError;
 #[derive(Debug, Error)]
 pub enum ReplayError {
     /// A file exists but cannot be read.
-    #[error("{}: cannot read: {source}", path.display())]
+    #[error("{}: cannot read: {error}", path.display())]
     Read {
         /// The file.
         path: PathBuf,
         /// Why.
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// A JSON file is not JSON of the documented shape.
     #[error("{}: {item}: {detail}", path.display())]

@@ -40,7 +40,7 @@ pub fn locate(dir: &Path, scan: &str) -> Result<Option<RecordingFile>, ReplayErr
 }
 
 fn read(path: &Path) -> Result<Vec<u8>, ReplayError> {
-    std::fs::read(path).map_err(|source| ReplayError::Read { path: path.to_path_buf(), source })
+    std::fs::read(path).map_err(|error| ReplayError::Read { path: path.to_path_buf(), error })
 }
 
 /// Reads, parses and checks a scan's recording (its vocabulary against `vocabulary`).

@@ -128,6 +128,7 @@ pub enum HostError {
         detail: String,
     },
     /// A call passed its deadline; the job was reported failed and the instance abandoned.
+    /// Its message holds [`TIMED_OUT`], which [`is_timeout`] finds again in a stored failure.
     #[error("plugin `{plugin}`: {method} timed out after {:.3} s; the instance was abandoned", elapsed.as_secs_f64())]
     Timeout {
         /// Plugin name.
@@ -158,10 +159,10 @@ pub enum HostError {
         detail: String,
     },
     /// Reading a plugin directory failed.
-    #[error("reading plugin directory: {source} ({})", path.display())]
+    #[error("reading plugin directory: {error} ({})", path.display())]
     Io {
         /// The I/O error.
-        source: std::io::Error,
+        error: std::io::Error,
         /// The directory.
         path: PathBuf,
     },
@@ -200,4 +201,13 @@ impl From<HostError> for ModuleError {
             _ => ModuleError::failed(message),
         }
     }
+}
+
+/// The words of a [`HostError::Timeout`] message that mark it as a timeout.
+pub const TIMED_OUT: &str = " timed out after ";
+
+/// Whether a failure message (as stored in a result record, where only the text survives)
+/// is a plugin call that passed its deadline.
+pub fn is_timeout(message: &str) -> bool {
+    message.contains(TIMED_OUT) && message.contains("the instance was abandoned")
 }

@@ -187,7 +187,15 @@ unsafe fn interpret<Resp: DeserializeOwned>(
     match code {
         status::OK => decode(bytes).map_err(|detail| HostError::Malformed { plugin, method, detail }),
         status::MODULE_ERROR => match decode::<ModuleError>(bytes) {
-            Ok(error) => Err(HostError::Module { plugin, method, error }),
+            Ok(mut error) => {
+                // The SDK's parameter errors already start with the plugin's name; the host's
+                // message names it once, in front.
+                let own = format!("plugin `{plugin}`: ");
+                if let Some(rest) = error.message.strip_prefix(&own) {
+                    error.message = rest.to_string();
+                }
+                Err(HostError::Module { plugin, method, error })
+            }
             Err(detail) => Err(HostError::Malformed { plugin, method, detail: format!("undecodable error: {detail}") }),
         },
         status::PANIC => Err(HostError::Panicked { plugin, method, message: text() }),

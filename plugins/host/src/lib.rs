@@ -24,7 +24,7 @@ pub mod output_check;
 mod params;
 mod search;
 
-pub use error::HostError;
+pub use error::{HostError, TIMED_OUT, is_timeout};
 pub use exec::{ExecOptions, Executor, JobHandle};
 pub use input_cache::DEFAULT_FRAME_SLOTS;
 pub use instance::{HOST_FEATURES, InstanceOptions};

@@ -63,7 +63,7 @@ impl SearchPath {
             let entries = match std::fs::read_dir(dir) {
                 Ok(e) => e,
                 Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
-                Err(source) => return Err(HostError::Io { source, path: dir.clone() }),
+                Err(error) => return Err(HostError::Io { error, path: dir.clone() }),
             };
             let mut files: Vec<PathBuf> = entries
                 .filter_map(|e| e.ok().map(|e| e.path()))

@@ -47,10 +47,9 @@ fn strict_parameters_are_enforced_through_the_library() {
     let lib = PluginLibrary::load(&support::cdylib("vlnbound_nearest_k")).unwrap();
     let e = PluginPerception::new(&lib, &json!({"k": 3, "radius": 2.0}), &InstanceOptions::default()).err().unwrap();
     let msg = e.to_string();
-    assert!(
-        msg.starts_with("plugin `nearest-k`: create: plugin `nearest-k`: parameter `radius`: unknown field `radius`"),
-        "{msg}"
-    );
+    // The plugin is named once (issue 14, item 8: the SDK's own prefix is not repeated).
+    assert!(msg.starts_with("plugin `nearest-k`: create: parameter `radius`: unknown field `radius`"), "{msg}");
+    assert_eq!(msg.matches("nearest-k").count(), 1, "{msg}");
 }
 
 #[test]
