@@ -93,6 +93,32 @@ fn plugins_list_shows_name_kind_version_abi_path_and_parameters() {
     assert!(out.lines().any(|l| l.starts_with("not loadable:") && l.contains("`not_really`")), "{out}");
 }
 
+/// Issue 14, item 9: the misbehaving test fixtures are not offered as plugins unless asked.
+#[test]
+fn plugins_list_hides_fixtures_unless_all() {
+    require_cdylib("vlnbound_nearest_k");
+    require_cdylib("vlnbound_fixture_misbehaving");
+    require_cdylib("vlnbound_fixture_raw_abi");
+    let names = |out: &str| -> Vec<String> {
+        out.lines().skip(2).filter_map(|l| l.split_whitespace().next()).map(str::to_string).collect()
+    };
+    let plain = ok_stdout(&["plugins", "list"]);
+    let listed = names(&plain);
+    assert!(listed.contains(&"nearest-k".to_string()), "{plain}");
+    assert!(!listed.iter().any(|n| n == "misbehaving" || n == "raw-abi"), "{plain}");
+    assert!(!plain.contains("libvlnbound_fixture_"), "{plain}");
+    assert!(plain.lines().any(|l| l.contains("test fixture(s) hidden") && l.contains("--all")), "{plain}");
+    let all = ok_stdout(&["plugins", "list", "--all"]);
+    for fixture in ["misbehaving", "raw-abi"] {
+        let line = all.lines().find(|l| l.starts_with(&format!("{fixture} "))).unwrap_or_else(|| panic!("{all}"));
+        assert!(line.ends_with("(test fixture)"), "{line}");
+    }
+    assert!(!all.contains("hidden"), "{all}");
+    // `plugins check` still finds a fixture by name: hiding is only about the listing.
+    let lying = vlnbound(&["plugins", "check", "misbehaving", "--calls", "2"]);
+    assert!(String::from_utf8_lossy(&lying.stdout).contains("checks"), "{:?}", lying);
+}
+
 #[test]
 fn plugins_check_passes_a_good_plugin_and_fails_a_lying_one() {
     require_cdylib("vlnbound_nearest_k");

@@ -35,6 +35,10 @@ pub struct Curve {
     pub control: String,
     /// Bound (simulated) or real perception.
     pub role: Role,
+    /// The planner of its arms (one file arm, so one planner); empty in summaries written
+    /// before it was recorded.
+    #[serde(default)]
+    pub planner: String,
     /// Points sorted by `x`.
     pub points: Vec<CurvePoint>,
     /// Least-squares line of S_match on the control over arm means.
@@ -58,24 +62,49 @@ pub struct Bucket {
     pub mean_s_match: f64,
 }
 
+/// The S_match buckets of the bound retention arms of one planner.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlannerBuckets {
+    /// The planner's label.
+    pub planner: String,
+    /// Its buckets, with the edges of [`super::Analysis::smatch_buckets`].
+    pub buckets: Vec<Bucket>,
+}
+
 /// Whether the arm is controlled by `control` (a curve key) alone (not a stacked arm).
 pub(super) fn is_pure(a: &ArmSummary, control: &str) -> bool {
     a.controls.contains_key(control) && a.controls.len() == 1
 }
 
-/// One curve over `quantity` per base name whose arms all carry that control alone.
+/// Whether the arm goes on a curve over `control` of its own: controlled by it alone, with at
+/// least one run that did not fail (an arm that failed everywhere has no SR to draw).
+fn on_curve(a: &ArmSummary, control: &str) -> bool {
+    is_pure(a, control) && a.has_results()
+}
+
+/// One curve over `quantity` per base name whose arms all carry that control alone, at distinct
+/// values: a base whose arms share a control value vary something else (a sweep of false
+/// positives at a fixed retention), and go to the sweeps ([`super::sweeps`]) instead.
 pub(super) fn curves(arms: &[ArmSummary], quantity: Quantity) -> Vec<Curve> {
     let control = curve_key(quantity);
     let mut bases: Vec<&str> = Vec::new();
     for a in arms {
-        if is_pure(a, control) && !bases.contains(&a.base.as_str()) {
+        if on_curve(a, control) && !bases.contains(&a.base.as_str()) {
             bases.push(&a.base);
         }
     }
+    bases.retain(|base| {
+        let mut xs: Vec<f64> =
+            arms.iter().filter(|a| a.base == *base && on_curve(a, control)).map(|a| a.controls[control]).collect();
+        let n = xs.len();
+        xs.sort_by(f64::total_cmp);
+        xs.dedup();
+        xs.len() == n
+    });
     bases
         .into_iter()
         .map(|base| {
-            let members: Vec<&ArmSummary> = arms.iter().filter(|a| a.base == base && is_pure(a, control)).collect();
+            let members: Vec<&ArmSummary> = arms.iter().filter(|a| a.base == base && on_curve(a, control)).collect();
             let mut points: Vec<CurvePoint> = members
                 .iter()
                 .map(|a| CurvePoint {
@@ -93,6 +122,7 @@ pub(super) fn curves(arms: &[ArmSummary], quantity: Quantity) -> Vec<Curve> {
                 base: base.to_string(),
                 control: control.to_string(),
                 role: members[0].role,
+                planner: members[0].planner_label.clone(),
                 smatch_fit_means: linear_fit(&means),
                 smatch_fit_episodes: None,
                 saturation: saturation(&points),
@@ -111,7 +141,12 @@ pub(super) fn measured(arms: &[ArmSummary], quantity: Quantity) -> Vec<Curve> {
     let mut bases: Vec<&str> = Vec::new();
     for a in arms {
         let placed = a.perception.is_some() || a.controls.contains_key(control);
-        if a.role == Role::Real && !is_pure(a, control) && placed && !bases.contains(&a.base.as_str()) {
+        if a.role == Role::Real
+            && !is_pure(a, control)
+            && a.has_results()
+            && placed
+            && !bases.contains(&a.base.as_str())
+        {
             bases.push(&a.base);
         }
     }
@@ -120,11 +155,11 @@ pub(super) fn measured(arms: &[ArmSummary], quantity: Quantity) -> Vec<Curve> {
         .map(|base| {
             let mut points: Vec<CurvePoint> = arms
                 .iter()
-                .filter(|a| a.base == base && a.role == Role::Real && !is_pure(a, control))
+                .filter(|a| a.base == base && a.role == Role::Real && !is_pure(a, control) && a.has_results())
                 .filter_map(|a| {
                     // A proxy measured offline (the `measured` table: AP@25, instance box IoU)
                     // wins over the in-loop audit.
-                    let audit = a.perception.map(|m| match quantity {
+                    let audit = a.perception.as_ref().map(|m| match quantity {
                         Quantity::Retention => m.retention,
                         Quantity::Iou => m.iou,
                     });
@@ -140,10 +175,12 @@ pub(super) fn measured(arms: &[ArmSummary], quantity: Quantity) -> Vec<Curve> {
                 })
                 .collect();
             points.sort_by(|p, q| p.x.total_cmp(&q.x).then(p.arm.cmp(&q.arm)));
+            let planner = arms.iter().find(|a| a.base == base).map(|a| a.planner_label.clone()).unwrap_or_default();
             Curve {
                 base: base.to_string(),
                 control: control.to_string(),
                 role: Role::Real,
+                planner,
                 smatch_fit_means: None,
                 smatch_fit_episodes: None,
                 saturation: None,

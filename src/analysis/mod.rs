@@ -8,10 +8,22 @@
 //!   and over episodes), and S_match -> SR by buckets pooled over the retention arms.
 //! - Drift curves (control of [`Quantity::Iou`]): phi -> SR.
 //! - Saturation: the smallest sweep value whose SR interval overlaps the best arm's interval.
+//! - Planners: every arm carries the label of its planner ([`planner`]); the S_match buckets
+//!   pool arms of different planners only alongside each planner's own buckets, and say so.
+//! - Sweeps of other parameters ([`sweeps`]): SR vs one swept key (`core_k`, false
+//!   positives), SR per cell of two swept keys (rho x false positives, phi x aspect).
+//! - The explained gap ([`gap`]): each audited real arm's SR predicted from an audited bound grid
+//!   of retention, IoU, false positives and aspect at the arm's measured values.
+//! - Arms whose every episode failed are reported as failed and left out of the curves: their
+//!   rates and scores describe no navigation.
 
 pub mod controls;
 mod curves;
+pub mod gap;
+pub mod interp;
+pub mod planner;
 pub mod stats;
+pub mod sweeps;
 
 use std::collections::BTreeMap;
 
@@ -20,10 +32,12 @@ use vlnbound_core::metrics::Summary;
 use vlnbound_plugin_host::Quantity;
 
 pub use controls::{DRIFT, Declarations, RETENTION, curve_key};
-pub use curves::{Bucket, Curve, CurvePoint};
+pub use curves::{Bucket, Curve, CurvePoint, PlannerBuckets};
+pub use gap::{ExplainedGap, Factor, GapRow};
 use stats::{Rate, mean};
+pub use sweeps::{GridCell, SweepCurve, SweepGrid};
 
-use crate::config::{Experiment, Role};
+use crate::config::{ArmSpec, Experiment, Role};
 use crate::run::ResultRecord;
 
 /// Planner statistics of an arm.
@@ -67,8 +81,16 @@ pub struct ArmSummary {
     pub base: String,
     /// Bound or real.
     pub role: Role,
+    /// The planner it runs ([`planner::arm_planner_labels`]); empty in summaries written before
+    /// it was recorded.
+    #[serde(default)]
+    pub planner_label: String,
     /// Control values of this arm by curve key ([`RETENTION`], [`DRIFT`]).
     pub controls: BTreeMap<String, f64>,
+    /// Its swept values by key ([`sweeps::swept_number`]); empty when a swept value is not a
+    /// number or boolean, or in summaries written before it was recorded.
+    #[serde(default)]
+    pub swept: BTreeMap<String, f64>,
     /// Episode runs (episodes x seeds).
     pub runs: usize,
     /// R2R metrics.
@@ -77,11 +99,11 @@ pub struct ArmSummary {
     pub sr: Rate,
     /// Oracle success rate with its Wilson interval.
     pub osr: Rate,
-    /// Mean S_obj.
+    /// Mean S_obj over the runs that did not fail (a failed run has no graph to score).
     pub s_obj: f64,
-    /// Mean S_edge.
+    /// Mean S_edge over the runs that did not fail.
     pub s_edge: f64,
-    /// Mean S_match.
+    /// Mean S_match over the runs that did not fail.
     pub s_match: f64,
     /// SR of each seed, in seed order.
     pub sr_by_seed: Vec<f64>,
@@ -98,9 +120,22 @@ pub struct ArmSummary {
     pub perception: Option<MeasuredPerception>,
 }
 
+impl ArmSummary {
+    /// Whether the arm ran and every one of its runs failed in a module: its metrics describe
+    /// no navigation, and the reports show it as failed.
+    pub fn all_failed(&self) -> bool {
+        self.runs > 0 && self.failed == self.runs
+    }
+
+    /// Whether at least one run finished without failing (the arm has metrics to show).
+    pub fn has_results(&self) -> bool {
+        self.runs > self.failed
+    }
+}
+
 /// An arm's perception audit ([`vlnbound_agent::episode::audit`]) over its finished runs: where a
 /// real detector sits on the simulated studies' axes.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MeasuredPerception {
     /// Measured retention: ideal objects matched at IoU >= 0.25 over ideal objects.
     pub retention: f64,
@@ -112,26 +147,72 @@ pub struct MeasuredPerception {
     pub ideal: u64,
     /// Mapped detections summed over time nodes.
     pub detections: u64,
+    /// Detections the vocabulary mapper dropped (no navigation term for the label), summed over
+    /// time nodes; `detections + unmapped` is what perception returned.
+    #[serde(default)]
+    pub unmapped: u64,
+    /// The same by label as perception gave it.
+    #[serde(default)]
+    pub unmapped_labels: BTreeMap<String, u64>,
+    /// Ideal objects matched at IoU >= 0.25, summed over time nodes.
+    #[serde(default)]
+    pub matched: u64,
+    /// Audited time nodes (one viewpoint each).
+    #[serde(default)]
+    pub time_nodes: u64,
+    /// Unmatched detections (false positives) per time node.
+    #[serde(default)]
+    pub fp_per_viewpoint: f64,
+    /// Mean IoU of the matched objects (`iou_sum / matched`): localisation apart from misses,
+    /// which [`MeasuredPerception::iou`] counts as 0.
+    #[serde(default)]
+    pub matched_iou: f64,
+    /// The aspect error of the matched boxes as a one-axis stretch at fixed volume
+    /// ([`vlnbound_agent::episode::audit::aspect_factor`]); 1 for true proportions.
+    #[serde(default = "one")]
+    pub aspect_factor: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 impl MeasuredPerception {
     /// The audit of `recs` that carry one (failed runs left out), `None` when none does.
     fn of(recs: &[&ResultRecord]) -> Option<Self> {
-        let audits: Vec<_> = recs.iter().filter(|r| !r.failed()).filter_map(|r| r.perception).collect();
-        if audits.is_empty() {
+        let audited: Vec<_> = recs
+            .iter()
+            .filter(|r| !r.failed())
+            .filter_map(|r| r.perception.as_ref().map(|a| (a, r.time_nodes)))
+            .collect();
+        if audited.is_empty() {
             return None;
         }
+        let time_nodes: u64 = audited.iter().map(|(_, t)| u64::from(*t)).sum();
+        let audits: Vec<_> = audited.into_iter().map(|(a, _)| a).collect();
+        let aspect_log_sum: f64 = audits.iter().map(|a| a.aspect_log_sum).sum();
         let ideal: u64 = audits.iter().map(|a| a.ideal as u64).sum();
         let detections: u64 = audits.iter().map(|a| a.detections as u64).sum();
         let matched: u64 = audits.iter().map(|a| a.matched_25 as u64).sum();
         let iou_sum: f64 = audits.iter().map(|a| a.iou_sum).sum();
         let ratio = |a: f64, b: u64| if b == 0 { 0.0 } else { a / b as f64 };
+        let mut unmapped_labels: BTreeMap<String, u64> = BTreeMap::new();
+        for (label, n) in audits.iter().flat_map(|a| &a.unmapped) {
+            *unmapped_labels.entry(label.clone()).or_default() += u64::from(*n);
+        }
         Some(Self {
             retention: ratio(matched as f64, ideal),
             precision: ratio(matched as f64, detections),
             iou: ratio(iou_sum, ideal),
             ideal,
             detections,
+            unmapped: unmapped_labels.values().sum(),
+            unmapped_labels,
+            matched,
+            time_nodes,
+            fp_per_viewpoint: ratio(detections.saturating_sub(matched) as f64, time_nodes),
+            matched_iou: ratio(iou_sum, matched),
+            aspect_factor: vlnbound_agent::episode::audit::aspect_factor(ratio(aspect_log_sum, matched)),
         })
     }
 }
@@ -155,11 +236,39 @@ pub struct Analysis {
     pub drift: Vec<Curve>,
     /// S_match -> SR buckets pooled over the bound retention arms.
     pub smatch_buckets: Vec<Bucket>,
+    /// The planners of the arms pooled in [`Analysis::smatch_buckets`], in arm order.
+    #[serde(default)]
+    pub bucket_planners: Vec<String>,
+    /// With more than one planner in [`Analysis::bucket_planners`]: each planner's own buckets.
+    #[serde(default)]
+    pub smatch_buckets_by_planner: Vec<PlannerBuckets>,
+    /// SR vs one swept key, per bound arm base not on a retention or drift curve.
+    #[serde(default)]
+    pub sweeps: Vec<SweepCurve>,
+    /// SR per cell, per bound arm base with two swept keys.
+    #[serde(default)]
+    pub grids: Vec<SweepGrid>,
+    /// The real arms' SR predicted from an audited bound grid, when the run has both.
+    #[serde(default)]
+    pub gap: Option<ExplainedGap>,
+}
+
+impl Analysis {
+    /// The distinct planner labels of the arms, in arm order.
+    pub fn planner_labels(&self) -> Vec<&str> {
+        let mut out: Vec<&str> = Vec::new();
+        for a in &self.arms {
+            if !out.contains(&a.planner_label.as_str()) {
+                out.push(&a.planner_label);
+            }
+        }
+        out
+    }
 }
 
 /// Analyses `records` (any order) of `exp`, with the control variables its plugins declare
 /// ([`Declarations::discover`]). Episodes that failed in a module count as failures in the
-/// rates but are left out of the S_match fits and buckets (they have no graph).
+/// rates but are left out of the S_match means, fits and buckets (they have no graph).
 pub fn analyse(exp: &Experiment, records: &[&ResultRecord], episodes: usize, episode_hash: &str) -> Analysis {
     analyse_with(exp, &Declarations::discover(exp), records, episodes, episode_hash)
 }
@@ -179,9 +288,10 @@ pub fn analyse_with(
     let arms: Vec<ArmSummary> = exp
         .arms
         .iter()
-        .map(|a| {
+        .zip(planner::arm_planner_labels(exp))
+        .map(|(a, label)| {
             let recs = by_arm.get(a.name.as_str()).map(Vec::as_slice).unwrap_or(&[]);
-            arm_summary(&a.name, &a.base, a.role, declarations.arm_controls(a), recs, &exp.seeds)
+            arm_summary(a, label, declarations.arm_controls(a), recs, &exp.seeds)
         })
         .collect();
     let mut retention = curves::curves(&arms, Quantity::Retention);
@@ -189,15 +299,49 @@ pub fn analyse_with(
     retention.extend(curves::measured(&arms, Quantity::Retention));
     let mut drift = curves::curves(&arms, Quantity::Iou);
     drift.extend(curves::measured(&arms, Quantity::Iou));
-    let pooled: Vec<&ResultRecord> = records
+    // Only arms on a retention curve: a base that shares rho across its arms sweeps something
+    // else (false positives) that moves SR at the same S_match.
+    let on_retention = |a: &ArmSummary| retention.iter().any(|c| c.base == a.base);
+    let pooled_arms: Vec<&ArmSummary> = arms
         .iter()
-        .copied()
-        .filter(|r| {
-            !r.failed()
-                && arms.iter().any(|a| a.name == r.arm && a.role == Role::Bound && curves::is_pure(a, RETENTION))
-        })
+        .filter(|a| a.role == Role::Bound && a.has_results() && curves::is_pure(a, RETENTION) && on_retention(a))
         .collect();
-    let smatch_buckets = curves::buckets(&pooled, &exp.smatch_buckets);
+    let pooled_of = |keep: &dyn Fn(&ArmSummary) -> bool| -> Vec<&ResultRecord> {
+        records
+            .iter()
+            .copied()
+            .filter(|r| !r.failed() && pooled_arms.iter().any(|a| a.name == r.arm && keep(a)))
+            .collect()
+    };
+    let smatch_buckets = curves::buckets(&pooled_of(&|_| true), &exp.smatch_buckets);
+    // The swept keys each base's plugins declare as controls, to lay a 2-D grid along them.
+    let mut control_keys: BTreeMap<String, std::collections::BTreeSet<String>> = BTreeMap::new();
+    for a in &exp.arms {
+        let declared = a.stages.iter().filter_map(|s| declarations.get(&s.plugin)).map(|c| c.param.clone());
+        control_keys.entry(a.base.clone()).or_default().extend(declared.filter(|p| a.swept.contains_key(p)));
+    }
+    let on_curves: Vec<&Curve> = retention.iter().chain(&drift).collect();
+    let (sweeps, grids) = sweeps::sweeps(&arms, &on_curves, &control_keys);
+    let gap = gap::explained_gap(&arms);
+    let mut bucket_planners: Vec<String> = Vec::new();
+    for a in &pooled_arms {
+        if !bucket_planners.contains(&a.planner_label) {
+            bucket_planners.push(a.planner_label.clone());
+        }
+    }
+    // Buckets pooled over planners hide which planner a success is owed to: each planner's own
+    // buckets go alongside.
+    let smatch_buckets_by_planner = if bucket_planners.len() > 1 {
+        bucket_planners
+            .iter()
+            .map(|p| PlannerBuckets {
+                planner: p.clone(),
+                buckets: curves::buckets(&pooled_of(&|a| a.planner_label == *p), &exp.smatch_buckets),
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     Analysis {
         experiment: exp.name.clone(),
         episodes,
@@ -207,13 +351,17 @@ pub fn analyse_with(
         retention,
         drift,
         smatch_buckets,
+        bucket_planners,
+        smatch_buckets_by_planner,
+        sweeps,
+        grids,
+        gap,
     }
 }
 
 fn arm_summary(
-    name: &str,
-    base: &str,
-    role: Role,
+    spec: &ArmSpec,
+    planner_label: String,
     controls: BTreeMap<String, f64>,
     recs: &[&ResultRecord],
     seeds: &[u64],
@@ -268,18 +416,21 @@ fn arm_summary(
             (scan, s)
         })
         .collect();
+    let scored: Vec<&ResultRecord> = recs.iter().copied().filter(|r| !r.failed()).collect();
     ArmSummary {
-        name: name.to_string(),
-        base: base.to_string(),
-        role,
+        name: spec.name.clone(),
+        base: spec.base.clone(),
+        role: spec.role,
+        planner_label,
         controls,
+        swept: numeric_sweep(spec),
         runs: recs.len(),
         summary,
         sr: Rate::new(k, recs.len()),
         osr: Rate::new(ko, recs.len()),
-        s_obj: mean(recs.iter().map(|r| r.scores.s_obj)),
-        s_edge: mean(recs.iter().map(|r| r.scores.s_edge)),
-        s_match: mean(recs.iter().map(|r| r.scores.s_match)),
+        s_obj: mean(scored.iter().map(|r| r.scores.s_obj)),
+        s_edge: mean(scored.iter().map(|r| r.scores.s_edge)),
+        s_match: mean(scored.iter().map(|r| r.scores.s_match)),
         sr_by_seed,
         failed: recs.iter().filter(|r| r.failed()).count(),
         failure_examples,
@@ -287,6 +438,15 @@ fn arm_summary(
         by_scene,
         perception: MeasuredPerception::of(recs),
     }
+}
+
+/// The swept values of `spec` as numbers, empty when one is neither a number nor a boolean.
+fn numeric_sweep(spec: &ArmSpec) -> BTreeMap<String, f64> {
+    spec.swept
+        .iter()
+        .map(|(k, v)| sweeps::swept_number(v).map(|x| (k.clone(), x)))
+        .collect::<Option<_>>()
+        .unwrap_or_default()
 }
 
 #[cfg(test)]

@@ -31,7 +31,7 @@ measured = { retention = 0.4 }
 plugin = "esam-replay"
 "#;
 
-fn record(arm: &str, i: usize, scan: &str, success: bool, s_match: f64) -> ResultRecord {
+pub(super) fn record(arm: &str, i: usize, scan: &str, success: bool, s_match: f64) -> ResultRecord {
     let d = if success { 1.0 } else { 5.0 };
     ResultRecord {
         arm: arm.into(),
@@ -152,7 +152,8 @@ fn measured_perception_pools_counts_and_places_undeclared_real_arms() {
         .map(|(i, (a, f))| (i, a, f))
     {
         let mut r = record("det", i, "s1", i == 0, 0.3);
-        r.perception = Some(PerceptionAudit { ideal: 10, detections: dets, matched_25: matched, iou_sum });
+        r.perception =
+            Some(PerceptionAudit { ideal: 10, detections: dets, matched_25: matched, iou_sum, ..Default::default() });
         if failed {
             r.outcome = EpisodeOutcome::Failed { role: ModuleRole::Perception, error: ModuleError::failed("test") };
         }
@@ -160,7 +161,7 @@ fn measured_perception_pools_counts_and_places_undeclared_real_arms() {
     }
     let refs: Vec<&ResultRecord> = recs.iter().collect();
     let a = analyse_with(&exp, &declared(), &refs, 10, "h");
-    let m = a.arms.iter().find(|x| x.name == "det").unwrap().perception.unwrap();
+    let m = a.arms.iter().find(|x| x.name == "det").unwrap().perception.clone().unwrap();
     assert_eq!((m.ideal, m.detections), (20, 12));
     assert!(
         (m.retention - 8.0 / 20.0).abs() < 1e-12

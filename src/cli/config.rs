@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use vlnbound::analysis::planner::{arm_planner_labels, planners};
+
 /// `vlnbound config` subcommands.
 #[derive(clap::Subcommand)]
 pub enum ConfigCommand {
@@ -33,9 +35,18 @@ pub fn run(cmd: ConfigCommand) -> anyhow::Result<()> {
                 exp.arms.len(),
                 exp.seeds.len()
             );
-            for a in &exp.arms {
+            let labels = arm_planner_labels(&exp);
+            let pw = labels.iter().map(String::len).max().unwrap_or(7).max(7);
+            println!("  {:<40} {:<pw$}  PERCEPTION", "ARM", "PLANNER");
+            for (a, label) in exp.arms.iter().zip(&labels) {
                 let stages: Vec<&str> = a.stages.iter().map(|s| s.plugin.as_str()).collect();
-                println!("  {:<40} {}", a.name, stages.join(" -> "));
+                println!("  {:<40} {label:<pw$}  {}", a.name, stages.join(" -> "));
+            }
+            // Parameters too long for the column, in full.
+            for (label, params) in planners(&exp) {
+                if let Some(p) = params.filter(|p| !label.ends_with(p.as_str())) {
+                    println!("  planner `{label}`: {p}");
+                }
             }
             Ok(())
         }

@@ -1,137 +1,222 @@
 //! The paper's four panels, from a run's analyses:
 //! (a) SR vs rho_ret, (b) S_match vs rho_ret, (c) SR vs S_match buckets, (d) SR vs phi_iou.
-//! Bounds (simulated perception) are lines in one colour with 95% bands; real-perception arms
-//! are points with error bars in another.
+//!
+//! Bounds (simulated perception) are lines with 95% bands, one per curve. Every real arm is
+//! its own series: its own colour, legend entry and number, written beside its marker in every
+//! figure, so two detectors never share an entry; markers that would cover each other are
+//! moved apart sideways (the note under the title says so). SR axes fit the data and its
+//! intervals, so differences of a few points stay visible. With several planners the legend
+//! names each series' planner.
 
-use super::chart::{BOUND, Chart, FIT, Pt, REAL, Series, Style};
+use plotters::style::RGBColor;
+
+use super::chart::{BOUND, Chart, Pt, REAL, Series, Style, fit_range};
 use crate::analysis::stats::Rate;
-use crate::analysis::{Analysis, Curve};
+use crate::analysis::{Analysis, Bucket, Curve};
 use crate::config::Role;
+
+/// Bound curves, one colour each (blues and greens, apart from the real arms' colours).
+const BOUND_COLORS: [RGBColor; 4] = [BOUND, RGBColor(0, 140, 130), RGBColor(70, 70, 200), RGBColor(60, 130, 40)];
+
+/// Real arms, one colour each.
+const REAL_COLORS: [RGBColor; 7] = [
+    REAL,
+    RGBColor(230, 110, 0),
+    RGBColor(200, 30, 60),
+    RGBColor(150, 100, 40),
+    RGBColor(220, 80, 180),
+    RGBColor(90, 90, 90),
+    RGBColor(170, 160, 0),
+];
+
+/// The smallest SR axis span, percentage points.
+const MIN_SR_SPAN: f64 = 10.0;
+
+/// The x axis of every panel: the control or S_match in [0, 1], with room for a marker at
+/// either end.
+const X_RANGE: (f64, f64) = (-0.02, 1.02);
 
 fn pct(r: &Rate) -> Pt {
     Pt { x: 0.0, y: 100.0 * r.value, lo: 100.0 * r.lo, hi: 100.0 * r.hi }
 }
 
-fn sr_series(curves: &[Curve]) -> Vec<Series> {
-    curves
-        .iter()
-        .map(|c| {
-            let points = c.points.iter().map(|p| Pt { x: p.x, ..pct(&p.sr) }).collect();
-            let (style, color, kind) = match c.role {
-                Role::Bound => (Style::Line, BOUND, "bound"),
-                Role::Real => (Style::Points, REAL, "real"),
-            };
-            Series { label: format!("{} ({kind})", c.base), style, color, points }
-        })
-        .collect()
+/// How the figures name and colour things: real arms by number, planners when several.
+struct Labels<'a> {
+    real: Vec<&'a str>,
+    several_planners: bool,
+    planner_of: Vec<(&'a str, &'a str)>,
+}
+
+impl<'a> Labels<'a> {
+    fn new(a: &'a Analysis) -> Self {
+        let real = a.arms.iter().filter(|x| x.role == Role::Real && x.has_results()).map(|x| x.name.as_str()).collect();
+        let planner_of = a.arms.iter().map(|x| (x.name.as_str(), x.planner_label.as_str())).collect();
+        Self { real, several_planners: a.planner_labels().len() > 1, planner_of }
+    }
+
+    fn planner_suffix(&self, planner: &str) -> String {
+        if self.several_planners { format!(", planner {planner}") } else { String::new() }
+    }
+
+    /// The series of one real arm at `point`.
+    fn real_arm(&self, arm: &str, point: Pt) -> Series {
+        let k = self.real.iter().position(|r| *r == arm).unwrap_or(self.real.len());
+        let planner = self.planner_of.iter().find(|(n, _)| *n == arm).map_or("", |(_, p)| p);
+        Series {
+            label: format!("{arm} (real{})", self.planner_suffix(planner)),
+            style: Style::Points,
+            color: REAL_COLORS[k % REAL_COLORS.len()],
+            points: vec![point],
+            tag: Some(format!("{}", k + 1)),
+        }
+    }
+
+    /// One series per bound curve, one per point of a real curve.
+    fn curves(&self, curves: &[Curve], y: impl Fn(&crate::analysis::CurvePoint) -> Pt) -> Vec<Series> {
+        let mut out = Vec::new();
+        let mut bound = 0usize;
+        for c in curves {
+            match c.role {
+                Role::Bound => {
+                    out.push(Series {
+                        label: format!("{} (bound{})", c.base, self.planner_suffix(&c.planner)),
+                        style: Style::Line,
+                        color: BOUND_COLORS[bound % BOUND_COLORS.len()],
+                        points: c.points.iter().map(|p| Pt { x: p.x, ..y(p) }).collect(),
+                        tag: None,
+                    });
+                    bound += 1;
+                }
+                Role::Real => out.extend(c.points.iter().map(|p| self.real_arm(&p.arm, Pt { x: p.x, ..y(p) }))),
+            }
+        }
+        out
+    }
+}
+
+/// An SR axis range over every point and interval end of `series`.
+fn sr_range(series: &[Series]) -> (f64, f64) {
+    let values = series.iter().flat_map(|s| s.points.iter().flat_map(|p| [p.y, p.lo, p.hi]));
+    fit_range(values, (0.0, 100.0), MIN_SR_SPAN)
+}
+
+/// Moves real-arm markers that would cover each other apart along x, symmetrically about
+/// their value; returns whether any was moved.
+fn dodge(series: &mut [Series], x_range: (f64, f64), y_range: (f64, f64)) -> bool {
+    let (dx, dy) = (x_range.1 - x_range.0, y_range.1 - y_range.0);
+    let close = |a: &Pt, b: &Pt| (a.x - b.x).abs() < 0.015 * dx && (a.y - b.y).abs() < 0.03 * dy;
+    let singles: Vec<usize> =
+        (0..series.len()).filter(|&i| series[i].style == Style::Points && series[i].points.len() == 1).collect();
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for &i in &singles {
+        let p = series[i].points[0];
+        match groups.iter_mut().find(|g| close(&series[g[0]].points[0], &p)) {
+            Some(g) => g.push(i),
+            None => groups.push(vec![i]),
+        }
+    }
+    let mut moved = false;
+    for g in groups.iter().filter(|g| g.len() > 1) {
+        let mid = (g.len() - 1) as f64 / 2.0;
+        for (j, &i) in g.iter().enumerate() {
+            series[i].points[0].x += (j as f64 - mid) * 0.025 * dx;
+        }
+        moved = true;
+    }
+    moved
+}
+
+/// A chart over x in [0, 1] whose SR axis fits its series, real markers dodged.
+fn sr_chart(title: &str, x_label: &str, mut series: Vec<Series>) -> Chart {
+    let y_range = sr_range(&series);
+    let x_range = X_RANGE;
+    let moved = dodge(&mut series, x_range, y_range);
+    Chart {
+        title: title.into(),
+        x_label: x_label.into(),
+        y_label: "SR (%)".into(),
+        x_range,
+        y_range,
+        series,
+        note: moved.then(|| "coinciding markers offset sideways".to_string()),
+    }
+}
+
+fn bucket_points(buckets: &[Bucket]) -> Vec<Pt> {
+    buckets.iter().filter(|b| b.sr.n > 0).map(|b| Pt { x: 0.5 * (b.lo + b.hi), ..pct(&b.sr) }).collect()
 }
 
 /// The figures that the analyses have data for, with their file stems.
 pub fn figures(a: &Analysis) -> Vec<(&'static str, Chart)> {
+    let labels = Labels::new(a);
     let mut out = Vec::new();
     if !a.retention.is_empty() {
-        out.push((
-            "fig_a_sr_vs_retention",
-            Chart {
-                title: "(a) SR vs retention ratio".into(),
-                x_label: "retention ratio rho_ret".into(),
-                y_label: "SR (%)".into(),
-                x_range: (0.0, 1.0),
-                y_range: (0.0, 100.0),
-                series: sr_series(&a.retention),
-                note: None,
-            },
-        ));
+        let series = labels.curves(&a.retention, |p| pct(&p.sr));
+        out.push(("fig_a_sr_vs_retention", sr_chart("(a) SR vs retention ratio", "retention ratio rho_ret", series)));
         let mut series = Vec::new();
-        let mut note = None;
-        for c in &a.retention {
-            let points: Vec<Pt> =
-                c.points.iter().map(|p| Pt { x: p.x, y: p.s_match, lo: p.s_match, hi: p.s_match }).collect();
-            match c.role {
-                Role::Bound => {
-                    if let Some(f) = c.smatch_fit_means {
-                        let (x0, x1) = (c.points[0].x, c.points[c.points.len() - 1].x);
-                        let line = [x0, x1].map(|x| Pt { x, y: f.slope * x + f.intercept, lo: 0.0, hi: 0.0 }).to_vec();
-                        series.push(Series {
-                            label: format!("fit {:.2}x{:+.2}", f.slope, f.intercept),
-                            style: Style::Dashed,
-                            color: FIT,
-                            points: line,
-                        });
-                        note = Some(format!("R^2 = {:.3}", f.r2));
-                    }
-                    series.push(Series {
-                        label: format!("{} (bound)", c.base),
-                        style: Style::Line,
-                        color: BOUND,
-                        points,
-                    });
-                }
-                Role::Real => series.push(Series {
-                    label: format!("{} (real)", c.base),
-                    style: Style::Points,
-                    color: REAL,
-                    points,
-                }),
+        // Each fit in its curve's colour (bound curves are coloured in order), named by it.
+        let bounds = a.retention.iter().filter(|c| c.role == Role::Bound);
+        for (k, c) in bounds.enumerate() {
+            if let Some(f) = c.smatch_fit_means {
+                let (x0, x1) = (c.points[0].x, c.points[c.points.len() - 1].x);
+                let line = [x0, x1].map(|x| Pt { x, y: f.slope * x + f.intercept, lo: 0.0, hi: 0.0 }).to_vec();
+                series.push(Series {
+                    label: format!("{} fit {:.2}x{:+.2} (R^2 {:.3})", c.base, f.slope, f.intercept, f.r2),
+                    style: Style::Dashed,
+                    color: BOUND_COLORS[k % BOUND_COLORS.len()],
+                    points: line,
+                    tag: None,
+                });
             }
         }
+        series.extend(labels.curves(&a.retention, |p| Pt { x: p.x, y: p.s_match, lo: p.s_match, hi: p.s_match }));
+        let moved = dodge(&mut series, X_RANGE, (0.0, 1.05));
+        let note = moved.then(|| "coinciding markers offset sideways".to_string());
         out.push((
             "fig_b_smatch_vs_retention",
             Chart {
                 title: "(b) S_match vs retention ratio".into(),
                 x_label: "retention ratio rho_ret".into(),
                 y_label: "S_match".into(),
-                x_range: (0.0, 1.0),
+                x_range: X_RANGE,
                 y_range: (0.0, 1.05),
                 series,
                 note,
             },
         ));
     }
-    let filled: Vec<Pt> =
-        a.smatch_buckets.iter().filter(|b| b.sr.n > 0).map(|b| Pt { x: 0.5 * (b.lo + b.hi), ..pct(&b.sr) }).collect();
-    if !filled.is_empty() {
-        let mut series = vec![Series {
+    // With several planners, each planner's own buckets: a pooled line would mix them.
+    let mut series: Vec<Series> = if a.smatch_buckets_by_planner.is_empty() {
+        vec![Series {
             label: "retention arms, by S_match bucket (bound)".into(),
             style: Style::Line,
             color: BOUND,
-            points: filled,
-        }];
-        let real: Vec<Pt> = a
-            .arms
+            points: bucket_points(&a.smatch_buckets),
+            tag: None,
+        }]
+    } else {
+        a.smatch_buckets_by_planner
             .iter()
-            .filter(|arm| arm.role == Role::Real)
-            .map(|arm| Pt { x: arm.s_match, ..pct(&arm.sr) })
-            .collect();
-        if !real.is_empty() {
-            series.push(Series { label: "real perception".into(), style: Style::Points, color: REAL, points: real });
+            .enumerate()
+            .map(|(k, g)| Series {
+                label: format!("retention arms, planner {} (bound)", g.planner),
+                style: Style::Line,
+                color: BOUND_COLORS[k % BOUND_COLORS.len()],
+                points: bucket_points(&g.buckets),
+                tag: None,
+            })
+            .collect()
+    };
+    series.retain(|s| !s.points.is_empty());
+    if !series.is_empty() {
+        for arm in a.arms.iter().filter(|x| x.role == Role::Real && x.has_results()) {
+            series.push(labels.real_arm(&arm.name, Pt { x: arm.s_match, ..pct(&arm.sr) }));
         }
-        out.push((
-            "fig_c_sr_vs_smatch",
-            Chart {
-                title: "(c) SR vs matching score".into(),
-                x_label: "S_match (bucket centre)".into(),
-                y_label: "SR (%)".into(),
-                x_range: (0.0, 1.0),
-                y_range: (0.0, 100.0),
-                series,
-                note: None,
-            },
-        ));
+        out.push(("fig_c_sr_vs_smatch", sr_chart("(c) SR vs matching score", "S_match (bucket centre)", series)));
     }
     if !a.drift.is_empty() {
-        out.push((
-            "fig_d_sr_vs_target_iou",
-            Chart {
-                title: "(d) SR vs target IoU".into(),
-                x_label: "target IoU phi_iou".into(),
-                y_label: "SR (%)".into(),
-                x_range: (0.0, 1.0),
-                y_range: (0.0, 100.0),
-                series: sr_series(&a.drift),
-                note: None,
-            },
-        ));
+        let series = labels.curves(&a.drift, |p| pct(&p.sr));
+        out.push(("fig_d_sr_vs_target_iou", sr_chart("(d) SR vs target IoU", "target IoU phi_iou", series)));
     }
     out
 }

@@ -3,7 +3,10 @@
 //! interrupted report never leaves half a file.
 
 mod chart;
+mod csv;
 mod figures;
+mod markdown;
+mod sweeps;
 mod tables;
 
 use std::path::{Path, PathBuf};
@@ -11,8 +14,11 @@ use std::path::{Path, PathBuf};
 use vlnbound_io::{write_atomic, write_json_atomic};
 
 pub use chart::{Chart, Pt, Series, Style};
+pub use csv::{arms_csv, buckets_csv, curves_csv, scenes_csv};
 pub use figures::figures;
-pub use tables::{arms_csv, buckets_csv, curves_csv, markdown, scenes_csv, table};
+pub use markdown::markdown;
+pub use sweeps::{gap_csv, sweep_figures, sweeps_csv};
+pub use tables::{paper_tables, table};
 
 use crate::HarnessError;
 use crate::analysis::Analysis;
@@ -36,22 +42,26 @@ pub fn write_report(run: &Path, out: Option<&Path>) -> Result<ReportFiles, Harne
         path: run.to_path_buf(),
         message: format!("no summary.json ({e}); is the run finished? (`vlnbound run --resume` finishes it)"),
     })?;
-    let analysis: Analysis = serde_json::from_slice(&bytes)
+    let mut analysis: Analysis = serde_json::from_slice(&bytes)
         .map_err(|e| HarnessError::RunDir { path: summary.clone(), message: e.to_string() })?;
+    fill_planners(&mut analysis, &manifest.experiment);
     let dir = out.map_or_else(|| run.join("report"), Path::to_path_buf);
-    std::fs::create_dir_all(&dir).map_err(|e| HarnessError::io(&dir, e))?;
+    std::fs::create_dir_all(&dir).map_err(|e| HarnessError::write(&dir, e))?;
     let mut files = Vec::new();
-    let figs = figures(&analysis);
+    let mut figs: Vec<(String, Chart)> = figures(&analysis).into_iter().map(|(s, c)| (s.to_string(), c)).collect();
+    figs.extend(sweep_figures(&analysis));
     for (stem, chart) in &figs {
         files.extend(save_atomic(chart, &dir.join(stem))?);
     }
-    let fig_names: Vec<&str> = figs.iter().map(|f| f.0).collect();
-    let text: [(&str, String); 5] = [
+    let fig_names: Vec<&str> = figs.iter().map(|f| f.0.as_str()).collect();
+    let text: [(&str, String); 7] = [
         ("README.md", markdown(&analysis, &manifest, &fig_names)),
         ("arms.csv", arms_csv(&analysis)),
         ("scenes.csv", scenes_csv(&analysis)),
         ("curves.csv", curves_csv(&analysis)),
         ("buckets.csv", buckets_csv(&analysis)),
+        ("sweeps.csv", sweeps_csv(&analysis)),
+        ("gap.csv", gap_csv(&analysis)),
     ];
     for (name, body) in text {
         let p = dir.join(name);
@@ -65,6 +75,21 @@ pub fn write_report(run: &Path, out: Option<&Path>) -> Result<ReportFiles, Harne
     Ok(ReportFiles { dir, files })
 }
 
+/// Fills in the planner labels a summary written before they were recorded lacks, from the
+/// run's resolved experiment (what the arms ran).
+fn fill_planners(a: &mut Analysis, exp: &crate::config::Experiment) {
+    let labels = crate::analysis::planner::arm_planner_labels(exp);
+    let label_of = |pick: &dyn Fn(&crate::config::ArmSpec) -> bool| {
+        exp.arms.iter().zip(&labels).find(|(s, _)| pick(s)).map(|(_, l)| l.clone()).unwrap_or_default()
+    };
+    for arm in a.arms.iter_mut().filter(|x| x.planner_label.is_empty()) {
+        arm.planner_label = label_of(&|s| s.name == arm.name);
+    }
+    for c in a.retention.iter_mut().chain(a.drift.iter_mut()).filter(|c| c.planner.is_empty()) {
+        c.planner = label_of(&|s| s.base == c.base);
+    }
+}
+
 /// Renders a chart to temporary files beside `stem`, then renames them into place.
 fn save_atomic(chart: &Chart, stem: &Path) -> Result<Vec<PathBuf>, HarnessError> {
     let name = stem.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
@@ -74,7 +99,7 @@ fn save_atomic(chart: &Chart, stem: &Path) -> Result<Vec<PathBuf>, HarnessError>
     for w in written {
         let ext = w.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_default();
         let target = stem.with_extension(ext);
-        std::fs::rename(&w, &target).map_err(|e| HarnessError::io(&target, e))?;
+        std::fs::rename(&w, &target).map_err(|e| HarnessError::write(&target, e))?;
         out.push(target);
     }
     Ok(out)

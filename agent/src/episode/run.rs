@@ -6,6 +6,7 @@
 //! [`take_move`](LoopWorkspace::take_move) (walk the graph path, record it). Every step that
 //! gets past perception is closed by [`OpenStep::finish`], whichever way it ends.
 
+use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 use std::time::Instant;
 
@@ -217,8 +218,12 @@ impl LoopWorkspace {
         timing.perception_ns = elapsed_ns(ts);
         let Observation { vocabulary, mut detections } = obs.map_err(|e| failed(ModuleRole::Perception, e))?;
         let n_detections = detections.len() as u32;
-        // Map labels to the navigation vocabulary; labels the mapper drops are removed.
+        // Map labels to the navigation vocabulary; labels the mapper drops are removed, and
+        // counted by label when the loop audits (a detector whose label set the mapper does not
+        // cover must not lose its detections silently).
         let labels = &mut self.labels;
+        let mut unmapped: BTreeMap<String, u32> = BTreeMap::new();
+        let audit = here.config.audit_perception;
         detections.retain_mut(|d| match labels.map(m.mapper, &vocabulary, &d.label) {
             Some(mapped) => {
                 if d.label != mapped {
@@ -227,7 +232,12 @@ impl LoopWorkspace {
                 }
                 true
             }
-            None => false,
+            None => {
+                if audit {
+                    *unmapped.entry(std::mem::take(&mut d.label)).or_default() += 1;
+                }
+                false
+            }
         });
         // Time node t in both graphs.
         let viewpoint = scene.graph().id(node);
@@ -248,8 +258,9 @@ impl LoopWorkspace {
             action: StepAction::End,
             audit: None,
         };
-        if here.config.audit_perception {
-            let audit = self.audit_step(scene, m.mapper, node, &detections);
+        if audit {
+            let mut audit = self.audit_step(scene, m.mapper, node, &detections);
+            audit.unmapped = unmapped;
             rec.audit.get_or_insert_with(Default::default).add(&audit);
             record.audit = Some(audit);
         }

@@ -625,6 +625,33 @@ fn labels_are_mapped_once_and_dropped_labels_leave_both_graphs() {
 }
 
 #[test]
+fn unmapped_labels_are_counted_by_label_when_the_loop_audits() {
+    let scene = corridor();
+    let mapper = Counting(AtomicUsize::new(0));
+    let run = |audit_perception: bool| {
+        let mut oracle = OraclePlanner::new(path(&["c", "d", "e", "f"]));
+        run_episode(
+            &ctx("c"),
+            &scene,
+            &mut IdealPerception::default(),
+            &mapper,
+            &mut oracle,
+            &mut SkillNavigator::default(),
+            &LoopConfig { audit_perception, ..LoopConfig::default() },
+        )
+    };
+    let rec = run(true);
+    assert_eq!(visited(&rec), ["c", "d", "e", "f"]);
+    // The lamp, seen at e only, is the one label the mapper drops: one detection lost, by name.
+    let audit = rec.audit.clone().unwrap();
+    assert_eq!(audit.unmapped.into_iter().collect::<Vec<_>>(), [("lamp".to_string(), 1)]);
+    assert_eq!(rec.steps[2].audit.as_ref().unwrap().unmapped_total(), 1);
+    assert_eq!(rec.steps[0].audit.as_ref().unwrap().unmapped_total(), 0);
+    // Without the audit nothing is counted (and nothing is written).
+    assert!(run(false).audit.is_none());
+}
+
+#[test]
 fn config_checks_name_the_key() {
     let bad = LoopConfig { navigable_hops: 0, ..LoopConfig::default() };
     assert!(bad.validate().unwrap_err().to_string().contains("navigable_hops"));
