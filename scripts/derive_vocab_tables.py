@@ -14,6 +14,9 @@ Outputs (plugins/vocab-mapper/data/, embedded in the plugin at build time):
   nav_term_counts.tsv
       per navigation term: instructions of R2R train that mention it (term or alias, longest
       match first), and REVERIE objects (all 90 scans) whose raw name maps to it
+  nav_term_ranking.tsv
+      the terms ranked by those R2R train mentions (most first; ties in nav_vocabulary.tsv
+      order): the plugin's `core_k` keeps the first K (the core vocabulary)
 
 Each label is mapped by the first rule that applies:
   dropped    the label is in dropped.tsv
@@ -34,7 +37,8 @@ Labels are compared after the normalisation of vlnbound_core::text (lower case; 
 reproduces.
 
 Standard library only. Usage:
-  python3 scripts/derive_vocab_tables.py [DATA_DIR]     (default: $VLNBOUND_DATA)
+  python3 scripts/derive_vocab_tables.py [DATA_DIR] [--out DIR]   (default: $VLNBOUND_DATA;
+      --out writes the outputs there instead of the plugin's data/, to compare them)
 """
 
 import csv
@@ -45,7 +49,8 @@ from collections import Counter, defaultdict
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-OUT = ROOT / "plugins" / "vocab-mapper" / "data"
+SRC = ROOT / "plugins" / "vocab-mapper" / "data"
+OUT = SRC
 TYPOS = {"showercurtrain": "shower curtain"}
 # Words after which a label's head cannot lie (`basket of towels`, `chair /w books`,
 # `window / other room`); the plugin's runtime fallback uses the same list (src/tables.rs).
@@ -114,7 +119,7 @@ class Vocabulary:
     def __init__(self):
         self.terms = []
         self.alias = {}  # key -> term
-        for row in read_tsv(OUT / "nav_vocabulary.tsv"):
+        for row in read_tsv(SRC / "nav_vocabulary.tsv"):
             term = row["term"]
             self.terms.append(term)
             for a in [term] + [a for a in row["aliases"].split(";") if a]:
@@ -122,11 +127,11 @@ class Vocabulary:
                 if k in self.alias and self.alias[k] != term:
                     sys.exit(f"nav_vocabulary.tsv: `{a}` is an alias of both `{self.alias[k]}` and `{term}`")
                 self.alias[k] = term
-        self.dropped = {key(r["label"]) for r in read_tsv(OUT / "dropped.tsv")}
+        self.dropped = {key(r["label"]) for r in read_tsv(SRC / "dropped.tsv")}
         clash = sorted(k for k in self.dropped if k in self.alias)
         if clash:
             sys.exit(f"dropped.tsv and nav_vocabulary.tsv both list {clash}")
-        self.mpcat40 = {r["label"]: r["nav"] for r in read_tsv(OUT / "mpcat40.tsv")}
+        self.mpcat40 = {r["label"]: r["nav"] for r in read_tsv(SRC / "mpcat40.tsv")}
 
     def lookup(self, label):
         """(term or '', rule) from the label itself, or None."""
@@ -174,7 +179,16 @@ def write_table(name, rows):
 
 
 def main():
-    data = Path(sys.argv[1] if len(sys.argv) > 1 else os.environ.get("VLNBOUND_DATA", ""))
+    global OUT
+    args = sys.argv[1:]
+    if "--out" in args:
+        i = args.index("--out")
+        if i + 1 >= len(args):
+            sys.exit("--out needs a directory")
+        OUT = Path(args[i + 1])
+        OUT.mkdir(parents=True, exist_ok=True)
+        del args[i : i + 2]
+    data = Path(args[0] if args else os.environ.get("VLNBOUND_DATA", ""))
     if not (data / "labels").is_dir():
         sys.exit("usage: derive_vocab_tables.py DATA_DIR (or set VLNBOUND_DATA)")
     labels = data / "labels"
@@ -254,6 +268,13 @@ def main():
         f.write("term\tr2r_train_instructions\treverie_objects\n")
         for term in v.terms:
             f.write(f"{term}\t{df[term]}\t{reverie[term]}\n")
+    order = {t: i for i, t in enumerate(v.terms)}
+    ranked = sorted(v.terms, key=lambda t: (-df[t], order[t]))
+    with open(OUT / "nav_term_ranking.tsv", "w") as f:
+        f.write(HEADER)
+        f.write("rank\tterm\tr2r_train_instructions\n")
+        for rank, term in enumerate(ranked, 1):
+            f.write(f"{rank}\t{term}\t{df[term]}\n")
     total = sum(reverie.values())
     print(f"nav_term_counts.tsv: {len(v.terms)} terms; REVERIE objects mapped {total - reverie['']} of {total}")
     unused = [t for t in v.terms if df[t] == 0 and reverie[t] == 0]

@@ -5,12 +5,14 @@
 //! vocabulary, the ~100 object terms a navigator looks for (door, stairs, table, sofa, ...).
 //!
 //! - [`tables`]: the tables, embedded from `data/` at build time (the `.so` is self-contained).
+//! - [`core_vocabulary`]: the terms ranked by R2R train mentions, for the `core_k` parameter.
 //! - [`VocabMapper`]: the [`VocabularyMapper`](vlnbound_plugin_sdk::core::VocabularyMapper),
 //!   exported as a plugin.
 //!
 //! See README.md for the vocabularies, the rules and how the tables are derived.
 #![deny(missing_docs)]
 
+pub mod core_vocabulary;
 mod mapper;
 pub mod tables;
 

@@ -36,6 +36,11 @@ pub struct Params {
     /// Labels no table or alias knows: "drop" them or "pass" them through normalised.
     #[serde(default)]
     pub unknown: Unknown,
+    /// Keep only the K navigation terms R2R train instructions mention most (the core
+    /// vocabulary, `data/nav_term_ranking.tsv`); detections of other terms are dropped.
+    /// Instruction words are mapped as always. Absent: every term.
+    #[serde(default)]
+    pub core_k: Option<usize>,
 }
 
 /// The manifest: name, version, description and the parameters of [`Params`].
@@ -61,10 +66,12 @@ pub fn manifest() -> Manifest {
 /// 3. a label nothing knows follows the `unknown` parameter.
 ///
 /// Vocabulary names are compared case-insensitively, with `_` for `-`.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct VocabMapper {
     params: Params,
     tables: &'static Tables,
+    /// With `core_k`: the terms kept for detector vocabularies.
+    core: Option<&'static std::collections::HashSet<&'static str>>,
 }
 
 impl VocabMapper {
@@ -72,7 +79,13 @@ impl VocabMapper {
     pub fn new(params: Params) -> Result<Self, ModuleError> {
         let tables = Tables::embedded()
             .map_err(|e| ModuleError::failed(format!("plugin `{PLUGIN_NAME}`: embedded table: {e}")))?;
-        Ok(Self { params, tables })
+        let core = match params.core_k {
+            None => None,
+            Some(k) => Some(core_set(k).map_err(|why| {
+                ModuleError::bad_parameters(format!("plugin `{PLUGIN_NAME}`: parameter `core_k`: {why}"))
+            })?),
+        };
+        Ok(Self { params, tables, core })
     }
 
     /// The parameters.
@@ -109,9 +122,31 @@ fn canonical_vocabulary(vocabulary: &str) -> String {
     vocabulary.trim().to_ascii_lowercase().replace('_', "-")
 }
 
+/// The core set of `k` terms, built once per `k` per process (mappers are built per worker).
+fn core_set(k: usize) -> Result<&'static std::collections::HashSet<&'static str>, String> {
+    use std::collections::{BTreeMap, HashSet};
+    use std::sync::Mutex;
+    static SETS: Mutex<BTreeMap<usize, &'static HashSet<&'static str>>> = Mutex::new(BTreeMap::new());
+    let mut sets = SETS.lock().unwrap_or_else(|p| p.into_inner());
+    if let Some(set) = sets.get(&k) {
+        return Ok(set);
+    }
+    // At most one leaked set per distinct K in a process (a sweep has a handful).
+    let set: &'static HashSet<&'static str> = Box::leak(Box::new(crate::core_vocabulary::core_terms(k)?));
+    sets.insert(k, set);
+    Ok(set)
+}
+
 impl VocabularyMapper for VocabMapper {
     fn map(&self, vocabulary: &str, label: &str) -> Option<String> {
         match self.lookup(vocabulary, label) {
+            // The core vocabulary limits what a detector reports, not what instructions say.
+            Some(Verdict::Term(t))
+                if self.core.is_some_and(|core| !core.contains(t))
+                    && canonical_vocabulary(vocabulary) != "instruction" =>
+            {
+                None
+            }
             Some(Verdict::Term(t)) => Some(t.to_string()),
             Some(Verdict::Dropped) => None,
             None => match self.params.unknown {

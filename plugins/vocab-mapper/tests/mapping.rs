@@ -126,7 +126,7 @@ fn nav_is_the_identity_on_the_navigation_vocabulary() {
 #[test]
 fn unknown_labels_are_dropped_or_passed_normalised() {
     let drop = mapper();
-    let pass = VocabMapper::new(Params { unknown: Unknown::Pass }).unwrap();
+    let pass = VocabMapper::new(Params { unknown: Unknown::Pass, core_k: None }).unwrap();
     assert_eq!(drop.map("scannet200", "gizmo"), None);
     assert_eq!(pass.map("scannet200", "Gizmo_2").as_deref(), Some("gizmo"));
     assert_eq!(pass.map("instruction", "kitchen").as_deref(), Some("kitchen"));
@@ -196,4 +196,18 @@ fn derived_rows_agree_with_the_runtime_alias_rules() {
         }
     }
     assert_eq!(checked, 20 + 200 + 40 + 1659);
+}
+
+#[test]
+fn core_k_keeps_the_top_terms_for_detectors_and_every_term_for_instructions() {
+    let core = VocabMapper::new(Params { core_k: Some(3), ..Params::default() }).unwrap();
+    let all = VocabMapper::new(Params::default()).unwrap();
+    // The top three of R2R train: door, stairs, table.
+    assert_eq!(core.map("matterport-raw", "door"), Some("door".into()));
+    assert_eq!(core.map("scannet200", "table"), Some("table".into()));
+    assert_eq!(core.map("matterport-raw", "sofa"), None, "sofa ranks sixth");
+    assert_eq!(all.map("matterport-raw", "sofa"), Some("sofa".into()));
+    assert_eq!(core.map("instruction", "couch"), Some("sofa".into()), "instructions keep every term");
+    let e = VocabMapper::new(Params { core_k: Some(0), ..Params::default() }).unwrap_err();
+    assert!(e.message.contains("`core_k`") && e.message.contains("expected 1 to"), "{}", e.message);
 }

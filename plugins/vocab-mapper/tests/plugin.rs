@@ -20,7 +20,7 @@ fn maps_across_the_abi_as_in_process() {
     assert_eq!(lib.manifest().name, "vocab-mapper");
     assert_eq!(lib.kind(), PluginKind::Vocabulary);
     let remote = PluginVocabulary::new(&lib, &json!({"unknown": "pass"}), &InstanceOptions::default()).unwrap();
-    let local = VocabMapper::new(Params { unknown: vlnbound_vocab_mapper::Unknown::Pass }).unwrap();
+    let local = VocabMapper::new(Params { unknown: vlnbound_vocab_mapper::Unknown::Pass, core_k: None }).unwrap();
     for (vocabulary, label) in [
         ("instruction", "couch"),
         ("instruction", "wall"),

@@ -162,3 +162,33 @@ fn val_unseen_instructions_mention_navigation_terms() {
     assert_eq!(instructions, 2349);
     assert!(fraction >= 0.93, "{fraction:.3}");
 }
+
+/// The tables and the core-vocabulary ranking are data derived from the label tables and the
+/// R2R training split: the derive script, run again into a scratch directory, writes the same
+/// bytes as the committed files.
+#[test]
+fn the_derived_tables_and_the_core_ranking_reproduce_from_the_training_split() {
+    let Some(data) = data_dir() else { return };
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let scratch = vlnbound_testkit::TempDir::new("vocab-mapper", "derive");
+    let out = std::process::Command::new("python3")
+        .arg(root.join("../../scripts/derive_vocab_tables.py"))
+        .arg(&data)
+        .arg("--out")
+        .arg(&scratch.0)
+        .output()
+        .expect("python3 runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for file in [
+        "scannet20.tsv",
+        "scannet200.tsv",
+        "nyu40.tsv",
+        "matterport_raw.tsv",
+        "nav_term_counts.tsv",
+        "nav_term_ranking.tsv",
+    ] {
+        let derived = std::fs::read_to_string(scratch.0.join(file)).unwrap();
+        let committed = std::fs::read_to_string(root.join("data").join(file)).unwrap();
+        assert!(derived == committed, "{file} differs from a fresh derivation; rerun scripts/derive_vocab_tables.py");
+    }
+}

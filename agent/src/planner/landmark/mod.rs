@@ -14,7 +14,10 @@
 //! 4. **Box skills.** A stop clause whose landmark is observed: Approach it (Through for a door)
 //!    with `stop_after`. A Through clause with an observed door: Through. An Approach clause
 //!    with its landmark observed: Approach.
-//! 5. **Otherwise MoveTo** the best neighbour ([`score::best_candidate`]).
+//! 5. **Otherwise MoveTo** the best neighbour ([`score::best_candidate`]); in the paper's
+//!    `grounded` mode, Approach an object observed in the direction of the best neighbour that
+//!    shows one (and when that Approach ends where it started, MoveTo that neighbour, naming the
+//!    object), or stop when no direction shows one: every move is grounded in an observed object.
 //!
 //! Landmark phrases are mapped through the vocabulary mapper (vocabulary `"instruction"`);
 //! a label matches a clause when it equals a mapped phrase or shares its canonical head word
@@ -34,7 +37,7 @@ use super::baselines::{move_to, offline};
 use super::instruction::Action;
 use crate::AgentError;
 pub use plan::{INSTRUCTION_VOCABULARY, InstructionPlan, PlanClause, TermSet, Vocabulary};
-use score::{Position, best_candidate};
+use score::{Position, best_candidate, best_candidate_where};
 use vlnbound_core::hash::FnvMap;
 
 /// Parameters of the [`LandmarkPlanner`].
@@ -73,6 +76,11 @@ pub struct LandmarkConfig {
     pub floor_change_penalty: f64,
     /// Penalty for a visited candidate.
     pub visited_penalty: f64,
+    /// The paper's mode: every move is grounded in an observed object. Where the default mode
+    /// walks to the best-scoring neighbour (`MoveTo`, on direction words alone), this mode
+    /// Approaches an object observed in that neighbour's direction, and stops when nothing is
+    /// observed: without perception it cannot move (the paper's SR is 0 at rho = 0).
+    pub grounded: bool,
 }
 
 impl Default for LandmarkConfig {
@@ -92,6 +100,7 @@ impl Default for LandmarkConfig {
             vertical_weight: 3.0,
             floor_change_penalty: 0.8,
             visited_penalty: 1.5,
+            grounded: false,
         }
     }
 }
@@ -128,6 +137,11 @@ struct Progress {
     box_clause: Option<usize>,
     /// The current clause's box subgoal failed (target lost, infeasible) or is done: walk on.
     box_failed: bool,
+    /// Grounded mode: the move count and the labels approached at it, the last one with the
+    /// neighbour it lies towards.
+    tried: (u32, Vec<String>),
+    /// Grounded mode: the last Approach (move count, label, neighbour towards it).
+    approached: Option<(u32, String, String)>,
 }
 
 impl Progress {
@@ -324,6 +338,48 @@ impl LandmarkPlanner {
                         stop_after: c.clause.stop,
                     })
                 }
+                (None, _) if cfg.grounded => {
+                    // An Approach that ended where it started (R2R lists objects within 3 m of
+                    // their viewpoint, so the approach point is often nearest this one): walk to
+                    // the neighbour the object lies towards, still a move grounded in it.
+                    if let Some((at_moves, label, toward)) = p.approached.take()
+                        && at_moves == moves
+                        && input.reason == PlanReason::SubgoalDone
+                        && input.detections.iter().any(|d| d.label == label)
+                    {
+                        return Decision::Go(Subgoal {
+                            skill: Skill::MoveTo,
+                            target_label: Some(label),
+                            target_viewpoint: Some(toward),
+                            stop_after: false,
+                        });
+                    }
+                    if p.tried.0 != moves {
+                        p.tried = (moves, Vec::new());
+                    }
+                    let tried = &p.tried.1;
+                    let usable = |cand: &vlnbound_core::Candidate| cand.objects.iter().any(|o| !tried.contains(o));
+                    let Some(cand) = best_candidate_where(input, &at, &cfg, labels, usable) else {
+                        return Decision::Stop;
+                    };
+                    // The clause's own landmark when it lies that way, else the first object there.
+                    let fresh = || cand.objects.iter().filter(|o| !tried.contains(*o));
+                    let label = fresh()
+                        .find(|o| {
+                            let id = labels.id(o);
+                            c.toward.matches(id, labels)
+                        })
+                        .or_else(|| fresh().next());
+                    let Some(label) = label.cloned() else { return Decision::Stop };
+                    p.tried.1.push(label.clone());
+                    p.approached = Some((moves, label.clone(), cand.viewpoint.clone()));
+                    Decision::Go(Subgoal {
+                        skill: Skill::Approach,
+                        target_label: Some(label),
+                        target_viewpoint: Some(cand.viewpoint.clone()),
+                        stop_after: false,
+                    })
+                }
                 (None, Some(v)) => move_to(v, false),
                 (None, None) => Decision::Stop,
             };
@@ -354,7 +410,15 @@ impl Planner for LandmarkPlanner {
                 p
             }
         };
-        self.progress = Some(Progress { plan, clause: 0, clause_start: 0, box_clause: None, box_failed: false });
+        self.progress = Some(Progress {
+            plan,
+            clause: 0,
+            clause_start: 0,
+            box_clause: None,
+            box_failed: false,
+            tried: (0, Vec::new()),
+            approached: None,
+        });
         Ok(())
     }
 

@@ -43,6 +43,17 @@ pub fn best_candidate<'a>(
     cfg: &LandmarkConfig,
     labels: &mut LabelIds,
 ) -> Option<&'a Candidate> {
+    best_candidate_where(input, at, cfg, labels, |_| true)
+}
+
+/// [`best_candidate`] among the candidates `keep` accepts.
+pub fn best_candidate_where<'a>(
+    input: &'a PlannerInput,
+    at: &Position<'_>,
+    cfg: &LandmarkConfig,
+    labels: &mut LabelIds,
+    keep: impl Fn(&Candidate) -> bool,
+) -> Option<&'a Candidate> {
     let c: &PlanClause = &at.plan.clauses[at.clause];
     let next = at.plan.clauses.get(at.clause + 1);
     let after = at.plan.clauses.get(at.clause + 2);
@@ -53,7 +64,7 @@ pub fn best_candidate<'a>(
         _ => 0.0,
     };
     let mut best: Option<(&Candidate, f64)> = None;
-    for cand in &input.candidates {
+    for cand in input.candidates.iter().filter(|c| keep(c)) {
         let rel = cand.heading_rad - input.heading_rad;
         let mut s = cfg.direction_weight * (rel - desired).cos();
         let (mut here, mut leaving, mut soon, mut later, mut end) = (false, false, false, false, false);

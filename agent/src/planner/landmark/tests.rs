@@ -275,3 +275,42 @@ fn shared_plans_are_rebound_to_each_planners_label_ids() {
     let decision = consumer.plan(&input(&["v0"], cands, vec![], PlanReason::Start)).unwrap().decision;
     assert_eq!(target(&decision), Some("couch side"));
 }
+
+fn grounded_planner() -> LandmarkPlanner {
+    let config = LandmarkConfig { grounded: true, ..LandmarkConfig::default() };
+    LandmarkPlanner::new(config, Arc::new(NormalizingMapper)).unwrap()
+}
+
+#[test]
+fn grounded_mode_stops_where_no_direction_shows_an_object() {
+    let mut p = grounded_planner();
+    p.reset(&ctx("1_0", "Turn left and walk down the hall.")).unwrap();
+    // The default mode walks left on the direction word alone; the grounded one cannot.
+    let out = p.plan(&input(&["v0"], compass(), vec![det("chair")], PlanReason::Start)).unwrap();
+    assert_eq!(out.decision, Decision::Stop);
+    let mut d = planner();
+    d.reset(&ctx("1_0", "Turn left and walk down the hall.")).unwrap();
+    assert_eq!(target(&d.plan(&input(&["v0"], compass(), vec![], PlanReason::Start)).unwrap().decision), Some("left"));
+}
+
+#[test]
+fn grounded_mode_approaches_an_object_then_walks_towards_it_when_the_approach_did_not_move() {
+    let cands = vec![cand("ahead", 0.0, 0.0, &["table"]), cand("left", 270.0, 0.0, &["plant"])];
+    let mut p = grounded_planner();
+    p.reset(&ctx("1_0", "Turn left and walk past the plant.")).unwrap();
+    let dets = vec![det("table"), det("plant")];
+    let first = p.plan(&input(&["v0"], cands.clone(), dets.clone(), PlanReason::Start)).unwrap().decision;
+    let want = |skill, label: &str, vp: &str| {
+        Decision::Go(Subgoal {
+            skill,
+            target_label: Some(label.into()),
+            target_viewpoint: Some(vp.into()),
+            stop_after: false,
+        })
+    };
+    // The direction word and the landmark agree: the plant, to the left.
+    assert_eq!(first, want(Skill::Approach, "plant", "left"));
+    // The navigator arrived without moving: walk towards the plant.
+    let again = p.plan(&input(&["v0"], cands.clone(), dets.clone(), PlanReason::SubgoalDone)).unwrap().decision;
+    assert_eq!(again, want(Skill::MoveTo, "plant", "left"));
+}
