@@ -7,8 +7,12 @@
 # and prints `export VLNBOUND_LLM_BASE_URL=http://127.0.0.1:PORT/v1` on stdout (so
 # `eval "$(scripts/llm-server.sh start)"` works). State (pid, port, log) lives in
 # $VLNBOUND_CACHE/llm-server/. `start` on a running server just prints its address.
-# Knobs: VLNBOUND_LLM_THREADS (default 1: two threads spin against each other on a busy 2-core machine, 5-10x slower), VLNBOUND_LLM_CTX (default 4096),
-# VLNBOUND_LLM_START_TIMEOUT_S (default 120).
+# Knobs: VLNBOUND_LLM_THREADS (default 1: two threads spin against each other on a busy 2-core machine, 5-10x slower),
+# VLNBOUND_LLM_SLOTS (default 4: parallel slots, continuously batched; match the experiment's
+# `max_concurrent_llm`), VLNBOUND_LLM_CTX (default 1024 tokens per slot; the planner's prompts
+# are under 300), VLNBOUND_LLM_START_TIMEOUT_S (default 120).
+# The server exposes /metrics (Prometheus): `llamacpp:requests_processing` is what a busy-time
+# probe samples.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 . "$here/setup/common.sh"
@@ -53,11 +57,12 @@ cmd_start() {
     [[ -s "$gguf" ]] || die "no GGUF at $gguf (run scripts/setup.sh gguf)"
     mkdir -p "$state"
     port="$(free_port)"
-    log "llm-server: starting $bin on 127.0.0.1:$port (log: $log_file)"
+    local slots="${VLNBOUND_LLM_SLOTS:-4}"
+    log "llm-server: starting ($slots slots) $bin on 127.0.0.1:$port (log: $log_file)"
     # setsid: the server outlives this script and is not hit by the caller's Ctrl-C.
     setsid "$bin" -m "$gguf" --host 127.0.0.1 --port "$port" \
-        --threads "${VLNBOUND_LLM_THREADS:-1}" --ctx-size "${VLNBOUND_LLM_CTX:-4096}" \
-        --parallel 1 --no-webui >"$log_file" 2>&1 </dev/null &
+        --threads "${VLNBOUND_LLM_THREADS:-1}" --ctx-size "$(( ${VLNBOUND_LLM_CTX:-1024} * slots ))" \
+        --parallel "$slots" --cont-batching --metrics --no-webui >"$log_file" 2>&1 </dev/null &
     pid=$!
     echo "$pid" >"$pid_file"
     echo "$port" >"$port_file"

@@ -28,6 +28,10 @@ pub enum OptionAction {
     StopAt(String),
     /// End the episode here.
     Stop,
+    /// `yes` to the stop question ([`crate::prompt::stop_question`]); never a decision itself.
+    Yes,
+    /// `no` to the stop question.
+    No,
 }
 
 impl OptionAction {
@@ -39,6 +43,8 @@ impl OptionAction {
             OptionAction::Through(l) => format!("through {l}"),
             OptionAction::StopAt(l) => format!("stop at {l}"),
             OptionAction::Stop => "stop".into(),
+            OptionAction::Yes => "yes".into(),
+            OptionAction::No => "no".into(),
         }
     }
 }
@@ -95,6 +101,12 @@ impl AnswerOptions {
         format!("root ::= \"{{\\\"choice\\\": \" choice \"}}\"\nchoice ::= {}\n", alts.join(" | "))
     }
 
+    /// The GBNF grammar of a bare answer: exactly one option's text, nothing around it.
+    pub fn gbnf_bare(&self) -> String {
+        let alts: Vec<String> = self.texts.iter().map(|t| gbnf_literal(t)).collect();
+        format!("root ::= {}\n", alts.join(" | "))
+    }
+
     /// The constraint of a request in `mode`.
     pub fn constraint(&self, mode: ConstraintMode) -> OutputConstraint {
         match mode {
@@ -104,6 +116,25 @@ impl AnswerOptions {
             }
             ConstraintMode::Grammar => OutputConstraint::Grammar(self.gbnf()),
         }
+    }
+
+    /// The constraint in `mode` for bare answers when `bare` (a JSON schema always asks for
+    /// JSON, so `bare` holds only for [`ConstraintMode::Grammar`] and [`ConstraintMode::None`]).
+    pub fn constraint_for(&self, mode: ConstraintMode, bare: bool) -> OutputConstraint {
+        match (mode, bare) {
+            (ConstraintMode::Grammar, true) => OutputConstraint::Grammar(self.gbnf_bare()),
+            _ => self.constraint(mode),
+        }
+    }
+
+    /// Parses a bare answer strictly: the trimmed text is exactly one of the options.
+    pub fn parse_bare(&self, content: &str) -> Result<&OptionAction, String> {
+        let choice = content.trim();
+        self.texts
+            .iter()
+            .position(|t| t == choice)
+            .map(|i| &self.actions[i])
+            .ok_or_else(|| format!("`{choice}` is not an offered option"))
     }
 
     /// Parses an answer strictly: a JSON object with the single key `choice` whose value is
@@ -173,6 +204,19 @@ mod tests {
         assert!(o.parse("```json\n{\"choice\": \"stop\"}\n```").unwrap_err().contains("not JSON"));
         assert!(o.parse(r#"["stop"]"#).unwrap_err().contains("object"));
         assert!(o.parse(r#"{"choice": 3}"#).is_err());
+    }
+
+    #[test]
+    fn bare_answers_are_the_option_text_only() {
+        let o = opts();
+        assert_eq!(o.parse_bare(" go 1\n"), Ok(&OptionAction::Move { label: 1, candidate: 0 }));
+        assert!(o.parse_bare("{\"choice\": \"go 1\"}").is_err());
+        assert!(o.parse_bare("go").is_err());
+        assert_eq!(
+            o.gbnf_bare(),
+            "root ::= \"go 0\" | \"go 1\" | \"approach table\" | \"through door\" | \"stop at table\" | \"stop\"\n"
+        );
+        assert!(matches!(o.constraint_for(ConstraintMode::JsonSchema, true), OutputConstraint::JsonSchema { .. }));
     }
 
     #[test]

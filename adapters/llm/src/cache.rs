@@ -6,8 +6,10 @@
 //! temporary file and renamed into place so a reader never sees half a file. Layout:
 //! `<dir>/<key[..2]>/<key>.json`.
 
+use std::collections::BTreeSet;
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::sync::{Condvar, LazyLock, Mutex, PoisonError};
 
 use serde_json::Value;
 use sha2::{Digest, Sha256};
@@ -16,6 +18,28 @@ use crate::error::LlmError;
 
 /// Bump when the key derivation or the stored value changes meaning.
 const KEY_VERSION: &str = "vlnbound-llm-cache-v1";
+
+/// Keys being fetched in this process (dir and key). A multi-slot server batches concurrent
+/// requests and batching changes its floating-point sums, so two identical requests in flight
+/// (two arms at the same state) could get different answers and the last one would win the
+/// cache: a cached re-run would then not reproduce the run that filled it. With a claim, the
+/// second identical request waits for the first and reads its answer from the cache.
+static IN_FLIGHT: LazyLock<(Mutex<BTreeSet<String>>, Condvar)> =
+    LazyLock::new(|| (Mutex::new(BTreeSet::new()), Condvar::new()));
+
+/// A claim on a key (see [`ResponseCache::claim`]); released on drop.
+#[derive(Debug)]
+pub struct KeyClaim {
+    id: String,
+}
+
+impl Drop for KeyClaim {
+    fn drop(&mut self) {
+        let (set, cv) = &*IN_FLIGHT;
+        set.lock().unwrap_or_else(PoisonError::into_inner).remove(&self.id);
+        cv.notify_all();
+    }
+}
 
 /// The on-disk cache.
 #[derive(Debug, Clone)]
@@ -47,6 +71,19 @@ impl ResponseCache {
     /// Where the value of `key` lives.
     pub fn path_of(&self, key: &str) -> PathBuf {
         self.dir.join(&key[..2.min(key.len())]).join(format!("{key}.json"))
+    }
+
+    /// Claims `key` for this thread until the claim is dropped, waiting while another thread
+    /// of this process holds it: one request per key in flight.
+    pub fn claim(&self, key: &str) -> KeyClaim {
+        let id = format!("{}\n{key}", self.dir.display());
+        let (set, cv) = &*IN_FLIGHT;
+        let mut held = set.lock().unwrap_or_else(PoisonError::into_inner);
+        while held.contains(&id) {
+            held = cv.wait(held).unwrap_or_else(PoisonError::into_inner);
+        }
+        held.insert(id.clone());
+        KeyClaim { id }
     }
 
     /// The raw response stored under `key`; `None` on a miss. An unreadable entry is a miss
@@ -84,6 +121,22 @@ impl ResponseCache {
 mod tests {
     use super::*;
     use serde_json::json;
+
+    #[test]
+    fn a_claimed_key_waits_for_its_holder() {
+        let cache = ResponseCache::new(tmpdir("claim"));
+        let first = cache.claim("k");
+        let c2 = cache.clone();
+        let waiter = std::thread::spawn(move || {
+            let _second = c2.claim("k");
+            c2.get("k")
+        });
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        cache.put("k", "{\"answer\": 1}").unwrap();
+        let _other = cache.claim("other key");
+        drop(first);
+        assert_eq!(waiter.join().unwrap().as_deref(), Some("{\"answer\": 1}"), "the waiter reads the first answer");
+    }
 
     fn tmpdir(name: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("vlnbound-llm-cache-unit-{name}-{}", std::process::id()));

@@ -19,6 +19,20 @@ pub enum ConstraintMode {
     None,
 }
 
+/// When the planner offers the stop decision.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopPolicy {
+    /// Only when it is due (see [`crate::progress::StopCue`]): `stop at <label>` once a label
+    /// of the goal clause is observed (after `goal_min_moves`), plain `stop` once
+    /// `expected_moves` are used up; listed first. `max_moves` ends the episode.
+    #[default]
+    Cued,
+    /// Always (after the first move), listed last: the earlier behaviour, under which
+    /// Gemma 3 270M never stopped.
+    Offered,
+}
+
 /// Parameters of the OpenAI-compatible chat-completions client.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -82,7 +96,9 @@ impl Default for LlmConfig {
 pub struct LlmPlannerConfig {
     /// The chat client.
     pub client: LlmConfig,
-    /// Most recent time nodes of the temporal-object graph shown in the prompt.
+    /// Most recent time nodes of the temporal-object graph shown in the prompt (0: none; the
+    /// graph still feeds the matching scores; four nodes cost about 40 prompt tokens a call
+    /// and did not help Gemma 3 270M on R2R train).
     pub max_graph_nodes: usize,
     /// Object names shown per time node.
     pub max_names_per_node: usize,
@@ -96,23 +112,57 @@ pub struct LlmPlannerConfig {
     /// viewpoints further that way (`Candidate::further`) within this many hops, and the
     /// navigator walks there without asking again. 1: neighbours only.
     pub max_move_hops: usize,
-    /// Whether `stop` is offered at the first step (an R2R path is never empty).
+    /// Whether `stop` is offered at the first step (an R2R path is never empty; `offered`
+    /// policy only).
     pub stop_at_start: bool,
+    /// When stop is offered.
+    pub stop_policy: StopPolicy,
+    /// Moves an episode is expected to take (R2R paths have 4 to 6 edges): paces the clause
+    /// pointer, and plain `stop` is offered from here on (`cued` policy).
+    pub expected_moves: u32,
+    /// Moves before an observed goal landmark offers `stop at <label>` (`cued` policy).
+    pub goal_min_moves: u32,
+    /// At this many moves the planner stops without a call (`cued` policy; 0: never).
+    pub max_moves: u32,
+    /// The progress prompt (clause under way, goal clause, moves) instead of the whole
+    /// instruction.
+    pub progress_prompt: bool,
+    /// List the directions in order of agreement with the clause under way (its turn and
+    /// stairs words) rather than straight ahead first.
+    pub clause_order: bool,
+    /// When stop is due (`cued` policy), ask "is the robot at the goal? yes / no" first
+    /// instead of listing the stop options among the moves.
+    pub stop_question: bool,
+    /// Answers are the bare option text (`go 0`, 2-4 tokens) instead of `{"choice": ...}`
+    /// (about 11): with the `grammar` constraint or none; a JSON schema always asks for JSON.
+    pub bare_answers: bool,
+    /// Offer `go` towards visited viewpoints (only when every direction is visited
+    /// otherwise).
+    pub offer_visited: bool,
 }
 
 impl Default for LlmPlannerConfig {
     fn default() -> Self {
         Self {
             client: LlmConfig::default(),
-            max_graph_nodes: 4,
+            max_graph_nodes: 0,
             max_names_per_node: 6,
-            max_objects_per_candidate: 3,
+            max_objects_per_candidate: 2,
             max_box_targets: 4,
             through_labels: ["door", "doorway", "archway", "arch", "entrance", "entryway", "opening", "gate"]
                 .map(String::from)
                 .to_vec(),
             max_move_hops: 3,
             stop_at_start: false,
+            stop_policy: StopPolicy::Cued,
+            expected_moves: 5,
+            goal_min_moves: 4,
+            max_moves: 8,
+            progress_prompt: true,
+            clause_order: true,
+            stop_question: true,
+            bare_answers: true,
+            offer_visited: false,
         }
     }
 }

@@ -8,6 +8,8 @@
 //! - [`cache`]: a content-addressed on-disk response cache (sha256 of the request body; the
 //!   API key is never part of it).
 //! - [`answer`]: the offered options, their JSON-schema / GBNF constraint and the strict parser.
+//! - [`options`]: the options of one call (directions, box skills, stop when due).
+//! - [`progress`]: the instruction as a clause chain and how far along it the agent is.
 //! - [`prompt`]: the compact planner prompt.
 //! - [`planner`]: the `llm` planner ([`LlmPlanner`], a [`vlnbound_core::Planner`]).
 //! - [`config`] and [`validate`](mod@validate): configuration and its checks.
@@ -22,7 +24,9 @@ pub mod cache;
 pub mod client;
 pub mod config;
 mod error;
+pub mod options;
 pub mod planner;
+pub mod progress;
 pub mod prompt;
 pub mod validate;
 pub mod wire;
@@ -30,7 +34,7 @@ pub mod wire;
 pub use answer::{AnswerOptions, OptionAction};
 pub use cache::ResponseCache;
 pub use client::{ChatClient, ClientStats, Completion};
-pub use config::{ConstraintMode, LlmConfig, LlmPlannerConfig};
+pub use config::{ConstraintMode, LlmConfig, LlmPlannerConfig, StopPolicy};
 pub use error::LlmError;
 pub use planner::{EpisodeUsage, FallbackRecord, LlmPlanner};
 pub use wire::{ChatMessage, OutputConstraint, TokenUsage};

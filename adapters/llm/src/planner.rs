@@ -1,7 +1,8 @@
 //! The `llm` planner: SFCo-Nav's slow planner over an OpenAI-compatible chat endpoint.
 //!
-//! Each call offers the candidates, box skills on the observed objects and stop (see
-//! [`crate::prompt`]), constrains the answer to those options, and parses it strictly. A
+//! Each call offers the candidates, box skills on the observed objects and, when it is due,
+//! stop (see [`crate::options`] and [`crate::progress`]), constrains the answer to those
+//! options, and parses it strictly. At `max_moves` the planner stops without a call. A
 //! malformed answer is re-asked once (the bad answer and a correction appended to the
 //! conversation, so the re-ask is a new request and a new cache entry); a second failure
 //! gives a logged fallback decision flagged `PlanUsage::fallback`. Transport failures that
@@ -14,10 +15,14 @@ use vlnbound_core::modules::{PlanOutput, PlanUsage};
 use vlnbound_core::{Decision, EpisodeContext, ModuleError, Planner, PlannerInput, Skill, Subgoal};
 
 use crate::answer::{AnswerOptions, OptionAction};
-use crate::client::{ChatClient, ClientStats, Completion};
-use crate::config::LlmPlannerConfig;
+use crate::client::{ChatClient, ClientStats};
+use crate::config::{ConstraintMode, LlmPlannerConfig, StopPolicy};
 use crate::error::LlmError;
-use crate::prompt::{REASK_PROMPT, direction_word, messages, move_target, options_for};
+use crate::options::options_with_cue;
+use crate::progress::{Progress, StopCue};
+use crate::prompt::{
+    REASK_BARE_PROMPT, REASK_PROMPT, direction_word, messages, move_target, progress_messages, stop_question,
+};
 use crate::wire::ChatMessage;
 
 /// Totals of one episode (reset by [`Planner::reset`]).
@@ -62,6 +67,9 @@ pub struct LlmPlanner {
     config: LlmPlannerConfig,
     client: ChatClient,
     ctx: Option<EpisodeContext>,
+    progress: Progress,
+    /// Decisions taken at the current step (re-plans there exclude them).
+    chosen: Vec<(u32, Decision)>,
     episode: EpisodeUsage,
     fallbacks: Vec<FallbackRecord>,
 }
@@ -71,7 +79,15 @@ impl LlmPlanner {
     pub fn new(config: LlmPlannerConfig) -> Result<Self, LlmError> {
         config.validate()?;
         let client = ChatClient::new(config.client.clone())?;
-        Ok(Self { config, client, ctx: None, episode: EpisodeUsage::default(), fallbacks: Vec::new() })
+        Ok(Self {
+            config,
+            client,
+            ctx: None,
+            progress: Progress::default(),
+            chosen: Vec::new(),
+            episode: EpisodeUsage::default(),
+            fallbacks: Vec::new(),
+        })
     }
 
     /// The configuration.
@@ -97,72 +113,157 @@ impl LlmPlanner {
     fn instruction(&self) -> &str {
         self.ctx.as_ref().map_or("", |c| c.instruction.as_str())
     }
+}
 
-    fn call(
+/// The outcome of one question: the parsed action, or the errors and raw answers of two
+/// malformed ones.
+type Asked = Result<OptionAction, (Vec<String>, Vec<String>)>;
+
+impl LlmPlanner {
+    /// Whether answers are bare option texts (grammar or no constraint) rather than JSON.
+    fn bare(&self) -> bool {
+        self.config.bare_answers && self.config.client.constraint != ConstraintMode::JsonSchema
+    }
+
+    /// Asks once, and once more after a malformed answer (the bad answer and a correction
+    /// appended, so the re-ask is a new request and a new cache entry).
+    fn ask(
         &mut self,
-        msgs: &[ChatMessage],
+        mut msgs: Vec<ChatMessage>,
         options: &AnswerOptions,
         usage: &mut PlanUsage,
-    ) -> Result<Completion, ModuleError> {
-        let c = self.client.complete(msgs, &options.constraint(self.config.client.constraint))?;
-        if c.from_cache {
-            usage.cache_hits += 1;
-        } else {
-            usage.llm_calls += 1;
-            usage.prompt_tokens += c.usage.prompt_tokens;
-            usage.completion_tokens += c.usage.completion_tokens;
+        t: u32,
+    ) -> Result<Asked, ModuleError> {
+        let bare = self.bare();
+        let constraint = options.constraint_for(self.config.client.constraint, bare);
+        let mut errors = Vec::new();
+        let mut answers = Vec::new();
+        for attempt in 0..2 {
+            let c = self.client.complete(&msgs, &constraint)?;
+            if c.from_cache {
+                usage.cache_hits += 1;
+            } else {
+                usage.llm_calls += 1;
+                usage.prompt_tokens += c.usage.prompt_tokens;
+                usage.completion_tokens += c.usage.completion_tokens;
+            }
+            self.episode.latency_s += c.latency.as_secs_f64();
+            let parsed = if bare { options.parse_bare(&c.content) } else { options.parse(&c.content) };
+            match parsed {
+                Ok(action) => return Ok(Ok(action.clone())),
+                Err(why) => {
+                    tracing::warn!(t, answer = %c.content, "llm planner: malformed answer ({why})");
+                    errors.push(why);
+                    answers.push(c.content.clone());
+                    if attempt == 0 {
+                        self.episode.reasks += 1;
+                        msgs.push(ChatMessage::assistant(c.content));
+                        msgs.push(ChatMessage::user(if bare { REASK_BARE_PROMPT } else { REASK_PROMPT }));
+                    }
+                }
+            }
         }
-        self.episode.latency_s += c.latency.as_secs_f64();
-        Ok(c)
+        Ok(Err((errors, answers)))
+    }
+
+    /// The stop question, when the stop is due and not yet asked at this step: `Some` decision
+    /// on `yes`, `None` on `no` (or two malformed answers: then the walk goes on).
+    fn stop_decision(
+        &mut self,
+        input: &PlannerInput,
+        cue: &StopCue,
+        usage: &mut PlanUsage,
+    ) -> Result<Option<Decision>, ModuleError> {
+        let decision = match cue {
+            StopCue::None => return Ok(None),
+            StopCue::GoalSeen(labels) => match labels.first() {
+                Some(l) => to_decision(&OptionAction::StopAt(l.clone()), input, self.config.max_move_hops),
+                None => return Ok(None),
+            },
+            StopCue::Budget => Decision::Stop,
+        };
+        if self.chosen.iter().any(|(t, d)| *t == input.t && *d == decision) {
+            // Already tried here (an Approach that arrived without ending): ask for a move.
+            return Ok(None);
+        }
+        let options = AnswerOptions::new([OptionAction::Yes, OptionAction::No]);
+        let msgs = stop_question(input, &self.progress, cue, self.bare(), &self.config);
+        Ok(match self.ask(msgs, &options, usage, input.t)? {
+            Ok(OptionAction::Yes) => Some(decision),
+            _ => None,
+        })
     }
 }
 
 impl Planner for LlmPlanner {
     fn reset(&mut self, ctx: &EpisodeContext) -> Result<(), ModuleError> {
         self.ctx = Some(ctx.clone());
+        self.progress = Progress::new(&ctx.instruction);
+        self.chosen.clear();
         self.episode = EpisodeUsage::default();
         Ok(())
     }
 
     fn plan(&mut self, input: &PlannerInput) -> Result<PlanOutput, ModuleError> {
         let instruction = self.instruction().to_string();
-        let options = options_for(input, &instruction, &self.config);
-        let mut msgs = messages(input, &instruction, &options, &self.config);
+        let cued = self.config.stop_policy == StopPolicy::Cued;
         let mut usage = PlanUsage::default();
-        let mut errors = Vec::new();
-        let mut answers = Vec::new();
-        let mut decision = None;
-        for attempt in 0..2 {
-            let c = self.call(&msgs, &options, &mut usage)?;
-            match options.parse(&c.content) {
-                Ok(action) => {
-                    decision = Some(to_decision(action, input, self.config.max_move_hops));
-                    break;
-                }
-                Err(why) => {
-                    tracing::warn!(t = input.t, answer = %c.content, "llm planner: malformed answer ({why})");
-                    errors.push(why);
-                    answers.push(c.content.clone());
-                    if attempt == 0 {
-                        self.episode.reasks += 1;
-                        msgs.push(ChatMessage::assistant(c.content));
-                        msgs.push(ChatMessage::user(REASK_PROMPT));
+        if cued && self.config.max_moves > 0 && input.t >= self.config.max_moves {
+            // The move budget is spent: stop here, without a call.
+            self.episode.plans += 1;
+            return Ok(PlanOutput { decision: Decision::Stop, usage });
+        }
+        self.progress.update(input, self.config.expected_moves);
+        let mut cue = if cued { self.progress.stop_cue(input, &self.config) } else { StopCue::None };
+        let mut decided = None;
+        if self.config.stop_question && cue != StopCue::None {
+            decided = self.stop_decision(input, &cue, &mut usage)?;
+            // Asked and answered: the options that follow carry no stop.
+            cue = StopCue::None;
+        }
+        let decision = match decided {
+            Some(d) => d,
+            None => {
+                let options = options_with_cue(input, &instruction, &self.config, &cue, self.progress.current());
+                // A re-plan at the same step must not repeat a decision that led back here
+                // (the same prompt gives the same answer: a loop until the loop calls it stuck).
+                let options = AnswerOptions::new(
+                    options
+                        .actions()
+                        .iter()
+                        .filter(|a| {
+                            let d = to_decision(a, input, self.config.max_move_hops);
+                            !self.chosen.iter().any(|(t, c)| *t == input.t && *c == d)
+                        })
+                        .cloned(),
+                );
+                let msgs = if self.config.progress_prompt {
+                    progress_messages(input, &self.progress, &options, self.bare(), &self.config)
+                } else {
+                    messages(input, &instruction, &options, &self.config)
+                };
+                match self.ask(msgs, &options, &mut usage, input.t)? {
+                    Ok(action) => to_decision(&action, input, self.config.max_move_hops),
+                    Err((errors, answers)) => {
+                        let d = fallback_decision(input, self.config.max_move_hops);
+                        tracing::warn!(t = input.t, decision = ?d, "llm planner: two malformed answers; fallback decision");
+                        usage.fallback = true;
+                        self.episode.fallbacks += 1;
+                        let instr_id = self.ctx.as_ref().map_or_else(String::new, |c| c.instr_id.clone());
+                        self.fallbacks.push(FallbackRecord {
+                            instr_id,
+                            t: input.t,
+                            errors,
+                            answers,
+                            decision: d.clone(),
+                        });
+                        d
                     }
                 }
             }
-        }
-        let decision = match decision {
-            Some(d) => d,
-            None => {
-                let d = fallback_decision(input, self.config.max_move_hops);
-                tracing::warn!(t = input.t, decision = ?d, "llm planner: two malformed answers; fallback decision");
-                usage.fallback = true;
-                self.episode.fallbacks += 1;
-                let instr_id = self.ctx.as_ref().map_or_else(String::new, |c| c.instr_id.clone());
-                self.fallbacks.push(FallbackRecord { instr_id, t: input.t, errors, answers, decision: d.clone() });
-                d
-            }
         };
+        self.chosen.retain(|(t, _)| *t == input.t);
+        self.chosen.push((input.t, decision.clone()));
         self.episode.plans += 1;
         self.episode.llm_calls += usage.llm_calls;
         self.episode.cache_hits += usage.cache_hits;
@@ -191,7 +292,8 @@ pub fn to_decision(action: &OptionAction, input: &PlannerInput, max_move_hops: u
         OptionAction::Approach(l) => sg(Skill::Approach, l, false),
         OptionAction::Through(l) => sg(Skill::Through, l, false),
         OptionAction::StopAt(l) => sg(Skill::Approach, l, true),
-        OptionAction::Stop => Decision::Stop,
+        // Yes and No answer the stop question, which maps them itself.
+        OptionAction::Stop | OptionAction::Yes | OptionAction::No => Decision::Stop,
     }
 }
 

@@ -11,12 +11,15 @@
 use std::collections::BTreeSet;
 use std::fmt::Write;
 
+use vlnbound_core::PlannerInput;
 use vlnbound_core::heading::wrap_deg;
-use vlnbound_core::{Candidate, PlannerInput};
 
 use crate::answer::{AnswerOptions, OptionAction};
 use crate::config::LlmPlannerConfig;
+use crate::progress::{Progress, StopCue};
 use crate::wire::ChatMessage;
+
+pub use crate::options::{box_targets, direction_order, move_target, options_for};
 
 /// The system message.
 pub const SYSTEM_PROMPT: &str = "You guide a robot through a house by following a navigation instruction. \
@@ -25,86 +28,6 @@ Pick the single best next option. Answer only with JSON {\"choice\": \"<option>\
 /// The message that re-asks after a malformed answer.
 pub const REASK_PROMPT: &str =
     "That is not a valid answer. Reply with only {\"choice\": \"<option>\"}, the option copied exactly from the list.";
-
-/// The options of one call: every candidate, box skills on the observed objects, stop.
-pub fn options_for(input: &PlannerInput, instruction: &str, config: &LlmPlannerConfig) -> AnswerOptions {
-    let targets = box_targets(input, instruction, config.max_box_targets);
-    let mut actions: Vec<OptionAction> = direction_order(input, config.max_move_hops)
-        .into_iter()
-        .enumerate()
-        .map(|(label, candidate)| OptionAction::Move { label, candidate })
-        .collect();
-    for (label, _) in &targets {
-        if config.through_labels.iter().any(|t| t == label) {
-            actions.push(OptionAction::Through(label.clone()));
-        }
-        actions.push(OptionAction::Approach(label.clone()));
-    }
-    for (label, mentioned) in &targets {
-        if *mentioned {
-            actions.push(OptionAction::StopAt(label.clone()));
-        }
-    }
-    // Before the first move `stop` only when asked for, or when nothing else is possible.
-    if input.t > 0 || config.stop_at_start || actions.is_empty() {
-        actions.push(OptionAction::Stop);
-    }
-    AnswerOptions::new(actions)
-}
-
-/// The candidates in the order the prompt lists them: unvisited before visited, then by the
-/// direction word (ahead, ahead-left/right, left/right, ...: 45-degree sectors of the turn from
-/// the current heading), then the longest reach (hops of [`move_target`]) first, then the
-/// smallest turn, then by index.
-pub fn direction_order(input: &PlannerInput, max_move_hops: usize) -> Vec<usize> {
-    let key = |i: usize| {
-        let c = &input.candidates[i];
-        let turn_deg = wrap_deg((c.heading_rad - input.heading_rad).to_degrees()).abs();
-        let sector = ((turn_deg + 22.5) / 45.0).floor() as u32;
-        let reach = move_target(c, max_move_hops).1;
-        (input.visited.iter().any(|v| v == &c.viewpoint), sector, std::cmp::Reverse(reach), turn_deg, i)
-    };
-    let mut order: Vec<usize> = (0..input.candidates.len()).collect();
-    order.sort_by(|&a, &b| key(a).partial_cmp(&key(b)).unwrap_or(std::cmp::Ordering::Equal));
-    order
-}
-
-/// Where `go` to candidate `c` leads: the farthest of its viewpoints further that way within
-/// `max_hops` (the candidate itself when it has none), and the hops to it.
-pub fn move_target(c: &Candidate, max_hops: usize) -> (&str, usize) {
-    let further = &c.further[..c.further.len().min(max_hops.saturating_sub(1))];
-    match further.last() {
-        Some(v) => (v.as_str(), further.len() + 1),
-        None => (c.viewpoint.as_str(), 1),
-    }
-}
-
-/// Distinct observed labels offered as box-skill targets, at most `max`: those the
-/// instruction mentions first, then the rest, each group alphabetical. The flag says whether
-/// the instruction mentions the label.
-pub fn box_targets(input: &PlannerInput, instruction: &str, max: usize) -> Vec<(String, bool)> {
-    let text = instruction.to_lowercase();
-    let labels: BTreeSet<&str> = input.detections.iter().map(|d| d.label.as_str()).filter(|l| !l.is_empty()).collect();
-    let mut out: Vec<(String, bool)> = labels.iter().map(|l| (l.to_string(), mentions(&text, l))).collect();
-    // Stable sort: mentioned first, alphabetical within each group (BTreeSet order).
-    out.sort_by_key(|(_, m)| !*m);
-    out.truncate(max);
-    out
-}
-
-/// Whether `text` (lower case) mentions `label` as a whole word or phrase (plural `s` allowed).
-fn mentions(text: &str, label: &str) -> bool {
-    let label = label.to_lowercase();
-    text.match_indices(&label).any(|(i, _)| {
-        let before = text[..i].chars().next_back();
-        let mut after = text[i + label.len()..].chars();
-        let next = match after.next() {
-            Some('s') => after.next(),
-            c => c,
-        };
-        !before.is_some_and(char::is_alphanumeric) && !next.is_some_and(char::is_alphanumeric)
-    })
-}
 
 /// A direction relative to the agent's heading, as a word (8 sectors).
 pub fn direction_word(relative_rad: f64) -> &'static str {
@@ -125,40 +48,116 @@ pub fn messages(
     vec![ChatMessage::system(SYSTEM_PROMPT), ChatMessage::user(user_text(input, instruction, options, config))]
 }
 
+/// The system message of the progress prompt (shorter: every call pays for it).
+pub const PROGRESS_SYSTEM_PROMPT: &str =
+    "You guide a robot along an instruction. Pick the best option. Answer JSON {\"choice\": \"<option>\"}.";
+
+/// The system message of the progress prompt with bare answers.
+pub const BARE_SYSTEM_PROMPT: &str = "Guide a robot. Reply with one option.";
+
+/// The re-ask after a malformed bare answer.
+pub const REASK_BARE_PROMPT: &str = "Not valid. Reply with one option from the list, copied exactly.";
+
+fn system(bare: bool) -> ChatMessage {
+    ChatMessage::system(if bare { BARE_SYSTEM_PROMPT } else { PROGRESS_SYSTEM_PROMPT })
+}
+
+/// The stop question, asked when the stop is due ([`StopCue`]): the goal clause, the moves
+/// made, why the stop is due, and `yes` / `no`.
+pub fn stop_question(
+    input: &PlannerInput,
+    progress: &Progress,
+    cue: &StopCue,
+    bare: bool,
+    config: &LlmPlannerConfig,
+) -> Vec<ChatMessage> {
+    let mut s = String::new();
+    if let Some(g) = progress.goal() {
+        let _ = writeln!(s, "Goal: {}", g.text);
+    }
+    match cue {
+        StopCue::GoalSeen(labels) => {
+            let _ = writeln!(s, "Move {}. In sight: {}", input.t, labels.join(", "));
+        }
+        _ => {
+            let _ = writeln!(s, "Move {} of about {}.", input.t, config.expected_moves);
+        }
+    }
+    s.push_str("Is the robot at the goal?\nyes\nno\n");
+    vec![system(bare), ChatMessage::user(s)]
+}
+
+/// The messages of one call with the progress prompt: the clause under way and the goal
+/// clause in place of the whole instruction, the moves made, what is visible, the options.
+pub fn progress_messages(
+    input: &PlannerInput,
+    progress: &Progress,
+    options: &AnswerOptions,
+    bare: bool,
+    config: &LlmPlannerConfig,
+) -> Vec<ChatMessage> {
+    let mut s = String::new();
+    let n = progress.clauses().len();
+    if let Some(c) = progress.current() {
+        let _ = writeln!(s, "Move {}. Now ({}/{n}): {}", input.t, progress.reached() + 1, c.text);
+    }
+    if let Some(g) = progress.goal().filter(|_| progress.reached() + 1 < n) {
+        let _ = writeln!(s, "Goal: {}", g.text);
+    }
+    history(&mut s, input, config);
+    let _ = writeln!(s, "See: {}", visible(input));
+    option_lines(&mut s, input, options, config, false);
+    vec![system(bare), ChatMessage::user(s)]
+}
+
 fn user_text(input: &PlannerInput, instruction: &str, options: &AnswerOptions, config: &LlmPlannerConfig) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "Instruction: {}", instruction.trim());
-    // History: earlier time nodes only (the current one is "Visible now").
-    let earlier: Vec<_> = input.graph.nodes().iter().filter(|n| n.t < input.t).collect();
-    if !earlier.is_empty() {
-        let shown = &earlier[earlier.len().saturating_sub(config.max_graph_nodes)..];
-        let _ = write!(s, "Seen before:");
-        if shown.len() < earlier.len() {
-            let _ = write!(s, " ({} older steps)", earlier.len() - shown.len());
-        }
-        s.push('\n');
-        for n in shown {
-            let names: Vec<&str> = n.names.iter().map(String::as_str).take(config.max_names_per_node).collect();
-            let names = if names.is_empty() { "nothing".to_string() } else { names.join(", ") };
-            let _ = writeln!(s, "t{}: {names}", n.t);
-        }
-    }
-    let now: BTreeSet<&str> = input.detections.iter().map(|d| d.label.as_str()).collect();
-    let now: Vec<&str> = now.into_iter().collect();
-    let _ = writeln!(
-        s,
-        "Step {}. Visible now: {}",
-        input.t,
-        if now.is_empty() { "nothing".into() } else { now.join(", ") }
-    );
+    history(&mut s, input, config);
+    let _ = writeln!(s, "Step {}. Visible now: {}", input.t, visible(input));
     let _ = writeln!(s, "Options:");
+    option_lines(&mut s, input, options, config, true);
+    s
+}
+
+/// History: earlier time nodes only (the current one is what is visible now).
+fn history(s: &mut String, input: &PlannerInput, config: &LlmPlannerConfig) {
+    let earlier: Vec<_> = input.graph.nodes().iter().filter(|n| n.t < input.t).collect();
+    if earlier.is_empty() || config.max_graph_nodes == 0 {
+        return;
+    }
+    let shown = &earlier[earlier.len().saturating_sub(config.max_graph_nodes)..];
+    let _ = write!(s, "Seen before:");
+    if shown.len() < earlier.len() {
+        let _ = write!(s, " ({} older steps)", earlier.len() - shown.len());
+    }
+    s.push('\n');
+    for n in shown {
+        let names: Vec<&str> = n.names.iter().map(String::as_str).take(config.max_names_per_node).collect();
+        let names = if names.is_empty() { "nothing".to_string() } else { names.join(", ") };
+        let _ = writeln!(s, "t{}: {names}", n.t);
+    }
+}
+
+/// The distinct labels detected now, alphabetical, or `nothing`.
+fn visible(input: &PlannerInput) -> String {
+    let now: BTreeSet<&str> = input.detections.iter().map(|d| d.label.as_str()).collect();
+    if now.is_empty() { "nothing".into() } else { now.into_iter().collect::<Vec<_>>().join(", ") }
+}
+
+/// One line per option; `hops` adds the reach of a `go` (the progress prompt leaves it out:
+/// three tokens a line that a small model does not use).
+fn option_lines(s: &mut String, input: &PlannerInput, options: &AnswerOptions, config: &LlmPlannerConfig, hops: bool) {
     for (action, text) in options.actions().iter().zip(options.texts()) {
         match action {
             OptionAction::Move { candidate, .. } => {
                 let Some(c) = input.candidates.get(*candidate) else { continue };
                 let dir = direction_word(c.heading_rad - input.heading_rad);
-                let (_, hops) = move_target(c, config.max_move_hops);
-                let _ = write!(s, "{text}: {dir}, {hops} hop{}", if hops == 1 { "" } else { "s" });
+                let _ = write!(s, "{text}: {dir}");
+                if hops {
+                    let (_, n) = move_target(c, config.max_move_hops);
+                    let _ = write!(s, ", {n} hop{}", if n == 1 { "" } else { "s" });
+                }
                 // Stairs: R2R instructions say "up" and "down"; a rise under half a metre is flat.
                 if c.rise_m > 0.5 {
                     s.push_str(", up");
@@ -180,17 +179,17 @@ fn user_text(input: &PlannerInput, instruction: &str, options: &AnswerOptions, c
             }
         }
     }
-    s
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
+    use crate::options::mentions;
     use nalgebra::{Point3, Vector3};
     use vlnbound_core::modules::PlanReason;
     use vlnbound_core::{Candidate, Detection, OrientedBox, TemporalObjectGraph};
 
-    fn det(label: &str) -> Detection {
+    pub(crate) fn det(label: &str) -> Detection {
         Detection {
             object_id: None,
             label: label.into(),
@@ -308,7 +307,7 @@ mod tests {
     #[test]
     fn prompt_holds_history_now_and_options() {
         let input = sample_input();
-        let cfg = LlmPlannerConfig::default();
+        let cfg = LlmPlannerConfig { max_graph_nodes: 4, max_objects_per_candidate: 3, ..LlmPlannerConfig::default() };
         let instr = "Walk past the sofa and stop at the table.";
         let o = options_for(&input, instr, &cfg);
         let msgs = messages(&input, instr, &o, &cfg);
@@ -330,6 +329,28 @@ mod tests {
     }
 
     #[test]
+    fn the_progress_prompt_is_short_and_says_where_the_agent_is() {
+        let input = sample_input();
+        let cfg = LlmPlannerConfig::default();
+        let instr = "Walk past the sofa and turn left. Stop at the table.";
+        let mut p = Progress::new(instr);
+        p.update(&input, cfg.expected_moves);
+        let o = crate::options::options_with_cue(&input, instr, &cfg, &StopCue::None, p.current());
+        let msgs = progress_messages(&input, &p, &o, true, &cfg);
+        assert_eq!(msgs[0].content, BARE_SYSTEM_PROMPT);
+        let u = &msgs[1].content;
+        // The table in sight: the goal clause is under way (no separate goal line); the
+        // visited direction is left out.
+        assert_eq!(
+            u,
+            "Move 2. Now (3/3): stop at the table\nSee: door, sofa, table\n\
+             go 0: ahead-right, up, sofa, door\napproach sofa\napproach table\nthrough door\napproach door\n"
+        );
+        let q = stop_question(&input, &p, &StopCue::Budget, true, &cfg);
+        assert_eq!(q[1].content, "Goal: stop at the table\nMove 2 of about 5.\nIs the robot at the goal?\nyes\nno\n");
+    }
+
+    #[test]
     fn long_histories_are_cut() {
         let mut input = sample_input();
         let mut g = TemporalObjectGraph::new();
@@ -338,7 +359,7 @@ mod tests {
         }
         input.graph = g;
         input.t = 9;
-        let cfg = LlmPlannerConfig::default();
+        let cfg = LlmPlannerConfig { max_graph_nodes: 4, ..LlmPlannerConfig::default() };
         let o = options_for(&input, "x", &cfg);
         let u = &messages(&input, "x", &o, &cfg)[1].content;
         assert!(u.contains("Seen before: (5 older steps)\nt5: "), "{u}");

@@ -65,6 +65,15 @@ impl LlmPlannerConfig {
         if !(1..=8).contains(&self.max_move_hops) {
             return Err(LlmError::bad("max_move_hops", format!("{} is not in [1, 8]", self.max_move_hops)));
         }
+        if !(1..=50).contains(&self.expected_moves) {
+            return Err(LlmError::bad("expected_moves", format!("{} is not in [1, 50]", self.expected_moves)));
+        }
+        if self.max_moves > 0 && self.max_moves < self.goal_min_moves.min(self.expected_moves) {
+            return Err(LlmError::bad(
+                "max_moves",
+                format!("{} ends episodes before stop is ever offered", self.max_moves),
+            ));
+        }
         if self.through_labels.iter().any(|l| l.trim().is_empty()) {
             return Err(LlmError::bad("through_labels", "contains an empty label"));
         }

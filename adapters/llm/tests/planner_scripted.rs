@@ -5,7 +5,7 @@ mod support;
 
 use support::{Reply, ScriptedServer, context, files_under, planner_input, temp_dir};
 use vlnbound_core::{Decision, Planner, Skill};
-use vlnbound_llm::{ConstraintMode, LlmConfig, LlmPlanner, LlmPlannerConfig};
+use vlnbound_llm::{ConstraintMode, LlmConfig, LlmPlanner, LlmPlannerConfig, StopPolicy};
 
 fn planner(server: &ScriptedServer, f: impl FnOnce(&mut LlmConfig)) -> LlmPlanner {
     let mut client = LlmConfig {
@@ -18,7 +18,16 @@ fn planner(server: &ScriptedServer, f: impl FnOnce(&mut LlmConfig)) -> LlmPlanne
         ..LlmConfig::default()
     };
     f(&mut client);
-    let mut p = LlmPlanner::new(LlmPlannerConfig { client, ..LlmPlannerConfig::default() }).unwrap();
+    // Every option offered at every call (the `offered` policy), so each kind of answer maps,
+    // as JSON; the cued stop path and bare answers are tests/stop_scripted.rs.
+    let cfg = LlmPlannerConfig {
+        client,
+        stop_policy: StopPolicy::Offered,
+        bare_answers: false,
+        offer_visited: true,
+        ..LlmPlannerConfig::default()
+    };
+    let mut p = LlmPlanner::new(cfg).unwrap();
     p.reset(&context()).unwrap();
     p
 }

@@ -243,3 +243,50 @@ pub fn planner_input() -> PlannerInput {
         reason: PlanReason::SubgoalDone,
     }
 }
+
+/// One request and the upstream's answer, as a [`RecordingProxy`] saw them.
+#[derive(Debug, Clone)]
+pub struct Exchange {
+    pub request: Value,
+    pub response: Value,
+}
+
+/// A proxy on 127.0.0.1:0 that forwards every request to `upstream` (a real server) and
+/// records the exchanges, in order: how a real-server transcript is recorded.
+pub struct RecordingProxy {
+    pub base_url: String,
+    exchanges: Arc<Mutex<Vec<Exchange>>>,
+}
+
+impl RecordingProxy {
+    pub fn start(upstream: &str) -> Self {
+        let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+        let port = listener.local_addr().unwrap().port();
+        let exchanges = Arc::new(Mutex::new(Vec::new()));
+        let ex = Arc::clone(&exchanges);
+        let upstream = upstream.trim_end_matches("/v1").to_string();
+        thread::spawn(move || {
+            let client = reqwest::blocking::Client::builder().timeout(Duration::from_secs(600)).build().unwrap();
+            // One request at a time: the transcript's order is the order of the calls.
+            for stream in listener.incoming() {
+                let Ok(stream) = stream else { continue };
+                let Some(req) = read_request(&stream) else { continue };
+                let resp = client.post(format!("{upstream}{}", req.path)).json(&req.body).send();
+                let (status, body) = match resp {
+                    Ok(r) => (r.status().as_u16(), r.text().unwrap_or_default()),
+                    Err(e) => (502, e.to_string()),
+                };
+                if status == 200 {
+                    let response = serde_json::from_str(&body).unwrap_or(Value::Null);
+                    ex.lock().unwrap().push(Exchange { request: req.body.clone(), response });
+                }
+                write_reply(stream, Reply { status, headers: vec![], body, delay: Duration::ZERO });
+            }
+        });
+        Self { base_url: format!("http://127.0.0.1:{port}/v1"), exchanges }
+    }
+
+    pub fn exchanges(&self) -> Vec<Exchange> {
+        self.exchanges.lock().unwrap().clone()
+    }
+}
