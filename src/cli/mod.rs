@@ -9,5 +9,6 @@ pub mod perception;
 pub mod plugins;
 pub mod report;
 pub mod run;
+pub mod scaffold;
 pub mod sensor;
 pub mod synth;

@@ -23,6 +23,10 @@ pub enum PluginsCommand {
         /// Also show each plugin's description, SDK version, features and parameters.
         #[arg(long, short)]
         verbose: bool,
+        /// Also list the workspace's test fixtures (the misbehaving plugins of
+        /// `plugins/fixtures/`, hidden by default).
+        #[arg(long)]
+        all: bool,
         /// Extra plugin directory (repeatable), searched last.
         #[arg(long = "plugin-dir")]
         plugin_dirs: Vec<PathBuf>,
@@ -51,12 +55,36 @@ pub enum PluginsCommand {
         #[arg(long = "plugin-dir")]
         plugin_dirs: Vec<PathBuf>,
     },
+    /// Write a new plugin project (outside this repository) that builds against the SDK,
+    /// passes its own tests and comes with an experiment file that runs it.
+    New {
+        /// The plugin's name (lower case, digits, `-`): its manifest name and crate name.
+        name: String,
+        /// What kind of module it is.
+        #[arg(long, value_enum)]
+        kind: super::scaffold::Kind,
+        /// The language it is written in.
+        #[arg(long, value_enum, default_value = "rust")]
+        lang: super::scaffold::Lang,
+        /// Where to write it (default: ./NAME); must not exist or be empty.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 /// Runs `vlnbound plugins`.
 pub fn run(cmd: PluginsCommand) -> anyhow::Result<()> {
     match cmd {
-        PluginsCommand::List { verbose, plugin_dirs } => list(&SearchPath::standard(&plugin_dirs), verbose),
+        PluginsCommand::List { verbose, all, plugin_dirs } => list(&SearchPath::standard(&plugin_dirs), verbose, all),
+        PluginsCommand::New { name, kind, lang, out } => {
+            let dir = super::scaffold::new_plugin(&name, kind, lang, out.as_deref())?;
+            println!("{}", dir.display());
+            eprintln!(
+                "wrote the plugin project `{name}`; next: cd {} && cargo test && cargo build --release && vlnbound run experiment.toml",
+                dir.display()
+            );
+            Ok(())
+        }
         PluginsCommand::Check { plugin, params, calls, timeout_s, scan, data, plugin_dirs } => {
             let scene = match scan {
                 Some(scan) => {
@@ -75,8 +103,26 @@ pub fn run(cmd: PluginsCommand) -> anyhow::Result<()> {
     }
 }
 
-fn list(search: &SearchPath, verbose: bool) -> anyhow::Result<()> {
-    let found = search.discover()?;
+/// The file-name prefix of the workspace's test fixtures: their crates are named
+/// `vlnbound-fixture-*` (`plugins/fixtures/`), so cargo writes `libvlnbound_fixture_*`. The
+/// manifest has no field that marks a fixture, and the file name is set by the crate name,
+/// which the fixtures' own loader tests rely on; a copy under another name is listed.
+const FIXTURE_PREFIX: &str = "vlnbound_fixture_";
+
+/// Whether the library at `path` is one of the workspace's test fixtures.
+pub fn is_fixture(path: &Path) -> bool {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = name.strip_prefix(std::env::consts::DLL_PREFIX).unwrap_or(&name);
+    name.starts_with(FIXTURE_PREFIX)
+}
+
+fn list(search: &SearchPath, verbose: bool, all: bool) -> anyhow::Result<()> {
+    let mut found = search.discover()?;
+    let before = found.len();
+    if !all {
+        found.retain(|f| !is_fixture(&f.path));
+    }
+    let hidden = before - found.len();
     let dirs: Vec<String> = search.dirs().iter().map(|d| d.display().to_string()).collect();
     println!("search path: {}", dirs.join(":"));
     let (good, bad): (Vec<_>, Vec<_>) = found.into_iter().partition(|f| f.library.is_ok());
@@ -90,9 +136,10 @@ fn list(search: &SearchPath, verbose: bool) -> anyhow::Result<()> {
     for lib in &libs {
         // The first plugin of a name wins, as on PATH; later ones are shadowed.
         let shadowed = if seen.insert(lib.name().to_string()) { "" } else { "  (shadowed)" };
+        let fixture = if is_fixture(lib.path()) { "  (test fixture)" } else { "" };
         let h = lib.hello();
         println!(
-            "{:<22} {:<11} {:<9} {:<4} {}{shadowed}",
+            "{:<22} {:<11} {:<9} {:<4} {}{shadowed}{fixture}",
             lib.name(),
             lib.kind().name(),
             lib.manifest().version,
@@ -107,6 +154,9 @@ fn list(search: &SearchPath, verbose: bool) -> anyhow::Result<()> {
         if let Err(e) = f.library {
             println!("not loadable: {e}");
         }
+    }
+    if hidden > 0 {
+        println!("({hidden} test fixture(s) hidden; `--all` lists them)");
     }
     Ok(())
 }
