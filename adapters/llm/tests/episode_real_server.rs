@@ -4,23 +4,17 @@
 
 mod support;
 
+use support::episode::{first_val_unseen, run_ideal};
 use support::llama::LlamaServer;
 use support::temp_dir;
-use vlnbound_agent::{IdealPerception, LoopConfig, NormalizingMapper, Scene, SkillNavigator, run_episode};
-use vlnbound_core::Split;
+use vlnbound_agent::LoopConfig;
 use vlnbound_core::metrics::validate_trajectory;
 use vlnbound_llm::{ConstraintMode, LlmConfig, LlmPlanner, LlmPlannerConfig};
-use vlnbound_synth::{SynthConfig, World};
 
 #[test]
 fn a_val_unseen_episode_with_the_llm_planner() {
     let Some(server) = LlamaServer::start("episode_real_server") else { return };
-    let world =
-        World::generate(&SynthConfig { seed: 0, houses: 1, paths_per_house: 1, ..SynthConfig::default() }).unwrap();
-    let episode = world.episodes(Split::ValUnseen).into_iter().next().expect("house 0 is a val_unseen house");
-    let scene =
-        Scene::new(world.graph(&episode.scan).unwrap().clone(), world.objects(&episode.scan).unwrap().clone()).unwrap();
-    let ctx = episode.context(0);
+    let (ctx, scene, path) = first_val_unseen();
     let cache = temp_dir("episode-cache");
     let cfg = LlmPlannerConfig {
         client: LlmConfig {
@@ -37,15 +31,7 @@ fn a_val_unseen_episode_with_the_llm_planner() {
     let loop_cfg = LoopConfig { max_steps: 6, ..LoopConfig::default() };
     let run = || {
         let mut planner = LlmPlanner::new(cfg.clone()).unwrap();
-        let rec = run_episode(
-            &ctx,
-            &scene,
-            &mut IdealPerception::default(),
-            &NormalizingMapper,
-            &mut planner,
-            &mut SkillNavigator::default(),
-            &loop_cfg,
-        );
+        let rec = run_ideal(&ctx, &scene, &mut planner, &loop_cfg);
         (rec, planner.episode_usage(), planner.client_stats())
     };
 
@@ -61,7 +47,7 @@ fn a_val_unseen_episode_with_the_llm_planner() {
     );
     assert!(!rec.failed(), "{:?}", rec.outcome);
     let graph = scene.graph();
-    let reference: Vec<_> = episode.path.iter().map(|v| graph.require(v).unwrap()).collect();
+    let reference: Vec<_> = path.iter().map(|v| graph.require(v).unwrap()).collect();
     let nodes = rec.trajectory_nodes(graph).unwrap();
     validate_trajectory(graph, &ctx.instr_id, &reference, &nodes).unwrap();
     assert!(rec.planner_calls >= 1);

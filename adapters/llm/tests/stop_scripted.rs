@@ -4,16 +4,14 @@
 
 mod support;
 
+use support::episode::{first_val_unseen, run_ideal};
 use support::{Reply, ScriptedServer, context, planner_input};
 use vlnbound_agent::episode::StopBy;
 use vlnbound_agent::planner::{RandomWalkConfig, RandomWalkPlanner};
-use vlnbound_agent::{
-    EpisodeOutcome, IdealPerception, LoopConfig, NormalizingMapper, Scene, SkillNavigator, run_episode,
-};
+use vlnbound_agent::{EpisodeOutcome, LoopConfig, Scene};
 use vlnbound_core::metrics::validate_trajectory;
-use vlnbound_core::{Decision, EpisodeContext, Planner, Skill, Split};
+use vlnbound_core::{Decision, EpisodeContext, Planner, Skill};
 use vlnbound_llm::{LlmConfig, LlmPlanner, LlmPlannerConfig};
-use vlnbound_synth::{SynthConfig, World};
 
 fn config(server: &ScriptedServer) -> LlmPlannerConfig {
     let client = LlmConfig {
@@ -106,26 +104,13 @@ fn grammar_mode_asks_for_bare_answers() {
 
 /// The first synthetic val_unseen episode, its scene, and the labels seen at its start.
 fn synthetic_episode() -> (EpisodeContext, Scene, Vec<String>, Vec<String>) {
-    let world =
-        World::generate(&SynthConfig { seed: 0, houses: 1, paths_per_house: 1, ..SynthConfig::default() }).unwrap();
-    let episode = world.episodes(Split::ValUnseen).into_iter().next().expect("house 0 is a val_unseen house");
-    let scene =
-        Scene::new(world.graph(&episode.scan).unwrap().clone(), world.objects(&episode.scan).unwrap().clone()).unwrap();
-    let ctx = episode.context(0);
+    let (ctx, scene, path) = first_val_unseen();
     // A zero-step run records what the agent sees at the start.
     let mut walker = RandomWalkPlanner::new(RandomWalkConfig::default());
     let probe = LoopConfig { max_steps: 0, ..LoopConfig::default() };
-    let rec = run_episode(
-        &ctx,
-        &scene,
-        &mut IdealPerception::default(),
-        &NormalizingMapper,
-        &mut walker,
-        &mut SkillNavigator::default(),
-        &probe,
-    );
+    let rec = run_ideal(&ctx, &scene, &mut walker, &probe);
     let seen = rec.graph.nodes()[0].names.iter().cloned().collect();
-    (ctx, scene, seen, episode.path.clone())
+    (ctx, scene, seen, path)
 }
 
 #[test]
@@ -136,15 +121,7 @@ fn stop_at_an_observed_goal_ends_the_episode_there() {
     let server = ScriptedServer::start(vec![Reply::choice("yes"); 4]);
     let cfg = LlmPlannerConfig { goal_min_moves: 0, ..config(&server) };
     let mut planner = LlmPlanner::new(cfg).unwrap();
-    let rec = run_episode(
-        &ctx,
-        &scene,
-        &mut IdealPerception::default(),
-        &NormalizingMapper,
-        &mut planner,
-        &mut SkillNavigator::default(),
-        &LoopConfig::default(),
-    );
+    let rec = run_ideal(&ctx, &scene, &mut planner, &LoopConfig::default());
     assert_eq!(rec.outcome, EpisodeOutcome::Stopped(StopBy::Subgoal), "{:?}", rec.outcome);
     assert_eq!(server.request_count(), 1, "one decision: approach the {label}, then stop");
     assert_eq!(choices(&server, 0), ["yes", "no"]);
@@ -164,15 +141,7 @@ fn a_stop_answer_ends_an_episode_at_once() {
         let cfg =
             LlmPlannerConfig { expected_moves: 1, goal_min_moves: 50, stop_question: question, ..config(&server) };
         let mut planner = LlmPlanner::new(cfg).unwrap();
-        let rec = run_episode(
-            &ctx,
-            &scene,
-            &mut IdealPerception::default(),
-            &NormalizingMapper,
-            &mut planner,
-            &mut SkillNavigator::default(),
-            &LoopConfig::default(),
-        );
+        let rec = run_ideal(&ctx, &scene, &mut planner, &LoopConfig::default());
         assert_eq!(rec.outcome, EpisodeOutcome::Stopped(StopBy::Planner), "{:?}", rec.outcome);
         assert_eq!((server.request_count(), rec.planner_calls), (2, 2));
         assert_eq!(choices(&server, 1)[0], if question { "yes" } else { "stop" });

@@ -12,31 +12,19 @@ mod support;
 use std::path::PathBuf;
 
 use serde_json::{Value, json};
+use support::episode::{first_val_unseen, run_ideal};
 use support::llama::LlamaServer;
 use support::{RecordingProxy, Reply, ScriptedServer};
-use vlnbound_agent::{
-    EpisodeRecord, IdealPerception, LoopConfig, NormalizingMapper, Scene, SkillNavigator, run_episode,
-};
-use vlnbound_core::{EpisodeContext, Split};
+use vlnbound_agent::{EpisodeRecord, LoopConfig};
 use vlnbound_llm::{ConstraintMode, LlmConfig, LlmPlanner, LlmPlannerConfig};
-use vlnbound_synth::{SynthConfig, World};
 
 fn transcript_path() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/transcript_synth0.json")
 }
 
-fn episode() -> (EpisodeContext, Scene) {
-    let world =
-        World::generate(&SynthConfig { seed: 0, houses: 1, paths_per_house: 1, ..SynthConfig::default() }).unwrap();
-    let episode = world.episodes(Split::ValUnseen).into_iter().next().expect("house 0 is a val_unseen house");
-    let scene =
-        Scene::new(world.graph(&episode.scan).unwrap().clone(), world.objects(&episode.scan).unwrap().clone()).unwrap();
-    (episode.context(0), scene)
-}
-
 /// The default planner (as the harness builds it), grammar-constrained, against `base_url`.
 fn run(base_url: &str) -> (EpisodeRecord, LlmPlanner) {
-    let (ctx, scene) = episode();
+    let (ctx, scene, _) = first_val_unseen();
     let cfg = LlmPlannerConfig {
         client: LlmConfig {
             base_url: base_url.to_string(),
@@ -49,15 +37,7 @@ fn run(base_url: &str) -> (EpisodeRecord, LlmPlanner) {
         ..LlmPlannerConfig::default()
     };
     let mut planner = LlmPlanner::new(cfg).unwrap();
-    let rec = run_episode(
-        &ctx,
-        &scene,
-        &mut IdealPerception::default(),
-        &NormalizingMapper,
-        &mut planner,
-        &mut SkillNavigator::default(),
-        &LoopConfig { max_steps: 15, ..LoopConfig::default() },
-    );
+    let rec = run_ideal(&ctx, &scene, &mut planner, &LoopConfig { max_steps: 15, ..LoopConfig::default() });
     (rec, planner)
 }
 

@@ -1,6 +1,7 @@
 //! Test support: a scripted HTTP server on 127.0.0.1:0, planner inputs, a real llama-server.
 #![allow(dead_code)]
 
+pub mod episode;
 pub mod llama;
 
 use std::io::{BufRead, BufReader, Read, Write};
