@@ -10,6 +10,7 @@
 //! `VLNBOUND_FUZZ_SECS=600` ten minutes per target (by hand, with `--nocapture` for the report).
 #![deny(missing_docs)]
 
+pub mod bench;
 pub mod fuzz;
 
 use std::path::PathBuf;

@@ -9,7 +9,6 @@
 //! turn of 40 sensor frames (160x120 depth and colour) in the input: a revisit sends none.
 
 use std::hint::black_box;
-use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use serde_json::json;
@@ -19,33 +18,10 @@ use vlnbound_plugin_host::conformance::Scene;
 use vlnbound_plugin_host::{ExecOptions, Executor, InstanceOptions, PluginLibrary, PluginPerception};
 use vlnbound_plugin_sdk::PluginInfo;
 use vlnbound_plugin_sdk::wire::{decode, encode};
+use vlnbound_testkit::bench::{cdylib, median, thread_cpu_time};
 
 const RUNS: usize = 15;
 const CALLS: usize = 10_000;
-
-/// CPU time of the calling thread: unlike wall time, it does not count the time the thread
-/// waits for a core, which matters on a shared machine.
-#[cfg(target_os = "linux")]
-fn thread_cpu_time() -> Duration {
-    #[repr(C)]
-    struct Timespec {
-        sec: i64,
-        nsec: i64,
-    }
-    unsafe extern "C" {
-        fn clock_gettime(clock: i32, tp: *mut Timespec) -> i32;
-    }
-    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
-    let mut t = Timespec { sec: 0, nsec: 0 };
-    // SAFETY: `t` is a valid out-pointer; the clock id is Linux's.
-    unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut t) };
-    Duration::new(t.sec as u64, t.nsec as u32)
-}
-
-#[cfg(not(target_os = "linux"))]
-fn thread_cpu_time() -> Duration {
-    std::time::UNIX_EPOCH.elapsed().unwrap_or_default()
-}
 
 /// Per-call times of one variant: mean wall and thread-CPU time of each run.
 #[derive(Default)]
@@ -63,12 +39,6 @@ impl Samples {
         }
         self.cpu.push((thread_cpu_time() - c) / calls as u32);
         self.wall.push(w.elapsed() / calls as u32);
-    }
-
-    fn median(v: &[Duration]) -> Duration {
-        let mut v = v.to_vec();
-        v.sort();
-        v[v.len() / 2]
     }
 }
 
@@ -117,14 +87,6 @@ fn us(d: Duration) -> f64 {
     d.as_secs_f64() * 1e6
 }
 
-fn cdylib() -> PathBuf {
-    let exe = std::env::current_exe().expect("bench executable");
-    let dir = exe.parent().and_then(Path::parent).expect("target/<profile>/deps").to_path_buf();
-    let path = dir.join(format!("{}vlnbound_nearest_k{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX));
-    assert!(path.is_file(), "{} is missing: run `cargo build --release -p vlnbound-nearest-k` first", path.display());
-    path
-}
-
 fn main() {
     let scene = Scene::room(30);
     let input: PerceptionInput = scene.input(0, 0, 0.0);
@@ -142,7 +104,7 @@ fn main() {
 
     let mut native = NearestK::from_params(&params).expect("params");
     native.reset(&ctx).expect("reset");
-    let lib = PluginLibrary::load(&cdylib()).expect("load nearest-k");
+    let lib = PluginLibrary::load(&cdylib("vlnbound_nearest_k")).expect("load nearest-k");
     let mut loaded = PluginPerception::new(&lib, &params, &InstanceOptions::default()).expect("create");
     loaded.reset(&ctx).expect("reset");
     let expected = native.observe(&input).expect("observe");
@@ -199,7 +161,7 @@ fn main() {
     );
     println!("  {:<34} {:>10} {:>10} {:>8} {:>14}", "variant", "wall us", "cpu us", "ratio", "overhead us");
     let report = |name: &str, s: &Samples, base: &Samples| {
-        let (w, c, bc) = (Samples::median(&s.wall), Samples::median(&s.cpu), Samples::median(&base.cpu));
+        let (w, c, bc) = (median(&s.wall), median(&s.cpu), median(&base.cpu));
         println!(
             "  {name:<34} {:>10.2} {:>10.2} {:>7.2}x {:>14.2}",
             us(w),
@@ -213,7 +175,7 @@ fn main() {
     report("plugin, first visit (whole input)", &calls[2], &calls[0]);
     report("in-process, on a worker", &armed[0], &armed[0]);
     report("plugin, revisit, deadline armed", &armed[1], &armed[0]);
-    let [eq, a, b, c, d] = [0, 1, 2, 3, 4].map(|i| us(Samples::median(&steps[i].cpu)));
+    let [eq, a, b, c, d] = [0, 1, 2, 3, 4].map(|i| us(median(&steps[i].cpu)));
     println!(
         "  steps (cpu us): revisit check (objects equal) {eq:.2}; postcard: encode request {a:.2} ({} B), decode request {b:.2}, encode response {c:.2} ({} B), decode response {d:.2}",
         req.len(),
@@ -224,7 +186,7 @@ fn main() {
     // slot: none sent) and a first visit (5.4 MB of frames encoded, sent and decoded).
     let mut with_frames = input.clone();
     with_frames.frames = turn();
-    let lib = PluginLibrary::load(&cdylib()).expect("load nearest-k");
+    let lib = PluginLibrary::load(&cdylib("vlnbound_nearest_k")).expect("load nearest-k");
     let mut kept = PluginPerception::new(&lib, &params, &InstanceOptions::default()).expect("create");
     kept.reset(&ctx).expect("reset");
     assert_eq!(kept.try_observe(&with_frames).expect("observe"), expected);

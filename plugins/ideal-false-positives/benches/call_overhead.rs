@@ -9,7 +9,6 @@
 //! the mean thread-CPU time per call and its ratio to masking's (same mode).
 
 use std::hint::black_box;
-use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use serde_json::{Value, json};
@@ -20,59 +19,16 @@ use vlnbound_plugin_host::conformance::Scene;
 use vlnbound_plugin_host::{InstanceOptions, PluginLibrary, PluginPerception};
 use vlnbound_plugin_sdk::PluginInfo;
 use vlnbound_plugin_sdk::core::{EpisodeContext, Perception, PerceptionInput};
+use vlnbound_testkit::bench::{cdylib, median, thread_cpu_time};
 
 const RUNS: usize = 15;
 const CALLS: usize = 2_000;
-
-/// CPU time of the calling thread (the host bench's clock): unlike wall time it does not count
-/// waiting for a core, which matters on a shared machine.
-#[cfg(target_os = "linux")]
-fn thread_cpu_time() -> Duration {
-    #[repr(C)]
-    struct Timespec {
-        sec: i64,
-        nsec: i64,
-    }
-    unsafe extern "C" {
-        fn clock_gettime(clock: i32, tp: *mut Timespec) -> i32;
-    }
-    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
-    let mut t = Timespec { sec: 0, nsec: 0 };
-    // SAFETY: `t` is a valid out-pointer; the clock id is Linux's.
-    unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut t) };
-    Duration::new(t.sec as u64, t.nsec as u32)
-}
-
-#[cfg(not(target_os = "linux"))]
-fn thread_cpu_time() -> Duration {
-    std::time::UNIX_EPOCH.elapsed().unwrap_or_default()
-}
-
-/// The release cdylib of `lib_name`, next to the bench's `deps/` or in it.
-fn cdylib(lib_name: &str) -> PathBuf {
-    let exe = std::env::current_exe().expect("bench executable");
-    let deps = exe.parent().expect("target/<profile>/deps").to_path_buf();
-    let file = format!("{}{lib_name}{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX);
-    let candidates = [deps.parent().map(|p| p.join(&file)), Some(deps.join(&file))];
-    candidates.into_iter().flatten().find(|p| p.is_file()).unwrap_or_else(|| {
-        panic!(
-            "{file} is missing from {}: build the release cdylibs first (see the bench's docs)",
-            Path::display(&deps)
-        )
-    })
-}
 
 /// One measured variant: a name and the call it makes.
 struct Variant<'a> {
     name: String,
     call: Box<dyn FnMut() + 'a>,
     per_call: Vec<Duration>,
-}
-
-fn median(v: &[Duration]) -> Duration {
-    let mut v = v.to_vec();
-    v.sort();
-    v[v.len() / 2]
 }
 
 fn main() {
