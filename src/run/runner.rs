@@ -322,22 +322,35 @@ fn finish(
 /// Failed episode runs per arm of `records` (in canonical order, so `first_reason` is the
 /// first failure a reader of `results.jsonl` meets), in experiment order.
 pub(crate) fn arm_failures(exp: &Experiment, records: &[&ResultRecord]) -> Vec<crate::exit::ArmFailures> {
-    exp.arms
+    let index: BTreeMap<&str, usize> = exp.arms.iter().enumerate().map(|(i, a)| (a.name.as_str(), i)).collect();
+    let mut out: Vec<crate::exit::ArmFailures> = exp
+        .arms
         .iter()
-        .map(|arm| {
-            let mine: Vec<&&ResultRecord> = records.iter().filter(|r| r.arm == arm.name).collect();
-            let failed: Vec<&&&ResultRecord> = mine.iter().filter(|r| r.failed()).collect();
-            // A stopped arm is named by what stopped it: the breaker's note on a skipped run.
-            let stop = mine.iter().find(|r| r.not_run()).and_then(|r| r.failure.clone());
-            crate::exit::ArmFailures {
-                arm: arm.name.clone(),
-                failed: failed.len(),
-                total: mine.len(),
-                first_reason: failed.first().and_then(|r| r.failure.clone()).unwrap_or_default(),
-                stopped: stop,
-            }
+        .map(|a| crate::exit::ArmFailures {
+            arm: a.name.clone(),
+            failed: 0,
+            total: 0,
+            first_reason: String::new(),
+            stopped: None,
         })
-        .collect()
+        .collect();
+    // One pass over the records (a sweep has many arms and many records).
+    for r in records {
+        let Some(a) = index.get(r.arm.as_str()).map(|&i| &mut out[i]) else { continue };
+        a.total += 1;
+        if !r.failed() {
+            continue;
+        }
+        a.failed += 1;
+        if a.failed == 1 {
+            a.first_reason = r.failure.clone().unwrap_or_default();
+        }
+        // A stopped arm is named by what stopped it: the breaker's note on a skipped run.
+        if a.stopped.is_none() && r.not_run() {
+            a.stopped = r.failure.clone();
+        }
+    }
+    out
 }
 
 /// Creates and locks the run directory, or checks that a resumed one holds this experiment.
