@@ -70,6 +70,7 @@ mod export;
 pub mod log;
 pub mod manifest;
 pub mod params;
+pub mod process;
 pub mod shim;
 pub mod wire;
 

@@ -7,23 +7,17 @@
 
 mod snapshot;
 
-use nalgebra::{Isometry3, Matrix3, Point3, Quaternion, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::Point3;
 use serde::Serialize;
+use snapshot::values::*;
 use snapshot::{Encoding, assert_snapshot, hex};
 use vlnbound_plugin_sdk::abi::{self, FfiBuffer, Method, PluginVTable, level, status};
-use vlnbound_plugin_sdk::core::modules::{
-    ModuleErrorKind, NavigableViewpoint, NavigatorInput, NavigatorOutput, PlanOutput, PlanReason, PlanUsage,
-};
-use vlnbound_plugin_sdk::core::{
-    BoxProvenance, Candidate, Decision, Detection, EpisodeContext, ModuleError, Observation, OrientedBox,
-    PerceptionInput, PlannerInput, SceneObject, SensorFrame, Skill, Subgoal, TemporalObjectGraph,
-};
+use vlnbound_plugin_sdk::core::modules::{ModuleErrorKind, NavigatorInput, PlanReason};
+use vlnbound_plugin_sdk::core::{ModuleError, Observation};
 use vlnbound_plugin_sdk::wire::{
     self, CachedFrames, CachedFramesRef, Failure, MapRequest, ObserveRequest, ObserveRequestRef,
 };
-use vlnbound_plugin_sdk::{
-    Control, CreateRequest, Hello, Inputs, Manifest, ParamSpec, ParamType, PluginDescriptor, PluginKind, Quantity,
-};
+use vlnbound_plugin_sdk::{Control, CreateRequest, Hello, Inputs, PluginDescriptor, PluginKind, Quantity};
 
 /// Encodes `value` with postcard and compares it with snapshot `name`.
 fn postcard<T: Serialize + ?Sized>(name: &str, value: &T) {
@@ -37,93 +31,9 @@ fn json<T: Serialize + ?Sized>(name: &str, value: &T) {
     assert_snapshot(name, Encoding::Json, &text);
 }
 
-/// A box turned a quarter about z: every number exact in binary, no trigonometry.
-fn bbox(x: f64) -> OrientedBox {
-    let quarter = Matrix3::new(0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0);
-    OrientedBox {
-        center: Point3::new(x, -2.5, 0.75),
-        size: Vector3::new(1.5, 0.25, 2.0),
-        rotation: Rotation3::from_matrix_unchecked(quarter),
-    }
-}
-
-fn objects() -> Vec<SceneObject> {
-    let provenances = [BoxProvenance::Annotated, BoxProvenance::Estimated, BoxProvenance::Synthetic];
-    provenances
-        .into_iter()
-        .enumerate()
-        .map(|(i, provenance)| SceneObject {
-            id: format!("{i}"),
-            raw_name: "sliding door".into(),
-            category: "door".into(),
-            nyu40: (i == 0).then(|| "door".to_string()),
-            bbox: bbox(i as f64),
-            provenance,
-            visible_from: vec!["v1".into(), "v2".into()],
-        })
-        .collect()
-}
-
-fn frames() -> Vec<SensorFrame> {
-    let pose = Isometry3::from_parts(
-        Translation3::new(1.0, 2.0, 1.5),
-        UnitQuaternion::new_unchecked(Quaternion::new(0.5, 0.5, 0.5, 0.5)),
-    );
-    [Some(vec![255u8, 0, 17, 1, 2, 3]), None]
-        .into_iter()
-        .map(|rgb| SensorFrame {
-            heading_rad: 0.5,
-            elevation_rad: -0.25,
-            world_from_camera: pose,
-            width: 2,
-            height: 1,
-            vfov_rad: 1.0,
-            depth_m: vec![0.0, 2.75],
-            rgb,
-        })
-        .collect()
-}
-
-fn input() -> PerceptionInput {
-    PerceptionInput {
-        scan: "scan1".into(),
-        viewpoint: "v1".into(),
-        t: 3,
-        position_in_world: Point3::new(1.0, 2.0, 1.5),
-        heading_rad: 0.5,
-        ideal: objects(),
-        frames: frames().into(),
-    }
-}
-
-fn detections() -> Vec<Detection> {
-    vec![
-        Detection {
-            object_id: Some("12".into()),
-            label: "door".into(),
-            score: 0.75,
-            bbox: bbox(1.0),
-            achieved_iou: Some(0.5),
-        },
-        Detection { object_id: None, label: "chair".into(), score: 1.0, bbox: bbox(-1.0), achieved_iou: None },
-    ]
-}
-
-fn subgoal() -> Subgoal {
-    Subgoal { skill: Skill::Approach, target_label: Some("door".into()), target_viewpoint: None, stop_after: true }
-}
-
 #[test]
 fn reset_request() {
-    let ctx = EpisodeContext {
-        instr_id: "7_0".into(),
-        scan: "scan1".into(),
-        instruction: "Walk past the sofa.".into(),
-        start_viewpoint: "v0".into(),
-        heading_rad: 1.25,
-        seed: 42,
-    };
-    postcard("reset_episode_context", &ctx);
+    postcard("reset_episode_context", &episode_context());
 }
 
 #[test]
@@ -184,82 +94,20 @@ fn observe_requests_and_response() {
 
 #[test]
 fn plan_request_and_responses() {
-    let mut graph = TemporalObjectGraph::new();
-    graph.push("v0", ["door", "sofa"]);
-    graph.push("v1", Vec::<String>::new());
-    let candidates = vec![
-        Candidate {
-            viewpoint: "v2".into(),
-            heading_rad: -0.5,
-            distance_m: 2.25,
-            rise_m: 0.5,
-            objects: vec!["door".into()],
-            further: vec!["v3".into(), "v4".into()],
-        },
-        Candidate {
-            viewpoint: "v5".into(),
-            heading_rad: 3.0,
-            distance_m: 1.0,
-            rise_m: 0.0,
-            objects: vec![],
-            further: vec![],
-        },
-    ];
-    let input = PlannerInput {
-        t: 1,
-        viewpoint: "v1".into(),
-        heading_rad: 0.25,
-        graph,
-        detections: detections(),
-        candidates,
-        visited: vec!["v0".into(), "v1".into()],
-        reason: PlanReason::Start,
-    };
+    let input = planner_input();
     postcard("plan_planner_input", &input);
     let reasons = [PlanReason::Start, PlanReason::SubgoalDone, PlanReason::TargetLost, PlanReason::Infeasible];
     postcard("plan_reasons", &reasons);
-    let usage = PlanUsage { llm_calls: 1, cache_hits: 2, prompt_tokens: 300, completion_tokens: 40, fallback: true };
-    let move_to =
-        Subgoal { skill: Skill::MoveTo, target_label: None, target_viewpoint: Some("v4".into()), stop_after: false };
-    let through = Subgoal { skill: Skill::Through, ..subgoal() };
-    let outputs = [
-        PlanOutput { decision: Decision::Go(subgoal()), usage },
-        PlanOutput { decision: Decision::Go(move_to), usage: PlanUsage::default() },
-        PlanOutput { decision: Decision::Go(through), usage: PlanUsage::default() },
-        PlanOutput { decision: Decision::Stop, usage: PlanUsage::default() },
-    ];
+    let outputs = plan_outputs();
     postcard("plan_outputs", &outputs);
 }
 
 #[test]
 fn step_request_and_responses() {
-    let input = NavigatorInput {
-        t: 2,
-        viewpoint: "v1".into(),
-        position_in_world: Point3::new(1.0, 2.0, 1.5),
-        heading_rad: -1.5,
-        detections: detections(),
-        subgoal: Some(subgoal()),
-        navigable: vec![
-            NavigableViewpoint { viewpoint: "v1".into(), position_in_world: Point3::new(1.0, 2.0, 1.5), hops: 0 },
-            NavigableViewpoint { viewpoint: "v2".into(), position_in_world: Point3::new(3.0, 2.0, 1.5), hops: 1 },
-        ],
-        route: vec!["v2".into(), "v3".into()],
-    };
+    let input = navigator_input();
     postcard("step_navigator_input", &input);
     postcard("step_navigator_input_without_subgoal", &NavigatorInput { subgoal: None, route: vec![], ..input });
-    let outputs = vec![
-        NavigatorOutput::Move {
-            to: "v2".into(),
-            skill: Skill::Approach,
-            target_point: Some(Point3::new(2.5, 2.0, 0.0)),
-            subgoal_done: true,
-        },
-        NavigatorOutput::Move { to: "v3".into(), skill: Skill::MoveTo, target_point: None, subgoal_done: false },
-        NavigatorOutput::Arrived,
-        NavigatorOutput::NeedPlan(PlanReason::TargetLost),
-        NavigatorOutput::Stop,
-    ];
+    let outputs = navigator_outputs();
     postcard("step_navigator_outputs", &outputs);
 }
 
@@ -295,24 +143,6 @@ fn errors_and_failure_payloads() {
         })
         .collect();
     assert_snapshot("failure_payloads", Encoding::Text, &text.join("\n"));
-}
-
-fn manifest() -> Manifest {
-    let mut m = Manifest::new("demo", "1.2.3", "Every parameter type.");
-    let types = [
-        (ParamType::Float, None),
-        (ParamType::Bool, Some(serde_json::json!(true))),
-        (ParamType::Integer, Some(serde_json::json!(3))),
-        (ParamType::String, Some(serde_json::json!("a \"quoted\" word"))),
-        (ParamType::List, Some(serde_json::json!(["x"]))),
-        (ParamType::Table, Some(serde_json::json!({"k": 0.5}))),
-    ];
-    m.params = types
-        .into_iter()
-        .enumerate()
-        .map(|(i, (ty, default))| ParamSpec { name: format!("p{i}"), ty, default, doc: format!("Doc {i}.") })
-        .collect();
-    m
 }
 
 #[test]

@@ -1,3 +1,4 @@
+#![allow(dead_code)]
 //! A tiny snapshot helper for the wire tests: compares an encoding with the committed file
 //! `tests/snapshots/<name>.snap`, which records the bytes and the ABI version they were taken
 //! at, and ties any change of the bytes to a bump of [`ABI_VERSION`].
@@ -7,6 +8,8 @@
 //!   snapshot without a bump would let a host and a plugin of one ABI version disagree).
 //! - Version bumped: fail until the snapshot is renewed with [`UPDATE_ENV`]` = 1`, which then
 //!   writes the new bytes and version.
+
+pub mod values;
 
 use std::path::PathBuf;
 
