@@ -146,6 +146,69 @@ pub enum HostError {
         /// Method that was asked for.
         method: &'static str,
     },
+    /// A plugin process passed a call's deadline and was killed (no thread is left behind).
+    /// Its message holds [`TIMED_OUT`], as a library's timeout does.
+    #[error("plugin `{plugin}`: {method} timed out after {:.3} s; the plugin process was killed", elapsed.as_secs_f64())]
+    Killed {
+        /// Plugin name.
+        plugin: String,
+        /// Method name.
+        method: &'static str,
+        /// Time spent in the call.
+        elapsed: Duration,
+    },
+    /// A plugin process died in a call: it exited, or a signal (a segfault, an abort, the
+    /// memory limit) ended it.
+    #[error("plugin `{plugin}`: the plugin process {status} in {method}{}", tail_text(stderr))]
+    Crashed {
+        /// Plugin name.
+        plugin: String,
+        /// Method name.
+        method: &'static str,
+        /// `exited with status 1`, `was killed by signal 11 (SIGSEGV)`, with the memory limit
+        /// when one was set.
+        status: String,
+        /// The last lines the process wrote to stderr.
+        stderr: String,
+    },
+    /// A plugin process that died or was killed earlier is called again.
+    #[error("plugin `{plugin}`: {method}: the plugin process ended earlier ({why})")]
+    Ended {
+        /// Plugin name.
+        plugin: String,
+        /// Method asked for.
+        method: &'static str,
+        /// How it ended.
+        why: String,
+    },
+    /// A plugin command could not be started.
+    #[error("plugin command `{command}`: cannot start it: {error} (working directory {})", cwd.display())]
+    Spawn {
+        /// The command line.
+        command: String,
+        /// Why.
+        error: std::io::Error,
+        /// Its working directory.
+        cwd: PathBuf,
+    },
+    /// A plugin process broke the protocol (`plugins/PROTOCOL.md`); it was killed.
+    #[error("plugin `{plugin}`: {method}: protocol error: {detail}")]
+    Protocol {
+        /// Plugin name (or the command, before its manifest is known).
+        plugin: String,
+        /// The message the host was waiting for an answer to.
+        method: &'static str,
+        /// What was wrong.
+        detail: String,
+    },
+    /// A `NAME.plugin.toml` file is not valid.
+    #[error("plugin file {}: {detail}", path.display())]
+    BadPluginFile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, with line and column when TOML says.
+        detail: String,
+    },
     /// A job panicked outside plugin code.
     #[error("job panicked: {message}")]
     JobPanicked {
@@ -185,8 +248,17 @@ impl HostError {
             | Malformed { plugin, .. }
             | Rejected { plugin, .. }
             | Timeout { plugin, .. }
+            | Killed { plugin, .. }
+            | Crashed { plugin, .. }
+            | Ended { plugin, .. }
+            | Protocol { plugin, .. }
             | Abandoned { plugin, .. } => Some(plugin),
-            BadFileName { .. } | JobPanicked { .. } | Executor { .. } | Io { .. } => None,
+            BadFileName { .. }
+            | JobPanicked { .. }
+            | Executor { .. }
+            | Io { .. }
+            | Spawn { .. }
+            | BadPluginFile { .. } => None,
         }
     }
 }
@@ -209,5 +281,11 @@ pub const TIMED_OUT: &str = " timed out after ";
 /// Whether a failure message (as stored in a result record, where only the text survives)
 /// is a plugin call that passed its deadline.
 pub fn is_timeout(message: &str) -> bool {
-    message.contains(TIMED_OUT) && message.contains("the instance was abandoned")
+    message.contains(TIMED_OUT)
+        && (message.contains("the instance was abandoned") || message.contains("the plugin process was killed"))
+}
+
+/// The stderr tail of a crash, as the error message ends with it.
+fn tail_text(stderr: &str) -> String {
+    if stderr.trim().is_empty() { String::new() } else { format!("; its last stderr lines:\n{stderr}") }
 }

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
-use vlnbound_plugin_sdk::abi::{FfiBuffer, Method, level, status};
+use vlnbound_plugin_sdk::abi::{FfiBuffer, LogFn, Method, PluginVTable, level, status};
 use vlnbound_plugin_sdk::core::ModuleError;
 use vlnbound_plugin_sdk::wire::{decode, encode};
 use vlnbound_plugin_sdk::{CreateRequest, Hello};
@@ -27,11 +27,19 @@ pub struct InstanceOptions {
     /// Viewpoint turns of sensor frames a perception instance keeps on both sides of the
     /// boundary, so a revisit sends none (0: frames are sent whole on every call).
     pub frame_slots: u32,
+    /// The program (and leading arguments) that serves an isolated library, run with the
+    /// library's path appended; `None`: [`crate::process::WORKER_ENV`], else the running
+    /// executable with `plugin-worker` (what `vlnbound` answers to).
+    pub worker: Option<Vec<std::ffi::OsString>>,
 }
 
 impl Default for InstanceOptions {
     fn default() -> Self {
-        Self { call_timeout: Duration::from_secs(30), frame_slots: crate::input_cache::DEFAULT_FRAME_SLOTS }
+        Self {
+            call_timeout: Duration::from_secs(30),
+            frame_slots: crate::input_cache::DEFAULT_FRAME_SLOTS,
+            worker: None,
+        }
     }
 }
 
@@ -42,6 +50,7 @@ const CREATE: &str = "create";
 /// with `&mut`; [`RawInstance::call_shared`] exists for the vocabulary kind only.
 pub(crate) struct RawInstance {
     library: PluginLibrary,
+    vtable: PluginVTable,
     ptr: *mut c_void,
     plugin_id: u64,
     call_timeout: Duration,
@@ -60,7 +69,24 @@ impl RawInstance {
         params: &serde_json::Value,
         options: &InstanceOptions,
     ) -> Result<Self, HostError> {
+        Self::create_with_log(library, params, options, host_log)
+    }
+
+    /// [`RawInstance::create`] with the instance's log lines going to `log`.
+    pub(crate) fn create_with_log(
+        library: &PluginLibrary,
+        params: &serde_json::Value,
+        options: &InstanceOptions,
+        log: LogFn,
+    ) -> Result<Self, HostError> {
         let plugin = library.name().to_string();
+        let Some(vt) = library.vtable().copied() else {
+            return Err(HostError::Rejected {
+                plugin,
+                method: CREATE,
+                detail: "a command plugin has no library to load in this process".into(),
+            });
+        };
         let request = CreateRequest {
             host: Hello {
                 abi_version: vlnbound_plugin_sdk::abi::ABI_VERSION,
@@ -75,12 +101,11 @@ impl RawInstance {
             detail: format!("cannot encode parameters: {e}"),
         })?;
         let plugin_id = u64::from(watch::intern(&plugin)) << 32;
-        let vt = library.vtable();
         let mut out = FfiBuffer::empty();
         let mut ptr: *mut c_void = std::ptr::null_mut();
         let armed = watch::arm(plugin_id | u64::from(watch::CREATE_ID), options.call_timeout);
         // SAFETY: the vtable belongs to the mapped library; the out-pointers are valid.
-        let code = unsafe { (vt.create)(bytes.as_ptr(), bytes.len(), Some(host_log), &mut ptr, &mut out) };
+        let code = unsafe { (vt.create)(bytes.as_ptr(), bytes.len(), Some(log), &mut ptr, &mut out) };
         if armed.finish() {
             // The job was already reported as timed out; leak whatever came back.
             return Err(HostError::Abandoned { plugin, method: CREATE });
@@ -99,6 +124,7 @@ impl RawInstance {
         }
         Ok(Self {
             library: library.clone(),
+            vtable: vt,
             ptr,
             plugin_id,
             call_timeout: options.call_timeout,
@@ -141,7 +167,7 @@ impl RawInstance {
             method: name,
             detail,
         })?;
-        let vt = self.library.vtable();
+        let vt = &self.vtable;
         let mut out = FfiBuffer::empty();
         let armed = watch::arm(self.plugin_id | u64::from(method as u32), self.call_timeout);
         // SAFETY: `ptr` is a live instance of this library; the request is borrowed for the call.
@@ -156,6 +182,20 @@ impl RawInstance {
         unsafe { (vt.free_buffer)(out) };
         result
     }
+
+    /// Calls `method` with postcard bytes and returns the status and the out-buffer's bytes as
+    /// they are (the isolation worker passes them on). No deadline: the worker's host keeps it.
+    pub(crate) fn call_bytes(&self, method: Method, request: &[u8]) -> (i32, Vec<u8>) {
+        let vt = &self.vtable;
+        let mut out = FfiBuffer::empty();
+        // SAFETY: `ptr` is a live instance of this library; the request is borrowed for the call.
+        let code = unsafe { (vt.call)(self.ptr, method as u32, request.as_ptr(), request.len(), &mut out) };
+        // SAFETY: `out` was written by the library and is freed by it right after copying.
+        let bytes = unsafe { out.as_slice().to_vec() };
+        // SAFETY: as above.
+        unsafe { (vt.free_buffer)(out) };
+        (code, bytes)
+    }
 }
 
 impl Drop for RawInstance {
@@ -165,7 +205,7 @@ impl Drop for RawInstance {
             return;
         }
         // SAFETY: `ptr` is a live instance of this library, destroyed exactly once.
-        let code = unsafe { (self.library.vtable().destroy)(self.ptr) };
+        let code = unsafe { (self.vtable.destroy)(self.ptr) };
         if code != status::OK {
             tracing::warn!(plugin = self.plugin(), "plugin destructor panicked");
         }
@@ -187,21 +227,23 @@ unsafe fn interpret<Resp: DeserializeOwned>(
     match code {
         status::OK => decode(bytes).map_err(|detail| HostError::Malformed { plugin, method, detail }),
         status::MODULE_ERROR => match decode::<ModuleError>(bytes) {
-            Ok(mut error) => {
-                // The SDK's parameter errors already start with the plugin's name; the host's
-                // message names it once, in front.
-                let own = format!("plugin `{plugin}`: ");
-                if let Some(rest) = error.message.strip_prefix(&own) {
-                    error.message = rest.to_string();
-                }
-                Err(HostError::Module { plugin, method, error })
-            }
+            Ok(error) => Err(HostError::Module { error: without_own_prefix(&plugin, error), plugin, method }),
             Err(detail) => Err(HostError::Malformed { plugin, method, detail: format!("undecodable error: {detail}") }),
         },
         status::PANIC => Err(HostError::Panicked { plugin, method, message: text() }),
         status::BAD_REQUEST | status::BAD_METHOD => Err(HostError::Rejected { plugin, method, detail: text() }),
         other => Err(HostError::Malformed { plugin, method, detail: format!("unknown status code {other}") }),
     }
+}
+
+/// `error` without a leading "plugin `NAME`: ": the SDK's parameter errors start with the
+/// plugin's name, and the host's message names it once, in front.
+pub(crate) fn without_own_prefix(plugin: &str, mut error: ModuleError) -> ModuleError {
+    let own = format!("plugin `{plugin}`: ");
+    if let Some(rest) = error.message.strip_prefix(&own) {
+        error.message = rest.to_string();
+    }
+    error
 }
 
 /// The log callback handed to every plugin: forwards a plugin's log line to `tracing` in the

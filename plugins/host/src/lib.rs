@@ -11,6 +11,8 @@
 //!   instances behind the core traits.
 //! - [`exec::Executor`]: worker pool with per-call deadlines.
 //! - [`conformance`]: the suite every perception plugin passes (`vlnbound plugins check`).
+//! - [`process`]: plugins in their own process: commands in any language speaking
+//!   `plugins/PROTOCOL.md`, and libraries isolated in a worker child ([`Isolation`]).
 #![deny(missing_docs)]
 
 pub mod conformance;
@@ -22,7 +24,9 @@ mod library;
 mod modules;
 pub mod output_check;
 mod params;
+pub mod process;
 mod search;
+mod transport;
 
 pub use error::{HostError, TIMED_OUT, is_timeout};
 pub use exec::{ExecOptions, Executor, JobHandle};
@@ -34,6 +38,7 @@ pub use modules::{
     StatefulKind,
 };
 pub use params::{params_from_toml, params_from_toml_str};
-pub use search::{Found, PLUGIN_PATH_ENV, SearchPath};
+pub use process::{CommandSpec, Isolation};
+pub use search::{DESCRIBE_TIMEOUT, Found, PLUGIN_PATH_ENV, SearchPath, open};
 pub use vlnbound_plugin_sdk::abi::ABI_VERSION;
 pub use vlnbound_plugin_sdk::{Control, Inputs, Manifest, ParamSpec, PluginKind, Quantity};

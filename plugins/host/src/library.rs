@@ -7,22 +7,38 @@ use libloading::Library;
 use vlnbound_plugin_sdk::abi::{self, ABI_VERSION, FfiBuffer, PluginVTable, status};
 use vlnbound_plugin_sdk::{Control, Hello, Manifest, ParamType, PluginDescriptor, PluginKind};
 
-use crate::HostError;
+use std::time::Duration;
 
-/// A loaded plugin library. Cheap to clone; the library stays mapped while any clone, or any
-/// instance created from it, lives (instances hold a clone).
+use vlnbound_plugin_sdk::process::PROTOCOL_VERSION;
+
+use crate::process::{CommandSpec, Isolation, Launch};
+use crate::{HostError, InstanceOptions};
+
+/// A plugin: a loaded library, or a command speaking the process protocol
+/// (`plugins/PROTOCOL.md`). Cheap to clone; a library stays mapped while any clone, or any
+/// instance created from it, lives (instances hold a clone). A clone may carry its own
+/// isolation ([`PluginLibrary::isolated`]).
 #[derive(Clone)]
 pub struct PluginLibrary {
     inner: Arc<Inner>,
+    isolation: Isolation,
+    memory_limit_bytes: Option<u64>,
 }
 
 struct Inner {
     path: PathBuf,
     library_name: String,
     descriptor: PluginDescriptor,
-    vtable: PluginVTable,
-    // Dropped last: unmapping the code while a vtable pointer is in use would be fatal.
-    _library: Library,
+    source: Source,
+}
+
+enum Source {
+    Library {
+        vtable: PluginVTable,
+        // Dropped last: unmapping the code while a vtable pointer is in use would be fatal.
+        _library: Library,
+    },
+    Command(CommandSpec),
 }
 
 /// The library name cargo encodes in a plugin's file name: `lib<name>.so` (`<name>.dll` on
@@ -90,9 +106,83 @@ impl PluginLibrary {
             return Err(bad(&library_name, path, detail));
         }
         let descriptor = describe(&vtable, &library_name, path)?;
-        Ok(Self {
-            inner: Arc::new(Inner { path: path.to_path_buf(), library_name, descriptor, vtable, _library: library }),
+        let source = Source::Library { vtable, _library: library };
+        let inner = Arc::new(Inner { path: path.to_path_buf(), library_name, descriptor, source });
+        Ok(Self { inner, isolation: Isolation::InProcess, memory_limit_bytes: None })
+    }
+
+    /// A command plugin: starts it once to read its kind and manifest (within `timeout`), and
+    /// checks the manifest as a library's. `expected_name`: the name its file promises.
+    pub fn from_command(spec: CommandSpec, expected_name: Option<&str>, timeout: Duration) -> Result<Self, HostError> {
+        let (d, sdk) = crate::process::describe(&spec, timeout)?;
+        let bad = |detail: String| HostError::BadDescriptor {
+            library: spec.command_line(),
+            detail,
+            path: spec.declared_in.clone(),
+        };
+        check_manifest(&d.manifest).map_err(bad)?;
+        if let Some(name) = expected_name.filter(|n| *n != d.manifest.name) {
+            return Err(bad(format!("the file is named for plugin `{name}`, the manifest says `{}`", d.manifest.name)));
+        }
+        let hello =
+            Hello { abi_version: 0, version: sdk, features: vec![format!("process-protocol-{PROTOCOL_VERSION}")] };
+        let descriptor = PluginDescriptor { hello, kind: d.kind, manifest: d.manifest };
+        let inner = Arc::new(Inner {
+            path: spec.declared_in.clone(),
+            library_name: descriptor.manifest.name.clone(),
+            descriptor,
+            source: Source::Command(spec),
+        });
+        Ok(Self { inner, isolation: Isolation::Process, memory_limit_bytes: None })
+    }
+
+    /// This plugin with its instances run in `isolation` (a command always runs in its own
+    /// process) and, in a process, an address-space limit of `memory_limit_bytes`.
+    pub fn isolated(&self, isolation: Isolation, memory_limit_bytes: Option<u64>) -> Self {
+        let isolation = if self.command().is_some() { Isolation::Process } else { isolation };
+        Self { inner: Arc::clone(&self.inner), isolation, memory_limit_bytes }
+    }
+
+    /// Where instances run.
+    pub fn isolation(&self) -> Isolation {
+        self.isolation
+    }
+
+    /// The address-space limit of its processes, if any.
+    pub fn memory_limit_bytes(&self) -> Option<u64> {
+        self.memory_limit_bytes
+    }
+
+    /// The command, for a command plugin.
+    pub fn command(&self) -> Option<&CommandSpec> {
+        match &self.inner.source {
+            Source::Command(c) => Some(c),
+            Source::Library { .. } => None,
+        }
+    }
+
+    /// Whether instances are created in this process.
+    pub(crate) fn runs_in_process(&self) -> bool {
+        self.isolation == Isolation::InProcess && self.command().is_none()
+    }
+
+    /// How to start a process of this plugin.
+    pub(crate) fn launch(&self, options: &InstanceOptions) -> Result<Launch, HostError> {
+        Ok(match &self.inner.source {
+            Source::Command(spec) => Launch::command(spec, self.memory_limit_bytes),
+            Source::Library { .. } => {
+                Launch::worker(&crate::process::worker_command(options)?, &self.inner.path, self.memory_limit_bytes)
+            }
         })
+    }
+
+    /// `library`, `library, isolated in a process` or `command (process protocol)`.
+    pub fn transport(&self) -> &'static str {
+        match (&self.inner.source, self.isolation) {
+            (Source::Command(_), _) => "command (process protocol)",
+            (Source::Library { .. }, Isolation::Process) => "library, isolated in a process",
+            (Source::Library { .. }, Isolation::InProcess) => "library",
+        }
     }
 
     /// The plugin's name (from its manifest).
@@ -125,7 +215,7 @@ impl PluginLibrary {
         &self.inner.descriptor.hello
     }
 
-    /// The library file.
+    /// The library file, or the file that declared a command.
     pub fn path(&self) -> &Path {
         &self.inner.path
     }
@@ -135,9 +225,12 @@ impl PluginLibrary {
         &self.inner.library_name
     }
 
-    /// The entry points (valid while `self` lives).
-    pub(crate) fn vtable(&self) -> &PluginVTable {
-        &self.inner.vtable
+    /// The entry points of a library (valid while `self` lives); `None` for a command.
+    pub(crate) fn vtable(&self) -> Option<&PluginVTable> {
+        match &self.inner.source {
+            Source::Library { vtable, .. } => Some(vtable),
+            Source::Command(_) => None,
+        }
     }
 
     /// Fails unless the plugin is of `kind`.

@@ -31,10 +31,11 @@ use vlnbound_plugin_sdk::abi::Method;
 use vlnbound_plugin_sdk::wire::{CachedFramesRef, MapRequest, ObserveRequestRef};
 
 use crate::input_cache::{InputCache, Plan};
-use crate::instance::{InstanceOptions, RawInstance};
+use crate::instance::InstanceOptions;
+use crate::transport::Instance;
 use crate::{HostError, PluginLibrary};
 
-/// The accessors every wrapper has over its `inner: RawInstance`.
+/// The accessors every wrapper has over its `inner: Instance`.
 macro_rules! instance_accessors {
     () => {
         /// The plugin's name.
@@ -93,7 +94,7 @@ impl StatefulKind for NavigatorCalls {
 /// A loaded instance of a [`StatefulKind`] plugin; see [`PluginPlanner`] and
 /// [`PluginNavigator`] for the two there are.
 pub struct PluginModule<K: StatefulKind> {
-    inner: RawInstance,
+    inner: Instance,
     // The marker is never held: `fn() -> K` keeps the wrapper `Send` whatever `K` is.
     kind: PhantomData<fn() -> K>,
 }
@@ -113,7 +114,7 @@ impl<K: StatefulKind> PluginModule<K> {
         options: &InstanceOptions,
     ) -> Result<Self, HostError> {
         library.require_kind(K::KIND)?;
-        Ok(Self { inner: RawInstance::create(library, params, options)?, kind: PhantomData })
+        Ok(Self { inner: Instance::create(library, params, options)?, kind: PhantomData })
     }
 
     instance_accessors!();
@@ -160,7 +161,7 @@ impl Navigator for PluginNavigator {
 
 /// A perception plugin behind [`Perception`].
 pub struct PluginPerception {
-    inner: RawInstance,
+    inner: Instance,
     cache: InputCache,
 }
 
@@ -173,7 +174,7 @@ impl PluginPerception {
         options: &InstanceOptions,
     ) -> Result<Self, HostError> {
         library.require_kind(PluginKind::Perception)?;
-        Ok(Self { inner: RawInstance::create(library, params, options)?, cache: InputCache::new(options.frame_slots) })
+        Ok(Self { inner: Instance::create(library, params, options)?, cache: InputCache::new(options.frame_slots) })
     }
 
     instance_accessors!();
@@ -209,7 +210,7 @@ impl PluginPerception {
             Plan::Store { slot } => ObserveRequestRef::Store { slot, input },
             Plan::Full => ObserveRequestRef::Full(input),
         };
-        let result = self.inner.call(Method::Observe, &request);
+        let result = self.inner.observe(&request);
         match (&plan, &result) {
             (Plan::Store { slot }, Ok(_)) => self.cache.stored(*slot, input),
             (Plan::Cached { slot, frames_kept: false }, Ok(_)) => self.cache.replaced_frames(*slot, &input.frames),
@@ -242,7 +243,7 @@ impl Perception for PluginPerception {
 /// is logged, and counted in [`PluginVocabulary::failures`]; use [`PluginVocabulary::try_map`]
 /// to see the error itself.
 pub struct PluginVocabulary {
-    inner: RawInstance,
+    inner: Instance,
     failures: AtomicU64,
 }
 
@@ -258,7 +259,7 @@ impl PluginVocabulary {
         options: &InstanceOptions,
     ) -> Result<Self, HostError> {
         library.require_kind(PluginKind::Vocabulary)?;
-        Ok(Self { inner: RawInstance::create(library, params, options)?, failures: AtomicU64::new(0) })
+        Ok(Self { inner: Instance::create(library, params, options)?, failures: AtomicU64::new(0) })
     }
 
     /// The plugin's name.

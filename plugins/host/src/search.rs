@@ -3,7 +3,9 @@
 //! wins, as on `PATH`.
 
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
+use crate::process::{CommandSpec, PLUGIN_FILE_SUFFIX, plugin_file_name};
 use crate::{HostError, PluginLibrary};
 
 /// Environment variable with extra plugin directories, separated like `PATH` (`:` on Unix).
@@ -55,8 +57,9 @@ impl SearchPath {
         &self.dirs
     }
 
-    /// Library files (`lib*.so`) in the directories, in search order, sorted by name within a
-    /// directory. Missing directories are skipped.
+    /// Plugin files in the directories, in search order, sorted by name within a directory:
+    /// libraries (`lib*.so`) and command plugins (`NAME.plugin.toml`). Missing directories are
+    /// skipped.
     pub fn candidates(&self) -> Result<Vec<PathBuf>, HostError> {
         let mut out = Vec::new();
         for dir in &self.dirs {
@@ -67,7 +70,7 @@ impl SearchPath {
             };
             let mut files: Vec<PathBuf> = entries
                 .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| p.is_file() && crate::library::library_name(p).is_some())
+                .filter(|p| p.is_file() && (crate::library::library_name(p).is_some() || plugin_file_name(p).is_some()))
                 .collect();
             files.sort();
             out.extend(files);
@@ -75,20 +78,23 @@ impl SearchPath {
         Ok(out)
     }
 
-    /// Loads every candidate (to read its manifest).
+    /// Loads every candidate (to read its manifest; a command plugin is started for it).
     pub fn discover(&self) -> Result<Vec<Found>, HostError> {
-        Ok(self.candidates()?.into_iter().map(|path| Found { library: PluginLibrary::load(&path), path }).collect())
+        Ok(self.candidates()?.into_iter().map(|path| Found { library: open(&path), path }).collect())
     }
 
     /// The plugin named `name_or_path`: a path (it contains a separator or ends with the
-    /// library suffix) is loaded directly; a name is the first plugin whose manifest has that
-    /// name. Libraries that fail to load are skipped (`vlnbound plugins list` shows why).
+    /// library suffix or `.plugin.toml`) is opened directly; a name is the first plugin whose
+    /// manifest has that name. A command plugin's file must carry its name
+    /// (`NAME.plugin.toml`), so finding a name starts only that command. Plugins that fail to
+    /// load are skipped (`vlnbound plugins list` shows why).
     pub fn find(&self, name_or_path: &str) -> Result<PluginLibrary, HostError> {
         if is_path(name_or_path) {
-            return PluginLibrary::load(Path::new(name_or_path));
+            return open(Path::new(name_or_path));
         }
         for path in self.candidates()? {
-            if let Some(lib) = PluginLibrary::load(&path).ok().filter(|l| l.name() == name_or_path) {
+            let named = plugin_file_name(&path).is_none_or(|n| n == name_or_path);
+            if let Some(lib) = named.then(|| open(&path).ok()).flatten().filter(|l| l.name() == name_or_path) {
                 return Ok(lib);
             }
         }
@@ -97,6 +103,20 @@ impl SearchPath {
     }
 }
 
+/// How long describing a command plugin may take (an interpreter starting and importing).
+pub const DESCRIBE_TIMEOUT: Duration = Duration::from_secs(60);
+
+/// Opens a plugin file: a library, or a command plugin's `NAME.plugin.toml`.
+pub fn open(path: &Path) -> Result<PluginLibrary, HostError> {
+    match plugin_file_name(path) {
+        Some(name) => PluginLibrary::from_command(CommandSpec::from_file(path)?, Some(name), DESCRIBE_TIMEOUT),
+        None => PluginLibrary::load(path),
+    }
+}
+
 fn is_path(s: &str) -> bool {
-    s.contains(std::path::MAIN_SEPARATOR) || s.contains('/') || s.ends_with(std::env::consts::DLL_SUFFIX)
+    s.contains(std::path::MAIN_SEPARATOR)
+        || s.contains('/')
+        || s.ends_with(std::env::consts::DLL_SUFFIX)
+        || s.ends_with(PLUGIN_FILE_SUFFIX)
 }

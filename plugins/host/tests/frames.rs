@@ -4,39 +4,12 @@
 
 mod support;
 
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3};
 use serde_json::json;
 use vlnbound_core::{EpisodeContext, Frames, Observation, PerceptionInput, SensorFrame};
 use vlnbound_fixture_misbehaving::frame_fingerprint;
 use vlnbound_plugin_host::conformance::Scene;
 use vlnbound_plugin_host::{InstanceOptions, PluginLibrary, PluginPerception};
-
-/// A turn of `n` small frames whose pixels depend on `seed`, so that two turns differ.
-fn turn(n: usize, seed: u32) -> Frames {
-    let (w, h) = (16u32, 12u32);
-    Frames::new(
-        (0..n)
-            .map(|i| {
-                let heading_rad = i as f64 * std::f64::consts::TAU / n as f64;
-                let depth_m = (0..w * h).map(|p| ((p * 7 + seed * 13 + i as u32) % 97) as f32 * 0.1).collect();
-                let rgb = (0..w * h * 3).map(|p| ((p + seed + i as u32) % 251) as u8).collect();
-                SensorFrame {
-                    heading_rad,
-                    elevation_rad: 0.0,
-                    world_from_camera: Isometry3::from_parts(
-                        Translation3::new(1.0, 2.0, 1.5),
-                        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -heading_rad),
-                    ),
-                    width: w,
-                    height: h,
-                    vfov_rad: 1.2,
-                    depth_m,
-                    rgb: Some(rgb),
-                }
-            })
-            .collect(),
-    )
-}
 
 fn instance(frame_slots: u32) -> PluginPerception {
     let library = PluginLibrary::load(&support::cdylib("vlnbound_fixture_misbehaving")).unwrap();
@@ -72,7 +45,7 @@ fn labels(o: &Observation) -> Vec<String> {
 #[test]
 fn revisits_see_the_stored_frames_and_new_frames_replace_them() {
     let mut p = instance(4);
-    let a = turn(40, 1);
+    let a = support::turn(40, 1);
     let first = p.try_observe(&input(0, 0, &a)).unwrap();
     assert_eq!(labels(&first), expected(&a));
     // A revisit with the same turn: nothing is re-sent, the plugin rebuilds the same frames.
@@ -83,7 +56,7 @@ fn revisits_see_the_stored_frames_and_new_frames_replace_them() {
     assert!(!a_copy.same_as(&a));
     assert_eq!(labels(&p.try_observe(&input(0, 4, &a_copy)).unwrap()), expected(&a));
     // Different frames at a known viewpoint are sent and replace the slot's.
-    let b = turn(40, 2);
+    let b = support::turn(40, 2);
     assert_eq!(labels(&p.try_observe(&input(0, 5, &b)).unwrap()), expected(&b));
     assert_eq!(labels(&p.try_observe(&input(0, 6, &b)).unwrap()), expected(&b));
     // A viewpoint without frames at the same instance sees none.
@@ -93,7 +66,7 @@ fn revisits_see_the_stored_frames_and_new_frames_replace_them() {
 #[test]
 fn the_frame_pool_is_bounded_and_evicted_viewpoints_are_sent_again() {
     let mut p = instance(2);
-    let turns: Vec<Frames> = (0..4).map(|k| turn(8, 10 + k)).collect();
+    let turns: Vec<Frames> = (0..4).map(|k| support::turn(8, 10 + k)).collect();
     for round in 0..3u32 {
         for (v, f) in turns.iter().enumerate() {
             let o = p.try_observe(&input(v, round * 4 + v as u32, f)).unwrap();
@@ -114,7 +87,7 @@ fn the_frame_pool_is_bounded_and_evicted_viewpoints_are_sent_again() {
 #[test]
 fn positions_still_change_on_a_revisit() {
     let mut p = instance(4);
-    let a = turn(3, 5);
+    let a = support::turn(3, 5);
     p.try_observe(&input(2, 0, &a)).unwrap();
     let mut moved = input(2, 1, &a);
     moved.position_in_world = Point3::new(9.0, 8.0, 1.5);
@@ -136,7 +109,7 @@ fn a_frames_only_plugin_says_so_and_refuses_an_input_without_frames() {
     assert!(e.to_string().contains("needs sensor frames (40 expected), got 0"), "{e}");
     // Frames taken at the viewpoint's camera pass its checks.
     let mut at_camera = input(0, 0, &Frames::default());
-    let frames: Vec<SensorFrame> = turn(40, 3)
+    let frames: Vec<SensorFrame> = support::turn(40, 3)
         .iter()
         .map(|f| SensorFrame {
             world_from_camera: Isometry3::from_parts(

@@ -3,6 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use vlnbound_core::{Frames, SensorFrame};
+
 /// `target/<profile>/`: the directory cargo writes cdylibs into, found from the test binary
 /// (`target/<profile>/deps/<test>-<hash>`), so `CARGO_TARGET_DIR` and profiles just work.
 pub fn profile_dir() -> PathBuf {
@@ -40,4 +43,31 @@ pub fn raw_abi_as(test: &str, lib_name: &str) -> PathBuf {
     let to = dir.join(file);
     std::fs::copy(cdylib("vlnbound_fixture_raw_abi"), &to).expect("copy raw-abi fixture");
     to
+}
+
+/// A turn of `n` small frames whose pixels depend on `seed`, so that two turns differ.
+pub fn turn(n: usize, seed: u32) -> Frames {
+    let (w, h) = (16u32, 12u32);
+    Frames::new(
+        (0..n)
+            .map(|i| {
+                let heading_rad = i as f64 * std::f64::consts::TAU / n as f64;
+                let depth_m = (0..w * h).map(|p| ((p * 7 + seed * 13 + i as u32) % 97) as f32 * 0.1).collect();
+                let rgb = (0..w * h * 3).map(|p| ((p + seed + i as u32) % 251) as u8).collect();
+                SensorFrame {
+                    heading_rad,
+                    elevation_rad: 0.0,
+                    world_from_camera: Isometry3::from_parts(
+                        Translation3::new(1.0, 2.0, 1.5),
+                        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -heading_rad),
+                    ),
+                    width: w,
+                    height: h,
+                    vfov_rad: 1.2,
+                    depth_m,
+                    rgb: Some(rgb),
+                }
+            })
+            .collect(),
+    )
 }
