@@ -46,6 +46,13 @@ enum Command {
     /// Experiment-file tools.
     #[command(subcommand)]
     Config(cli::config::ConfigCommand),
+    /// Serve one plugin library over the process protocol (what `isolation = "process"`
+    /// starts; not for direct use).
+    #[command(hide = true)]
+    PluginWorker {
+        /// The plugin library.
+        library: std::path::PathBuf,
+    },
 }
 
 fn main() -> std::process::ExitCode {
@@ -53,6 +60,10 @@ fn main() -> std::process::ExitCode {
     let filter =
         tracing_subscriber::EnvFilter::try_new(&cli.log).unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
     tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).init();
+    if let Command::PluginWorker { library } = &cli.command {
+        // The worker's stdout is the protocol: nothing else may print there.
+        return std::process::ExitCode::from(vlnbound_plugin_host::process::worker::serve(library).clamp(0, 255) as u8);
+    }
     let result = match cli.command {
         Command::Eval(a) => cli::eval::run(a),
         Command::Data(c) => cli::data::run(c),
@@ -65,6 +76,7 @@ fn main() -> std::process::ExitCode {
         Command::Merge(a) => cli::run::merge(a),
         Command::Report(a) => cli::report::run(a),
         Command::Config(c) => cli::config::run(c),
+        Command::PluginWorker { .. } => Ok(()),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

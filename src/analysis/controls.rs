@@ -63,7 +63,7 @@ impl Declarations {
             if !seen.insert(stage.plugin.as_str()) {
                 continue;
             }
-            match search.find(&stage.plugin) {
+            match crate::run::modules::open(&search, exp, crate::run::modules::Wanted::of_stage(stage)) {
                 Ok(lib) => {
                     if let Some(c) = lib.control() {
                         out.insert(stage.plugin.clone(), c.clone());

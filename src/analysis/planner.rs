@@ -28,6 +28,7 @@ pub fn planner_name(spec: &ModuleSpec) -> String {
             let short = Path::new(p).file_name().map_or_else(|| p.clone(), |f| f.to_string_lossy().into_owned());
             format!("plugin {short}")
         }
+        ModuleSource::Command(argv) => format!("command {}", argv.join(" ")),
     }
 }
 
@@ -94,7 +95,7 @@ mod tests {
     use super::*;
 
     fn spec(source: ModuleSource, params: serde_json::Value) -> ModuleSpec {
-        ModuleSpec { source, params, key_path: "planner".into(), location: None }
+        ModuleSpec { source, params, key_path: "planner".into(), location: None, placement: Default::default() }
     }
 
     #[test]

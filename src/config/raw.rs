@@ -154,6 +154,21 @@ pub struct RawModule {
     #[serde(default)]
     #[schemars(with = "Option<String>")]
     pub plugin: Option<Spanned<String>>,
+    /// A plugin that is a program speaking the process protocol (`plugins/PROTOCOL.md`), instead
+    /// of `plugin`: `command = ["python3", "my_planner.py"]`, relative to this file's directory.
+    #[serde(default)]
+    #[schemars(with = "Option<Vec<String>>")]
+    pub command: Option<Spanned<Vec<String>>>,
+    /// Where a library plugin's instances run: `in-process` (the default) or `process` (a
+    /// worker child per instance: a crash fails the episode, not the run).
+    #[serde(default)]
+    #[schemars(with = "Option<String>")]
+    pub isolation: Option<Spanned<String>>,
+    /// The address-space limit of the module's process, MiB (with `isolation = "process"` or
+    /// `command`).
+    #[serde(default)]
+    #[schemars(with = "Option<u64>")]
+    pub memory_limit_mb: Option<Spanned<u64>>,
     /// Parameters, validated strictly by the module.
     #[serde(default)]
     #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
@@ -196,9 +211,25 @@ pub struct RawArm {
 #[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawStage {
-    /// Plugin name or path.
-    #[schemars(with = "String")]
-    pub plugin: Spanned<String>,
+    /// Plugin name or path (or `command`).
+    #[serde(default)]
+    #[schemars(with = "Option<String>")]
+    pub plugin: Option<Spanned<String>>,
+    /// A plugin that is a program speaking the process protocol (`plugins/PROTOCOL.md`), instead
+    /// of `plugin`: `command = ["python3", "my_planner.py"]`, relative to this file's directory.
+    #[serde(default)]
+    #[schemars(with = "Option<Vec<String>>")]
+    pub command: Option<Spanned<Vec<String>>>,
+    /// Where a library plugin's instances run: `in-process` (the default) or `process` (a
+    /// worker child per instance: a crash fails the episode, not the run).
+    #[serde(default)]
+    #[schemars(with = "Option<String>")]
+    pub isolation: Option<Spanned<String>>,
+    /// The address-space limit of the module's process, MiB (with `isolation = "process"` or
+    /// `command`).
+    #[serde(default)]
+    #[schemars(with = "Option<u64>")]
+    pub memory_limit_mb: Option<Spanned<u64>>,
     /// Fixed parameters.
     #[serde(default)]
     #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]

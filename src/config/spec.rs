@@ -109,6 +109,19 @@ pub enum ModuleSource {
     Builtin(String),
     /// A plugin, by manifest name or path.
     Plugin(String),
+    /// A command plugin: its command line (relative to the experiment file's directory).
+    Command(Vec<String>),
+}
+
+/// Where a plugin module's instances run, and their memory limit.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Placement {
+    /// In the host process or a child process.
+    #[serde(default)]
+    pub isolation: vlnbound_plugin_host::Isolation,
+    /// Address-space limit of the process, MiB.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub memory_limit_mb: Option<u64>,
 }
 
 /// A module and its parameters.
@@ -122,6 +135,9 @@ pub struct ModuleSpec {
     pub key_path: String,
     /// Position of its parameters in the file, for errors.
     pub location: Option<Location>,
+    /// Where a plugin's instances run.
+    #[serde(default)]
+    pub placement: Placement,
 }
 
 /// Whether an arm is simulated perception (a bound) or a real detector.
@@ -137,8 +153,14 @@ pub enum Role {
 /// One perception stage of an expanded arm.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StageSpec {
-    /// Plugin name or path.
+    /// Plugin name or path; for a command, its command line (the name the arm shows).
     pub plugin: String,
+    /// A command plugin's command line.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub command: Option<Vec<String>>,
+    /// Where its instances run.
+    #[serde(default)]
+    pub placement: Placement,
     /// Parameters, sweep values included.
     pub params: serde_json::Value,
     /// Key path of the stage, for errors.

@@ -8,7 +8,10 @@ use toml::Spanned;
 use vlnbound_core::Split;
 
 use super::raw::{RawArm, RawDataset, RawExperiment, RawModule};
-use super::{ArmSpec, ConfigError, DatasetSpec, Experiment, Location, ModuleSource, ModuleSpec, Role, StageSpec};
+use super::{
+    ArmSpec, ConfigError, DatasetSpec, Experiment, Location, ModuleSource, ModuleSpec, Placement, Role, StageSpec,
+};
+use vlnbound_plugin_host::Isolation;
 
 /// Built-in planners.
 pub const BUILTIN_PLANNERS: [&str; 4] = ["landmark", "llm", "random-walk", "oracle"];
@@ -128,6 +131,7 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
     let vocabulary = match raw.vocabulary.as_ref() {
         None => ModuleSpec {
             source: ModuleSource::Plugin("vocab-mapper".into()),
+            placement: Placement::default(),
             params: serde_json::json!({}),
             key_path: "vocabulary".into(),
             location: None,
@@ -344,13 +348,26 @@ fn module(
             params: serde_json::json!({}),
             key_path: key.to_string(),
             location: None,
+            placement: Placement::default(),
         });
     };
     if let Some(sweep) = &m.sweep {
         return Err(cx.at(sweep, format!("{key}.sweep"), "only an arm's `planner` or `vocabulary` can be swept"));
     }
-    let source = match (&m.kind, &m.plugin) {
-        (Some(k), None) => {
+    let placement = placement(cx, key, m.command.as_ref(), m.isolation.as_ref(), m.memory_limit_mb.as_ref())?;
+    let source = match (&m.kind, &m.plugin, &m.command) {
+        (None, None, Some(c)) => ModuleSource::Command(command(cx, key, c)?),
+        (Some(k), _, Some(_)) | (_, Some(k), Some(_)) => {
+            return Err(cx.at(k, key, "expected one of `kind`, `plugin` or `command`, not several"));
+        }
+        (Some(k), None, None) => {
+            if m.isolation.is_some() || m.memory_limit_mb.is_some() {
+                return Err(cx.at(
+                    k,
+                    key,
+                    "`isolation` and `memory_limit_mb` are for plugins; a built-in runs in vlnbound",
+                ));
+            }
             if !builtins.contains(&k.get_ref().as_str()) {
                 return Err(cx.at(
                     k,
@@ -360,16 +377,75 @@ fn module(
             }
             ModuleSource::Builtin(k.get_ref().clone())
         }
-        (None, Some(p)) => ModuleSource::Plugin(p.get_ref().clone()),
-        (Some(k), Some(_)) => return Err(cx.at(k, key, "expected either `kind` (built in) or `plugin`, not both")),
-        (None, None) => return Err(cx.plain(key, "expected `kind = \"...\"` (built in) or `plugin = \"...\"`")),
+        (None, Some(p), None) => ModuleSource::Plugin(p.get_ref().clone()),
+        (Some(k), Some(_), None) => {
+            return Err(cx.at(k, key, "expected either `kind` (built in) or `plugin`, not both"));
+        }
+        (None, None, None) => {
+            return Err(
+                cx.plain(key, "expected `kind = \"...\"` (built in), `plugin = \"...\"` or `command = [\"...\"]`")
+            );
+        }
     };
     Ok(ModuleSpec {
         source,
         params: table_json(m.params.as_ref()),
         key_path: format!("{key}.params"),
         location: m.params.as_ref().and_then(|p| cx.loc(p)),
+        placement,
     })
+}
+
+/// A command line: a non-empty program.
+fn command(cx: &Ctx<'_>, key: &str, c: &Spanned<Vec<String>>) -> Result<Vec<String>, ConfigError> {
+    match c.get_ref().first() {
+        Some(p) if !p.trim().is_empty() => Ok(c.get_ref().clone()),
+        _ => Err(cx.at(c, format!("{key}.command"), "must name a program: `command = [\"python3\", \"plugin.py\"]`")),
+    }
+}
+
+/// The placement keys of a plugin module or stage: `isolation` (`in-process` or `process`) and
+/// `memory_limit_mb`, which needs a process (an isolated library or a command).
+fn placement(
+    cx: &Ctx<'_>,
+    key: &str,
+    command: Option<&Spanned<Vec<String>>>,
+    isolation: Option<&Spanned<String>>,
+    memory_limit_mb: Option<&Spanned<u64>>,
+) -> Result<Placement, ConfigError> {
+    let isolation = match isolation {
+        None => Isolation::InProcess,
+        Some(i) => match i.get_ref().as_str() {
+            "in-process" if command.is_some() => {
+                return Err(cx.at(i, format!("{key}.isolation"), "a command always runs in its own process"));
+            }
+            "in-process" => Isolation::InProcess,
+            "process" => Isolation::Process,
+            other => {
+                return Err(cx.at(
+                    i,
+                    format!("{key}.isolation"),
+                    format!("unknown isolation `{other}`; expected `in-process` or `process`"),
+                ));
+            }
+        },
+    };
+    let in_process = isolation == Isolation::InProcess && command.is_none();
+    let memory_limit_mb = match memory_limit_mb {
+        None => None,
+        Some(m) if in_process => {
+            return Err(cx.at(
+                m,
+                format!("{key}.memory_limit_mb"),
+                "a memory limit needs a process of its own: add `isolation = \"process\"`",
+            ));
+        }
+        Some(m) if *m.get_ref() < 64 => {
+            return Err(cx.at(m, format!("{key}.memory_limit_mb"), "must be at least 64 (MiB)"));
+        }
+        Some(m) => Some(*m.get_ref()),
+    };
+    Ok(Placement { isolation, memory_limit_mb })
 }
 
 /// Most arms an experiment may expand into. A few lines of sweeps can multiply into billions
@@ -413,6 +489,23 @@ fn expand_arm(cx: &Ctx<'_>, i: usize, arm: &RawArm, budget: usize) -> Result<Vec
     if stages.is_empty() {
         return Err(cx.at(&arm.perception, format!("arms[{i}].perception"), "expected at least one perception stage"));
     }
+    // Each stage's plugin (or command) and placement, checked once for all sweep points.
+    let mut stage_sources: Vec<(String, Option<Vec<String>>, Placement)> = Vec::with_capacity(stages.len());
+    for (s, st) in stages.iter().enumerate() {
+        let key = format!("arms[{i}].perception[{s}]");
+        let placement = placement(cx, &key, st.command.as_ref(), st.isolation.as_ref(), st.memory_limit_mb.as_ref())?;
+        stage_sources.push(match (&st.plugin, &st.command) {
+            (Some(p), None) => (p.get_ref().clone(), None, placement),
+            (None, Some(c)) => {
+                let argv = command(cx, &key, c)?;
+                (argv.join(" "), Some(argv), placement)
+            }
+            (Some(p), Some(_)) => return Err(cx.at(p, key, "expected `plugin` or `command`, not both")),
+            (None, None) => {
+                return Err(cx.at(&arm.perception, key, "expected `plugin = \"...\"` or `command = [\"...\"]`"));
+            }
+        });
+    }
     // Axes of the sweep: (what it sets, key, values).
     let mut axes: Vec<(Swept, String, Vec<serde_json::Value>)> = Vec::new();
     let mut add_axes = |target: Swept,
@@ -445,8 +538,15 @@ fn expand_arm(cx: &Ctx<'_>, i: usize, arm: &RawArm, budget: usize) -> Result<Vec
         if let Some(sweep) = &m.sweep {
             add_axes(target, key.clone(), sweep, m.params.as_ref())?;
         }
-        let unswept =
-            RawModule { kind: m.kind.clone(), plugin: m.plugin.clone(), params: m.params.clone(), sweep: None };
+        let unswept = RawModule {
+            kind: m.kind.clone(),
+            plugin: m.plugin.clone(),
+            command: m.command.clone(),
+            isolation: m.isolation.clone(),
+            memory_limit_mb: m.memory_limit_mb.clone(),
+            params: m.params.clone(),
+            sweep: None,
+        };
         module(cx, Some(&unswept), &key, default, builtins).map(Some)
     };
     let planner = arm_module(arm.planner.as_ref(), Swept::Planner, "planner", "landmark", &BUILTIN_PLANNERS)?;
@@ -471,11 +571,19 @@ fn expand_arm(cx: &Ctx<'_>, i: usize, arm: &RawArm, budget: usize) -> Result<Vec
         let mut specs: Vec<StageSpec> = stages
             .iter()
             .enumerate()
-            .map(|(s, st)| StageSpec {
-                plugin: st.plugin.get_ref().clone(),
+            .zip(&stage_sources)
+            .map(|((s, st), (plugin, command, placement))| StageSpec {
+                plugin: plugin.clone(),
+                command: command.clone(),
+                placement: *placement,
                 params: table_json(st.params.as_ref()),
                 key_path: format!("arms[{i}].perception[{s}].params"),
-                location: st.params.as_ref().and_then(|p| cx.loc(p)).or_else(|| cx.loc(&st.plugin)),
+                location: st
+                    .params
+                    .as_ref()
+                    .and_then(|p| cx.loc(p))
+                    .or_else(|| st.plugin.as_ref().and_then(|p| cx.loc(p)))
+                    .or_else(|| st.command.as_ref().and_then(|c| cx.loc(c))),
             })
             .collect();
         let mut swept = BTreeMap::new();

@@ -16,11 +16,12 @@ use vlnbound_core::{
 };
 use vlnbound_llm::{LlmPlanner, LlmPlannerConfig};
 use vlnbound_plugin_host::{
-    InstanceOptions, PluginLibrary, PluginNavigator, PluginPerception, PluginPlanner, PluginVocabulary, SearchPath,
+    CommandSpec, DESCRIBE_TIMEOUT, HostError, InstanceOptions, PluginLibrary, PluginNavigator, PluginPerception,
+    PluginPlanner, PluginVocabulary, SearchPath,
 };
 
 use crate::HarnessError;
-use crate::config::{Experiment, ModuleSource, ModuleSpec};
+use crate::config::{Experiment, ModuleSource, ModuleSpec, Placement, StageSpec};
 
 /// How to make one arm's planner.
 #[derive(Clone)]
@@ -80,21 +81,28 @@ impl ModuleFactory {
             ..InstanceOptions::default()
         };
         let mut libraries: BTreeMap<String, PluginLibrary> = BTreeMap::new();
-        let mut find = |name: &str, where_: &str| -> Result<PluginLibrary, HarnessError> {
-            if let Some(l) = libraries.get(name) {
-                return Ok(l.clone());
-            }
-            let lib = search
-                .find(name)
-                .map_err(|e| HarnessError::Plugin(format!("{}: {where_}: {e}", exp.source.display())))?;
-            libraries.insert(name.to_string(), lib.clone());
-            Ok(lib)
-        };
+        // Each plugin (or command) is opened once; each module gets its own placement.
+        let mut opened: BTreeMap<Vec<String>, PluginLibrary> = BTreeMap::new();
+        let mut find =
+            |wanted: Wanted<'_>, placement: Placement, where_: &str| -> Result<PluginLibrary, HarnessError> {
+                let key = wanted.key();
+                let lib = match opened.get(&key) {
+                    Some(l) => l.clone(),
+                    None => {
+                        let lib = open(&search, exp, wanted)
+                            .map_err(|e| HarnessError::Plugin(format!("{}: {where_}: {e}", exp.source.display())))?;
+                        opened.insert(key, lib.clone());
+                        libraries.insert(lib.name().to_string(), lib.clone());
+                        lib
+                    }
+                };
+                Ok(lib.isolated(placement.isolation, placement.memory_limit_mb.map(|mb| mb << 20)))
+            };
         let mut build_mapper = |spec: &ModuleSpec| -> Result<Arc<dyn VocabularyMapper>, HarnessError> {
             Ok(match &spec.source {
                 ModuleSource::Builtin(_) => Arc::new(NormalizingMapper),
-                ModuleSource::Plugin(name) => {
-                    let lib = find(name, &spec.key_path)?;
+                ModuleSource::Plugin(_) | ModuleSource::Command(_) => {
+                    let lib = find(Wanted::of(&spec.source), spec.placement, &spec.key_path)?;
                     let v = PluginVocabulary::new(&lib, &expanded(exp, spec)?, &options)
                         .map_err(|e| module_error(exp, spec, &e.to_string()))?;
                     Arc::new(v)
@@ -129,8 +137,8 @@ impl ModuleFactory {
                 SkillNavigator::new(cfg).map_err(|e| module_error(exp, &exp.navigator, &e.to_string()))?;
                 NavigatorKind::Skills(cfg)
             }
-            ModuleSource::Plugin(name) => {
-                let lib = find(name, &exp.navigator.key_path)?;
+            ModuleSource::Plugin(_) | ModuleSource::Command(_) => {
+                let lib = find(Wanted::of(&exp.navigator.source), exp.navigator.placement, &exp.navigator.key_path)?;
                 let params = expanded(exp, &exp.navigator)?;
                 PluginNavigator::new(&lib, &params, &options)
                     .map_err(|e| module_error(exp, &exp.navigator, &e.to_string()))?;
@@ -146,7 +154,7 @@ impl ModuleFactory {
             };
             let mut stages = Vec::new();
             for st in &arm.stages {
-                let lib = find(&st.plugin, &st.key_path)?;
+                let lib = find(Wanted::of_stage(st), st.placement, &st.key_path)?;
                 let loc = st.location.map(|l| format!(":{}:{}", l.line, l.column)).unwrap_or_default();
                 let params = super::envexpand::expand(&st.params, &st.key_path)
                     .map_err(|e| HarnessError::Plugin(format!("{}{loc}: {e}", exp.source.display())))?;
@@ -255,7 +263,7 @@ fn planner_kind(
     spec: &ModuleSpec,
     mapper: &Arc<dyn VocabularyMapper>,
     options: &InstanceOptions,
-    find: &mut impl FnMut(&str, &str) -> Result<PluginLibrary, HarnessError>,
+    find: &mut impl FnMut(Wanted<'_>, Placement, &str) -> Result<PluginLibrary, HarnessError>,
 ) -> Result<PlannerKind, HarnessError> {
     Ok(match &spec.source {
         ModuleSource::Builtin(kind) => match kind.as_str() {
@@ -276,14 +284,60 @@ fn planner_kind(
             }
             other => return Err(module_error(exp, spec, &format!("unknown built-in planner `{other}`"))),
         },
-        ModuleSource::Plugin(name) => {
-            let lib = find(name, &spec.key_path)?;
+        ModuleSource::Plugin(_) | ModuleSource::Command(_) => {
+            let lib = find(Wanted::of(&spec.source), spec.placement, &spec.key_path)?;
             let params = expanded(exp, spec)?;
             // Like every other plugin: bad parameters fail here, with their place in the file.
             PluginPlanner::new(&lib, &params, options).map_err(|e| module_error(exp, spec, &e.to_string()))?;
             PlannerKind::Plugin(lib, params)
         }
     })
+}
+
+/// A plugin as an experiment names it: by name or path, or by its command line.
+#[derive(Debug, Clone, Copy)]
+pub enum Wanted<'a> {
+    /// A library or plugin file, by manifest name or path.
+    Named(&'a str),
+    /// A command plugin's command line.
+    Command(&'a [String]),
+}
+
+impl<'a> Wanted<'a> {
+    /// The plugin of a module spec (not a built-in).
+    fn of(source: &'a ModuleSource) -> Self {
+        match source {
+            ModuleSource::Command(argv) => Wanted::Command(argv),
+            ModuleSource::Plugin(name) | ModuleSource::Builtin(name) => Wanted::Named(name),
+        }
+    }
+
+    /// The plugin of a perception stage.
+    pub fn of_stage(stage: &'a StageSpec) -> Self {
+        match &stage.command {
+            Some(argv) => Wanted::Command(argv),
+            None => Wanted::Named(&stage.plugin),
+        }
+    }
+
+    fn key(self) -> Vec<String> {
+        match self {
+            Wanted::Named(n) => vec![n.to_string()],
+            Wanted::Command(argv) => std::iter::once("\u{0}command".to_string()).chain(argv.iter().cloned()).collect(),
+        }
+    }
+}
+
+/// Opens a plugin: found on `search` by name or path, or a command started (once, to read its
+/// manifest) in the experiment file's directory.
+pub fn open(search: &SearchPath, exp: &Experiment, wanted: Wanted<'_>) -> Result<PluginLibrary, HostError> {
+    match wanted {
+        Wanted::Named(name) => search.find(name),
+        Wanted::Command(argv) => {
+            let spec = CommandSpec::new(argv.to_vec(), &exp.source)?;
+            PluginLibrary::from_command(spec, None, DESCRIBE_TIMEOUT)
+        }
+    }
 }
 
 #[derive(serde::Deserialize)]

@@ -70,7 +70,7 @@ fn a_crash_fails_the_call_with_the_signal_and_a_fresh_instance_works() {
         ("segfault", None, "signal 11 (SIGSEGV)"),
         ("abort", None, "signal 6 (SIGABRT)"),
         ("stack_overflow", None, "SIG"),
-        ("alloc", Some(512), "memory limit 512 MiB"),
+        ("alloc", Some(512), "(its memory limit: 512 MiB)"),
     ];
     for (crash, limit, expected) in cases {
         let lib = isolated(limit);

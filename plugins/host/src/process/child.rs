@@ -251,7 +251,7 @@ impl Child {
         self.join_stderr();
         let mut status = status.map_or_else(|| "ended".to_string(), describe_exit);
         if let Some(limit) = self.memory_limit_bytes {
-            status.push_str(&format!(" (memory limit {} MiB)", limit >> 20));
+            status.push_str(&format!(" (its memory limit: {} MiB)", limit >> 20));
         }
         self.ended = Some(status.clone());
         let stderr = self.tail.lock().map(|t| t.iter().cloned().collect::<Vec<_>>().join("\n")).unwrap_or_default();
