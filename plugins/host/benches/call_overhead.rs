@@ -6,7 +6,8 @@
 //! Prints the median over runs of the mean time per call, the overhead and the ratio, for
 //! revisits of a viewpoint (its objects cached in the plugin), revisits on an executor worker
 //! (deadline armed per call), and first visits (the whole input sent); then the same with a
-//! turn of 40 sensor frames (160x120 depth and colour) in the input: a revisit sends none.
+//! turn of 40 sensor frames (160x120 depth and colour) in the input: a revisit sends none; and
+//! a revisit of a library isolated in a worker process (`isolation = "process"`), in wall time.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -15,7 +16,7 @@ use serde_json::json;
 use vlnbound_core::{EpisodeContext, Frames, Observation, Perception, PerceptionInput, SensorFrame};
 use vlnbound_nearest_k::NearestK;
 use vlnbound_plugin_host::conformance::Scene;
-use vlnbound_plugin_host::{ExecOptions, Executor, InstanceOptions, PluginLibrary, PluginPerception};
+use vlnbound_plugin_host::{ExecOptions, Executor, InstanceOptions, Isolation, PluginLibrary, PluginPerception};
 use vlnbound_plugin_sdk::PluginInfo;
 use vlnbound_plugin_sdk::wire::{decode, encode};
 use vlnbound_testkit::bench::{cdylib, median, thread_cpu_time};
@@ -175,6 +176,34 @@ fn main() {
     report("plugin, first visit (whole input)", &calls[2], &calls[0]);
     report("in-process, on a worker", &armed[0], &armed[0]);
     report("plugin, revisit, deadline armed", &armed[1], &armed[0]);
+    // Isolated in a worker process (`isolation = "process"`): a revisit is one round trip over
+    // the pipes. Wall time, since the work happens in another process; the in-process plugin's
+    // revisit is the baseline.
+    let worker = InstanceOptions {
+        worker: Some(vec![env!("CARGO_BIN_EXE_vlnbound-plugin-worker").into()]),
+        ..InstanceOptions::default()
+    };
+    let lib_isolated =
+        PluginLibrary::load(&cdylib("vlnbound_nearest_k")).expect("load").isolated(Isolation::Process, None);
+    let mut isolated = PluginPerception::new(&lib_isolated, &params, &worker).expect("create isolated");
+    isolated.reset(&ctx).expect("reset");
+    assert_eq!(isolated.try_observe(&input).expect("observe"), expected, "isolated and in-process answers differ");
+    let iso = measure_calls(
+        &mut [&mut || drop(black_box(loaded.try_observe(black_box(&input)))), &mut || {
+            drop(black_box(isolated.try_observe(black_box(&input))))
+        }],
+        2_000,
+    );
+    let (base, wall) = (median(&iso[0].wall), median(&iso[1].wall));
+    println!(
+        "  {:<34} {:>10.2} {:>10} {:>7.2}x {:>14.2}   (wall, against the in-process plugin's {:.2} us)",
+        "isolated, revisit (target <= 50 us)",
+        us(wall),
+        "-",
+        wall.as_secs_f64() / base.as_secs_f64(),
+        us(wall) - us(base),
+        us(base)
+    );
     let [eq, a, b, c, d] = [0, 1, 2, 3, 4].map(|i| us(median(&steps[i].cpu)));
     println!(
         "  steps (cpu us): revisit check (objects equal) {eq:.2}; postcard: encode request {a:.2} ({} B), decode request {b:.2}, encode response {c:.2} ({} B), decode response {d:.2}",
