@@ -130,20 +130,21 @@ fn list(search: &SearchPath, verbose: bool, all: bool) -> anyhow::Result<()> {
     if libs.is_empty() {
         println!("no plugins found (build them with `cargo build --workspace`, or set VLNBOUND_PLUGIN_PATH)");
     } else {
-        println!("{:<22} {:<11} {:<9} {:<4} PATH", "NAME", "KIND", "VERSION", "ABI");
+        println!("{:<22} {:<11} {:<9} {:<7} PATH", "NAME", "KIND", "VERSION", "ABI");
     }
     let mut seen = std::collections::BTreeSet::new();
     for lib in &libs {
         // The first plugin of a name wins, as on PATH; later ones are shadowed.
         let shadowed = if seen.insert(lib.name().to_string()) { "" } else { "  (shadowed)" };
         let fixture = if is_fixture(lib.path()) { "  (test fixture)" } else { "" };
-        let h = lib.hello();
+        // A command speaks the process protocol instead of a C ABI version.
+        let abi = if lib.command().is_some() { "process".to_string() } else { lib.hello().abi_version.to_string() };
         println!(
-            "{:<22} {:<11} {:<9} {:<4} {}{shadowed}{fixture}",
+            "{:<22} {:<11} {:<9} {:<7} {}{shadowed}{fixture}",
             lib.name(),
             lib.kind().name(),
             lib.manifest().version,
-            h.abi_version,
+            abi,
             lib.path().display()
         );
         if verbose {
@@ -165,7 +166,10 @@ fn print_details(lib: &PluginLibrary) {
     let m = lib.manifest();
     let h = lib.hello();
     println!("    {}", m.description);
-    println!("    SDK {} (features: {})", h.version, h.features.join(", "));
+    println!("    SDK {} (features: {}); {}", h.version, h.features.join(", "), lib.transport());
+    if let Some(c) = lib.command() {
+        println!("    command: {} (in {})", c.command_line(), c.cwd.display());
+    }
     if m.params.is_empty() {
         println!("    no parameters");
     }

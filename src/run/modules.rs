@@ -329,12 +329,23 @@ impl<'a> Wanted<'a> {
 }
 
 /// Opens a plugin: found on `search` by name or path, or a command started (once, to read its
-/// manifest) in the experiment file's directory.
+/// manifest) in the experiment file's directory, its `${VAR}` references expanded.
 pub fn open(search: &SearchPath, exp: &Experiment, wanted: Wanted<'_>) -> Result<PluginLibrary, HostError> {
     match wanted {
         Wanted::Named(name) => search.find(name),
         Wanted::Command(argv) => {
-            let spec = CommandSpec::new(argv.to_vec(), &exp.source)?;
+            // `${VAR}` and `${VAR:-default}` expand in a command as in parameters
+            // (`command = ["${VLNBOUND_PYTHON:-python3}", "detector.py"]`).
+            let argv = argv
+                .iter()
+                .map(|a| super::envexpand::expand(&serde_json::Value::String(a.clone()), "command"))
+                .map(|v| match v {
+                    Ok(serde_json::Value::String(s)) => Ok(s),
+                    Ok(other) => Ok(other.to_string()),
+                    Err(detail) => Err(HostError::BadPluginFile { path: exp.source.clone(), detail }),
+                })
+                .collect::<Result<Vec<String>, HostError>>()?;
+            let spec = CommandSpec::new(argv, &exp.source)?;
             PluginLibrary::from_command(spec, None, DESCRIBE_TIMEOUT)
         }
     }
