@@ -3,7 +3,8 @@
 # $VLNBOUND_CACHE/venv, for the perception-eval reference tests. mmdet3d is installed with
 # --no-deps: scripts/reference/ loads its pure-numpy files by path, so torch and mmcv are
 # never needed. The venv also gets onnx (with its protobuf) and onnxruntime for
-# scripts/train/ (numpy training, ONNX export, ORT cross-check). Prints
+# scripts/train/ (numpy training, ONNX export, ORT cross-check), and a pinned setuptools to
+# install the Python plugin SDK (plugins/sdk-python) offline. Prints
 # `export VLNBOUND_PYTHON=...` on stdout; progress goes to stderr.
 set -euo pipefail
 . "$(dirname "$0")/common.sh"
@@ -17,6 +18,11 @@ ONNX_VERSION="1.23.2"
 PROTOBUF_VERSION="6.33.6"
 # The same version as the shared library the Rust side loads (ORT_VERSION in common.sh).
 ONNXRUNTIME_VERSION="$ORT_VERSION"
+# The build backend of plugins/sdk-python (the Python plugin SDK), so that
+# `pip install --no-index --no-build-isolation --no-deps plugins/sdk-python` works offline:
+# setuptools 70.1+ builds wheels without the `wheel` package, which venvs do not bundle
+# (and Python 3.12+ venvs bundle no setuptools at all).
+SETUPTOOLS_VERSION="80.9.0"
 
 # The stamp names every pin, so changing any of them rebuilds the packages.
 STAMP="$VENV_DIR/.vlnbound-numpy-$NUMPY_VERSION-mmdet3d-$MMDET3D_VERSION"
@@ -60,6 +66,16 @@ if bad:
 PY
     touch "$STAMP"
     log "python venv: ready at $VENV_DIR"
+fi
+
+# Its own stamp, so adding or changing this pin leaves the packages above alone.
+SETUPTOOLS_STAMP="$VENV_DIR/.vlnbound-setuptools-$SETUPTOOLS_VERSION"
+if [[ ! -f "$SETUPTOOLS_STAMP" ]]; then
+    log "python venv: installing setuptools==$SETUPTOOLS_VERSION (the Python plugin SDK's build backend)"
+    "$VENV_PYTHON" -m pip install --quiet --disable-pip-version-check "setuptools==$SETUPTOOLS_VERSION" >&2 \
+        || die "pip could not install setuptools==$SETUPTOOLS_VERSION"
+    rm -f "$VENV_DIR"/.vlnbound-setuptools-*
+    touch "$SETUPTOOLS_STAMP"
 fi
 
 echo "export VLNBOUND_PYTHON=$VENV_PYTHON"
