@@ -1,5 +1,6 @@
-//! `vlnbound plugins new` (issue 13, item 5, the Rust half): a scaffolded project of every kind,
-//! written outside the repository, builds against the SDK alone, passes its own tests, and its
+//! `vlnbound plugins new` (issue 13, item 5): a scaffolded project of every kind, in Rust and in
+//! Python, written outside the repository, builds against the SDK alone (Rust) or runs with the
+//! SDK pip-installed into a virtual environment (Python), passes its own tests, and its
 //! experiment file runs it through `vlnbound run`.
 
 use std::path::Path;
@@ -62,8 +63,90 @@ fn a_scaffolded_plugin_of_every_kind_builds_passes_its_tests_and_runs_in_its_exp
     }
 }
 
+/// A fresh virtual environment (a lab's own) with the Python SDK pip-installed into it from its
+/// path, offline. The project's Python does the install: its pinned setuptools builds the wheel
+/// (a new venv's bundled one cannot without the `wheel` package).
+fn venv_with_sdk(dir: &Path, python: &Path) -> std::path::PathBuf {
+    let venv = dir.join("venv");
+    let o = Command::new(python).args(["-m", "venv", "--without-pip"]).arg(&venv).output().unwrap();
+    assert!(o.status.success(), "venv: {}", String::from_utf8_lossy(&o.stderr));
+    let py = venv.join("bin/python");
+    let o =
+        Command::new(&py).args(["-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"]).output().unwrap();
+    let site = String::from_utf8_lossy(&o.stdout).trim().to_string();
+    let sdk = Path::new(env!("CARGO_MANIFEST_DIR")).join("plugins/sdk-python");
+    let o = Command::new(python)
+        .args(["-m", "pip", "install", "--quiet", "--no-index", "--no-build-isolation", "--no-deps", "--target", &site])
+        .arg(&sdk)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "pip install {}: {}", sdk.display(), String::from_utf8_lossy(&o.stderr));
+    py
+}
+
 #[test]
-fn bad_names_taken_directories_and_python_are_refused_with_a_reason() {
+fn a_scaffolded_python_plugin_of_every_kind_installs_passes_its_tests_and_runs_in_its_experiment() {
+    let Some(python) = vlnbound_testkit::python("the Python scaffold") else { return };
+    let dir = vlnbound_testkit::TempDir::new("plugins-new", "python");
+    let py = venv_with_sdk(&dir.0, &python);
+    // The installed SDK is the one imported, not the checkout's fallback.
+    let o = Command::new(&py).args(["-c", "import vlnbound_plugin; print(vlnbound_plugin.__file__)"]).output().unwrap();
+    let at = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(at.starts_with(&dir.0.join("venv").to_string_lossy().into_owned()), "imported from {at}");
+    // `python3` in the experiments is the venv's.
+    let path = std::env::join_paths(
+        std::iter::once(dir.0.join("venv/bin"))
+            .chain(std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default())),
+    )
+    .unwrap();
+    for kind in ["perception", "planner", "navigator", "vocabulary"] {
+        let name = format!("py-lab-{kind}");
+        let project = dir.0.join(&name);
+        let o = vlnbound()
+            .args(["plugins", "new", &name, "--kind", kind, "--lang", "python", "--out"])
+            .arg(&project)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        for f in ["plugin.py", "test_plugin.py", "experiment.toml", "README.md", &format!("{name}.plugin.toml")] {
+            assert!(project.join(f).is_file(), "{kind}: {f} missing");
+        }
+        let o = Command::new(&py).args(["-m", "unittest", "-q"]).current_dir(&project).output().unwrap();
+        assert!(o.status.success(), "{kind}: its own tests: {}", String::from_utf8_lossy(&o.stderr));
+        let out = dir.0.join(format!("run-{kind}"));
+        let o = vlnbound()
+            .args(["run"])
+            .arg(project.join("experiment.toml"))
+            .arg("--out")
+            .arg(&out)
+            .arg("-q")
+            .env("PATH", &path)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{kind}: {}", String::from_utf8_lossy(&o.stderr));
+        let results = std::fs::read_to_string(out.join("results.jsonl")).unwrap();
+        assert!(results.lines().count() >= 36, "{kind}: {} runs", results.lines().count());
+        assert!(!results.contains("\"outcome\":\"failed\""), "{kind}: a failed episode");
+        if kind == "perception" {
+            // Found by name through its plugin file, and conformant.
+            let o = vlnbound()
+                .args(["plugins", "check", &name, "--plugin-dir"])
+                .arg(&project)
+                .env("PATH", &path)
+                .output()
+                .unwrap();
+            assert!(
+                o.status.success(),
+                "conformance: {}{}",
+                String::from_utf8_lossy(&o.stdout),
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+    }
+}
+
+#[test]
+fn bad_names_and_taken_directories_are_refused_with_a_reason() {
     let dir = vlnbound_testkit::TempDir::new("plugins-new", "refused");
     let refused = |args: &[&str], why: &str| {
         let o = vlnbound().args(["plugins", "new"]).args(args).output().unwrap();
@@ -73,8 +156,6 @@ fn bad_names_taken_directories_and_python_are_refused_with_a_reason() {
     refused(&["Bad_Name", "--kind", "planner", "--out", &dir.0.join("a").to_string_lossy()], "plugin name `Bad_Name`");
     std::fs::write(dir.0.join("taken.txt"), "x").unwrap();
     refused(&["ok-name", "--kind", "planner", "--out", &dir.0.to_string_lossy()], "is not empty");
-    refused(
-        &["ok-name", "--kind", "perception", "--lang", "python", "--out", &dir.0.join("b").to_string_lossy()],
-        "out-of-process plugin protocol",
-    );
+    refused(&["ok-name", "--kind", "planner", "--lang", "python", "--out", &dir.0.to_string_lossy()], "is not empty");
+    refused(&["ok-name", "--kind", "planner", "--lang", "perl"], "invalid value 'perl'");
 }

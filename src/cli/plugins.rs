@@ -58,7 +58,7 @@ pub enum PluginsCommand {
     /// Write a new plugin project (outside this repository) that builds against the SDK,
     /// passes its own tests and comes with an experiment file that runs it.
     New {
-        /// The plugin's name (lower case, digits, `-`): its manifest name and crate name.
+        /// The plugin's name (lower case, digits, `-`): its manifest name (and a Rust crate's name).
         name: String,
         /// What kind of module it is.
         #[arg(long, value_enum)]
@@ -79,10 +79,11 @@ pub fn run(cmd: PluginsCommand) -> anyhow::Result<()> {
         PluginsCommand::New { name, kind, lang, out } => {
             let dir = super::scaffold::new_plugin(&name, kind, lang, out.as_deref())?;
             println!("{}", dir.display());
-            eprintln!(
-                "wrote the plugin project `{name}`; next: cd {} && cargo test && cargo build --release && vlnbound run experiment.toml",
-                dir.display()
-            );
+            let next = match lang {
+                super::scaffold::Lang::Rust => "cargo test && cargo build --release && vlnbound run experiment.toml",
+                super::scaffold::Lang::Python => "python3 -m unittest && vlnbound run experiment.toml",
+            };
+            eprintln!("wrote the plugin project `{name}`; next: cd {} && {next}", dir.display());
             Ok(())
         }
         PluginsCommand::Check { plugin, params, calls, timeout_s, scan, data, plugin_dirs } => {
