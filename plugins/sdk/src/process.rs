@@ -215,6 +215,9 @@ pub fn read_frame(r: &mut impl Read) -> Result<Option<FrameBytes>, FrameError> {
     Ok(Some((header, payload)))
 }
 
+/// Blob offsets are multiples of this.
+pub const BLOB_ALIGN: usize = 8;
+
 /// A reference to bytes of the payload, as the header writes it:
 /// `{"$blob": [offset, length], "dtype": "<f4", "shape": [h, w]}`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -229,8 +232,10 @@ pub struct BlobRef {
 }
 
 impl BlobRef {
-    /// Appends `bytes` to `payload` and refers to them.
+    /// Appends `bytes` to `payload` at an offset aligned to 8 bytes (so a zero-copy array of
+    /// any element type is aligned) and refers to them.
     pub fn append(payload: &mut Vec<u8>, bytes: impl IntoIterator<Item = u8>, dtype: &str, shape: Vec<u32>) -> Self {
+        payload.resize(payload.len().next_multiple_of(BLOB_ALIGN), 0);
         let offset = payload.len() as u64;
         payload.extend(bytes);
         Self { blob: [offset, payload.len() as u64 - offset], dtype: dtype.into(), shape }

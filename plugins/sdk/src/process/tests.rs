@@ -94,6 +94,7 @@ fn observe_requests_carry_pixels_as_blobs_that_decode_to_the_frames() {
         let depth: BlobRef = serde_json::from_value(j["depth_m"].clone()).unwrap();
         assert_eq!(depth.dtype, "<f4");
         assert_eq!(depth.shape, vec![f.height, f.width]);
+        assert_eq!(depth.blob[0] % BLOB_ALIGN as u64, 0, "aligned");
         let back: Vec<f32> =
             depth.slice(&payload).unwrap().chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().unwrap())).collect();
         assert_eq!(back, f.depth_m);
