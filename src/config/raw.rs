@@ -142,7 +142,8 @@ pub struct RawDataset {
     pub ideal_min_pixels: Option<Spanned<u64>>,
 }
 
-/// A planner, navigator or vocabulary module: built in (`kind`) or a plugin (`plugin`).
+/// A planner, navigator or vocabulary module: built in (`kind`), a plugin (`plugin`) or a
+/// program speaking the process protocol (`command`).
 #[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawModule {

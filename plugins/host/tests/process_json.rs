@@ -115,3 +115,38 @@ fn a_hanging_command_is_killed_at_its_deadline() {
     assert!(matches!(e, HostError::Killed { method: "observe", .. }) && is_timeout(&e.to_string()), "{e}");
     assert!(e.to_string().contains("the plugin process was killed"), "{e}");
 }
+
+/// A command that is `python3 -c SCRIPT`, with the SDK's framing at hand.
+fn raw_command(script: &str) -> Result<PluginLibrary, HostError> {
+    let here = repo().join("plugins/fixtures/python/misbehaving.py");
+    let mut spec = CommandSpec::new(vec!["python3".into(), "-c".into(), script.into()], &here).unwrap();
+    let sdk = repo().join("plugins/sdk-python/src").display().to_string();
+    spec.env = BTreeMap::from([("PYTHONPATH".to_string(), sdk)]);
+    PluginLibrary::from_command(spec, None, Duration::from_secs(5))
+}
+
+#[test]
+fn another_protocol_version_or_garbage_on_stdout_is_refused_naming_the_command() {
+    // Answers the hello with protocol 2.
+    let v2 = "import json,struct,sys\n\
+              i,o=sys.stdin.buffer,sys.stdout.buffer\n\
+              h,p=struct.unpack('<II',i.read(8)); i.read(h+p)\n\
+              b=json.dumps({'type':'hello','protocol':2,'encoding':'json'}).encode()\n\
+              o.write(struct.pack('<II',len(b),0)+b); o.flush(); i.read()";
+    let e = raw_command(v2).unwrap_err().to_string();
+    assert!(e.contains("python3 -c") && e.contains("protocol version 2, this host speaks 1"), "{e}");
+    // Prints text where frames belong.
+    let chatty = "import sys\nprint('hello, world: loading the model ' * 8)\nsys.stdout.flush()\nsys.stdin.read()";
+    let e = raw_command(chatty).unwrap_err().to_string();
+    assert!(e.contains("protocol error") || e.contains("not a plugin message"), "{e}");
+    // Never answers: cut off at the deadline.
+    let started = Instant::now();
+    let e = raw_command("import time\ntime.sleep(60)").unwrap_err();
+    assert!(matches!(e, HostError::Killed { method: "hello", .. }), "{e}");
+    assert!(started.elapsed() < Duration::from_secs(10));
+    // A program that does not exist.
+    let mut spec = CommandSpec::new(vec!["./no-such-plugin".into()], &repo().join("x.toml")).unwrap();
+    spec.env.clear();
+    let e = PluginLibrary::from_command(spec, None, Duration::from_secs(5)).unwrap_err().to_string();
+    assert!(e.contains("no-such-plugin`: cannot start it: No such file"), "{e}");
+}
