@@ -28,6 +28,25 @@ fn cargo(project: &Path, args: &[&str]) {
     assert!(o.status.success(), "cargo {args:?} in {}:\n{}", project.display(), String::from_utf8_lossy(&o.stderr));
 }
 
+/// `vlnbound run` on a scaffolded project's experiment (with one variable of the environment
+/// set), which must run every episode without a failure.
+fn run_experiment(project: &Path, out: &Path, (var, value): (&str, std::ffi::OsString)) {
+    let o = vlnbound()
+        .args(["run"])
+        .arg(project.join("experiment.toml"))
+        .arg("--out")
+        .arg(out)
+        .arg("-q")
+        .env(var, value)
+        .output()
+        .unwrap();
+    let name = project.display();
+    assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+    let results = std::fs::read_to_string(out.join("results.jsonl")).unwrap();
+    assert!(results.lines().count() >= 36, "{name}: {} runs", results.lines().count());
+    assert!(!results.contains("\"outcome\":\"failed\""), "{name}: a failed episode");
+}
+
 #[test]
 fn a_scaffolded_plugin_of_every_kind_builds_passes_its_tests_and_runs_in_its_experiment() {
     let dir = vlnbound_testkit::TempDir::new("plugins-new", "kinds");
@@ -46,20 +65,11 @@ fn a_scaffolded_plugin_of_every_kind_builds_passes_its_tests_and_runs_in_its_exp
         );
         cargo(&project, &["test", "-q"]);
         cargo(&project, &["build", "-q"]);
-        let out = dir.0.join(format!("run-{kind}"));
-        let o = vlnbound()
-            .args(["run"])
-            .arg(project.join("experiment.toml"))
-            .arg("--out")
-            .arg(&out)
-            .arg("-q")
-            .env("VLNBOUND_PLUGIN_PATH", target_dir().join("debug"))
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{kind}: {}", String::from_utf8_lossy(&o.stderr));
-        let results = std::fs::read_to_string(out.join("results.jsonl")).unwrap();
-        assert!(results.lines().count() >= 36, "{kind}: {} runs", results.lines().count());
-        assert!(!results.contains("\"outcome\":\"failed\""), "{kind}: a failed episode");
+        run_experiment(
+            &project,
+            &dir.0.join(format!("run-{kind}")),
+            ("VLNBOUND_PLUGIN_PATH", target_dir().join("debug").into()),
+        );
     }
 }
 
@@ -113,20 +123,7 @@ fn a_scaffolded_python_plugin_of_every_kind_installs_passes_its_tests_and_runs_i
         }
         let o = Command::new(&py).args(["-m", "unittest", "-q"]).current_dir(&project).output().unwrap();
         assert!(o.status.success(), "{kind}: its own tests: {}", String::from_utf8_lossy(&o.stderr));
-        let out = dir.0.join(format!("run-{kind}"));
-        let o = vlnbound()
-            .args(["run"])
-            .arg(project.join("experiment.toml"))
-            .arg("--out")
-            .arg(&out)
-            .arg("-q")
-            .env("PATH", &path)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{kind}: {}", String::from_utf8_lossy(&o.stderr));
-        let results = std::fs::read_to_string(out.join("results.jsonl")).unwrap();
-        assert!(results.lines().count() >= 36, "{kind}: {} runs", results.lines().count());
-        assert!(!results.contains("\"outcome\":\"failed\""), "{kind}: a failed episode");
+        run_experiment(&project, &dir.0.join(format!("run-{kind}")), ("PATH", path.clone()));
         if kind == "perception" {
             // Found by name through its plugin file, and conformant.
             let o = vlnbound()

@@ -6,24 +6,13 @@ mod support;
 use std::time::{Duration, Instant};
 
 use serde_json::json;
+use vlnbound_core::Perception;
 use vlnbound_core::modules::ModuleErrorKind;
-use vlnbound_core::{EpisodeContext, Perception};
 use vlnbound_plugin_host::conformance::Scene;
 use vlnbound_plugin_host::{ExecOptions, Executor, HostError, InstanceOptions, PluginLibrary, PluginPerception};
 
 fn misbehaving() -> PluginLibrary {
     PluginLibrary::load(&support::cdylib("vlnbound_fixture_misbehaving")).unwrap()
-}
-
-fn episode() -> EpisodeContext {
-    EpisodeContext {
-        instr_id: "7_0".into(),
-        scan: "conformance-room".into(),
-        instruction: "go".into(),
-        start_viewpoint: "all".into(),
-        heading_rad: 0.0,
-        seed: 3,
-    }
 }
 
 fn instance(params: serde_json::Value) -> Result<PluginPerception, HostError> {
@@ -40,10 +29,10 @@ fn a_panic_in_each_entry_point_becomes_an_error_naming_plugin_and_method() {
         other => panic!("expected Panicked, got {other}"),
     }
     let mut p = instance(json!({"panic_in": "reset"})).unwrap();
-    let e = p.try_reset(&episode()).unwrap_err();
+    let e = p.try_reset(&support::episode()).unwrap_err();
     assert_eq!(e.to_string(), "plugin `misbehaving` panicked in reset: misbehaving: panic in reset as asked");
     let mut p = instance(json!({"panic_in": "observe"})).unwrap();
-    p.try_reset(&episode()).unwrap();
+    p.try_reset(&support::episode()).unwrap();
     let input = Scene::room(5).input(0, 0, 0.0);
     // Through the core trait the error keeps the plugin and method in its message.
     let e = Perception::observe(&mut p, &input).unwrap_err();
@@ -78,7 +67,7 @@ fn malformed_response_bytes_are_an_error_naming_plugin_and_method() {
     assert_eq!(lib.name(), "raw-abi");
     assert_eq!(lib.hello().features, ["made-up-feature"], "unknown features are tolerated");
     let mut p = PluginPerception::new(&lib, &json!({}), &InstanceOptions::default()).unwrap();
-    p.try_reset(&episode()).unwrap();
+    p.try_reset(&support::episode()).unwrap();
     match p.try_observe(&Scene::room(2).input(0, 0, 0.0)).unwrap_err() {
         HostError::Malformed { plugin, method, detail } => {
             assert_eq!((plugin.as_str(), method), ("raw-abi", "observe"));
@@ -100,7 +89,7 @@ fn a_hanging_call_fails_its_job_and_the_run_goes_on() {
             move || -> Result<usize, HostError> {
                 let sleep_ms = if i == 2 { 2_000 } else { 0 };
                 let mut p = PluginPerception::new(&lib, &json!({"observe_sleep_ms": sleep_ms}), &options)?;
-                p.try_reset(&episode())?;
+                p.try_reset(&support::episode())?;
                 Ok(p.try_observe(&Scene::room(4).input(0, 0, 0.0))?.detections.len())
             }
         })
@@ -139,7 +128,7 @@ fn the_timeout_is_configurable_per_instance() {
             &json!({"observe_sleep_ms": 100}),
             &InstanceOptions { call_timeout: Duration::from_secs(5), ..InstanceOptions::default() },
         )?;
-        p.try_reset(&episode())?;
+        p.try_reset(&support::episode())?;
         Ok(p.try_observe(&Scene::room(3).input(0, 0, 0.0))?.detections.len())
     });
     assert_eq!(r.unwrap().unwrap(), 3);
@@ -154,13 +143,13 @@ fn invalid_detections_fail_the_call_naming_the_plugin_and_the_reason() {
         ("foreign_id", "object id `not-in-scene` is not one of viewpoint"),
     ] {
         let mut p = instance(json!({ "output": output })).unwrap();
-        p.try_reset(&episode()).unwrap();
+        p.try_reset(&support::episode()).unwrap();
         let input = Scene::room(5).input(0, 0, 0.0);
         let e = p.try_observe(&input).unwrap_err().to_string();
         assert!(e.contains("misbehaving") && e.contains("invalid output") && e.contains(needle), "{output}: {e}");
     }
     // The fixture's ordinary answer passes.
     let mut p = instance(json!({})).unwrap();
-    p.try_reset(&episode()).unwrap();
+    p.try_reset(&support::episode()).unwrap();
     assert!(p.try_observe(&Scene::room(5).input(0, 0, 0.0)).is_ok());
 }

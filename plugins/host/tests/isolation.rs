@@ -9,7 +9,6 @@ mod support;
 use std::time::{Duration, Instant};
 
 use serde_json::json;
-use vlnbound_core::EpisodeContext;
 use vlnbound_plugin_host::conformance::Scene;
 use vlnbound_plugin_host::{
     HostError, InstanceOptions, Isolation, PluginLibrary, PluginPerception, SearchPath, is_timeout,
@@ -26,17 +25,6 @@ fn isolated(memory_limit_mb: Option<u64>) -> PluginLibrary {
     lib.isolated(Isolation::Process, memory_limit_mb.map(|m| m << 20))
 }
 
-fn episode() -> EpisodeContext {
-    EpisodeContext {
-        instr_id: "7_0".into(),
-        scan: "conformance-room".into(),
-        instruction: "go".into(),
-        start_viewpoint: "all".into(),
-        heading_rad: 0.0,
-        seed: 3,
-    }
-}
-
 fn threads() -> usize {
     std::fs::read_dir("/proc/self/task").map(|d| d.count()).unwrap_or(0)
 }
@@ -50,8 +38,8 @@ fn an_isolated_library_answers_exactly_as_in_process() {
         let mut here = PluginPerception::new(&lib, &params, &InstanceOptions::default()).unwrap();
         let mut there = PluginPerception::new(&isolated(None), &params, &options(Duration::from_secs(20))).unwrap();
         assert_eq!(there.library().transport(), "library, isolated in a process");
-        here.try_reset(&episode()).unwrap();
-        there.try_reset(&episode()).unwrap();
+        here.try_reset(&support::episode()).unwrap();
+        there.try_reset(&support::episode()).unwrap();
         // First visits, revisits (cached inputs) and frames.
         for (i, (vp, t)) in [(0, 0), (1, 1), (0, 2), (2, 3), (1, 4)].into_iter().enumerate() {
             let mut input = scene.input(vp, t, 0.25 * i as f64);
@@ -77,7 +65,7 @@ fn a_crash_fails_the_call_with_the_signal_and_a_fresh_instance_works() {
         let mut p =
             PluginPerception::new(&lib, &json!({ "crash_in_observe": crash }), &options(Duration::from_secs(60)))
                 .unwrap();
-        p.try_reset(&episode()).unwrap();
+        p.try_reset(&support::episode()).unwrap();
         let e = p.try_observe(&input).unwrap_err();
         let text = e.to_string();
         assert!(matches!(e, HostError::Crashed { .. }), "{crash}: {text}");
@@ -89,7 +77,7 @@ fn a_crash_fails_the_call_with_the_signal_and_a_fresh_instance_works() {
         // The dead instance says so; a new one (a new process) serves again.
         assert!(matches!(p.try_observe(&input), Err(HostError::Ended { .. })), "{crash}");
         let mut fresh = PluginPerception::new(&lib, &json!({}), &options(Duration::from_secs(20))).unwrap();
-        fresh.try_reset(&episode()).unwrap();
+        fresh.try_reset(&support::episode()).unwrap();
         assert_eq!(fresh.try_observe(&input).unwrap().detections.len(), input.ideal.len(), "{crash}");
     }
 }
@@ -104,7 +92,7 @@ fn a_hang_kills_the_process_and_leaves_no_thread_behind() {
     let before = threads();
     for _ in 0..12 {
         let mut p = PluginPerception::new(&lib, &json!({ "observe_sleep_ms": 60_000 }), &opts).unwrap();
-        p.try_reset(&episode()).unwrap();
+        p.try_reset(&support::episode()).unwrap();
         let started = Instant::now();
         let e = p.try_observe(&input).unwrap_err();
         assert!(started.elapsed() < Duration::from_secs(5), "cut off near the deadline: {:?}", started.elapsed());

@@ -10,7 +10,6 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use serde_json::json;
-use vlnbound_core::EpisodeContext;
 use vlnbound_plugin_host::conformance::Scene;
 use vlnbound_plugin_host::{CommandSpec, HostError, InstanceOptions, PluginLibrary, PluginPerception, is_timeout};
 
@@ -31,17 +30,6 @@ fn options(timeout: Duration) -> InstanceOptions {
     InstanceOptions { call_timeout: timeout, ..InstanceOptions::default() }
 }
 
-fn episode() -> EpisodeContext {
-    EpisodeContext {
-        instr_id: "7_0".into(),
-        scan: "conformance-room".into(),
-        instruction: "go".into(),
-        start_viewpoint: "all".into(),
-        heading_rad: 0.0,
-        seed: 3,
-    }
-}
-
 #[test]
 fn the_python_twin_answers_exactly_as_the_library() {
     let py = fixture();
@@ -49,8 +37,8 @@ fn the_python_twin_answers_exactly_as_the_library() {
     let lib = PluginLibrary::load(&support::cdylib("vlnbound_fixture_misbehaving")).unwrap();
     let mut there = PluginPerception::new(&py, &json!({}), &options(Duration::from_secs(30))).unwrap();
     let mut here = PluginPerception::new(&lib, &json!({}), &InstanceOptions::default()).unwrap();
-    there.try_reset(&episode()).unwrap();
-    here.try_reset(&episode()).unwrap();
+    there.try_reset(&support::episode()).unwrap();
+    here.try_reset(&support::episode()).unwrap();
     let scene = Scene::room(12);
     // First visits, revisits (the SDK's slot cache), moved cameras.
     for (i, (vp, t)) in [(0, 0), (1, 1), (0, 2), (2, 3), (1, 4), (1, 5)].into_iter().enumerate() {
@@ -122,7 +110,7 @@ fn raw_command(script: &str) -> Result<PluginLibrary, HostError> {
     let mut spec = CommandSpec::new(vec!["python3".into(), "-c".into(), script.into()], &here).unwrap();
     let sdk = repo().join("plugins/sdk-python/src").display().to_string();
     spec.env = BTreeMap::from([("PYTHONPATH".to_string(), sdk)]);
-    PluginLibrary::from_command(spec, None, Duration::from_secs(5))
+    PluginLibrary::from_command(spec, None, Duration::from_secs(2))
 }
 
 #[test]

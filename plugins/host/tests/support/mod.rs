@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use vlnbound_core::{Frames, SensorFrame};
+use vlnbound_core::{EpisodeContext, Frames, SensorFrame};
 
 /// `target/<profile>/`: the directory cargo writes cdylibs into, found from the test binary
 /// (`target/<profile>/deps/<test>-<hash>`), so `CARGO_TARGET_DIR` and profiles just work.
@@ -70,4 +70,16 @@ pub fn turn(n: usize, seed: u32) -> Frames {
             })
             .collect(),
     )
+}
+
+/// An episode in the conformance room (the scene of `Scene::room`).
+pub fn episode() -> EpisodeContext {
+    EpisodeContext {
+        instr_id: "7_0".into(),
+        scan: "conformance-room".into(),
+        instruction: "go".into(),
+        start_viewpoint: "all".into(),
+        heading_rad: 0.0,
+        seed: 3,
+    }
 }
