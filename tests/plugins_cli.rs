@@ -137,6 +137,32 @@ fn plugins_check_passes_a_good_plugin_and_fails_a_lying_one() {
     assert!(String::from_utf8_lossy(&bad.stdout).contains("FAIL  create"));
 }
 
+#[test]
+fn plugins_check_runs_an_isolated_library_and_reports_its_crash() {
+    require_cdylib("vlnbound_nearest_k");
+    require_cdylib("vlnbound_fixture_misbehaving");
+    let out =
+        ok_stdout(&["plugins", "check", "nearest-k", "--params", "k = 3", "--calls", "20", "--isolation", "process"]);
+    assert!(out.contains("all 7 checks passed"), "{out}");
+    // In a process of its own, the segfault is a failed check, not the end of `vlnbound`.
+    let crash = vlnbound(&[
+        "plugins",
+        "check",
+        "misbehaving",
+        "--params",
+        "crash_in_observe = \"segfault\"",
+        "--calls",
+        "2",
+        "--isolation",
+        "process",
+    ]);
+    let stdout = String::from_utf8_lossy(&crash.stdout);
+    assert!(!crash.status.success() && crash.status.code().is_some(), "{crash:?}");
+    assert!(stdout.contains("signal 11 (SIGSEGV)"), "{stdout}");
+    let bad = vlnbound(&["plugins", "check", "nearest-k", "--memory-limit-mb", "512"]);
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("add --isolation process"), "{bad:?}");
+}
+
 /// A two-viewpoint scan `tiny` with three objects and one R2R episode.
 fn tiny_data_dir(test: &str) -> PathBuf {
     let dir = temp_dir(test);

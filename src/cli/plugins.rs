@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use vlnbound::run::frames::SensorFrames;
 use vlnbound_plugin_host::conformance::{CheckFrames, CheckOptions, Scene, check_perception};
-use vlnbound_plugin_host::{PluginLibrary, SearchPath, params_from_toml_str};
+use vlnbound_plugin_host::{Isolation, PluginLibrary, SearchPath, params_from_toml_str};
 use vlnbound_r2r::resolve_data_dir;
 use vlnbound_sensor::{Level, SensorConfig, SensorScene};
 
@@ -51,6 +51,13 @@ pub enum PluginsCommand {
         /// Data directory for --scan (default: $VLNBOUND_DATA); the synthetic world works too.
         #[arg(long, requires = "scan")]
         data: Option<PathBuf>,
+        /// Where the library's instances run: `in-process`, or `process` (a worker child, as
+        /// `isolation = "process"` in an experiment). A command always runs in a process.
+        #[arg(long, default_value = "in-process", value_parser = ["in-process", "process"])]
+        isolation: String,
+        /// The plugin process's address-space limit, MiB (with `--isolation process` or a command).
+        #[arg(long)]
+        memory_limit_mb: Option<u64>,
         /// Extra plugin directory (repeatable), searched last.
         #[arg(long = "plugin-dir")]
         plugin_dirs: Vec<PathBuf>,
@@ -86,7 +93,18 @@ pub fn run(cmd: PluginsCommand) -> anyhow::Result<()> {
             eprintln!("wrote the plugin project `{name}`; next: cd {} && {next}", dir.display());
             Ok(())
         }
-        PluginsCommand::Check { plugin, params, calls, timeout_s, scan, data, plugin_dirs } => {
+        PluginsCommand::Check {
+            plugin,
+            params,
+            calls,
+            timeout_s,
+            scan,
+            data,
+            isolation,
+            memory_limit_mb,
+            plugin_dirs,
+        } => {
+            let isolation = if isolation == "process" { Isolation::Process } else { Isolation::InProcess };
             let scene = match scan {
                 Some(scan) => {
                     let scene = scene_of(data.as_deref(), &scan)?;
@@ -99,7 +117,8 @@ pub fn run(cmd: PluginsCommand) -> anyhow::Result<()> {
                 }
                 None => (Scene::room(30), None),
             };
-            check(&SearchPath::standard(&plugin_dirs), &plugin, &params, scene, calls, timeout_s)
+            let placement = (isolation, memory_limit_mb.map(|mb| mb << 20));
+            check(&SearchPath::standard(&plugin_dirs), &plugin, &params, scene, calls, timeout_s, placement)
         }
     }
 }
@@ -220,6 +239,7 @@ fn check(
     (scene, solids): (Scene, Option<SensorScene>),
     calls: usize,
     timeout_s: f64,
+    (isolation, memory_limit_bytes): (Isolation, Option<u64>),
 ) -> anyhow::Result<()> {
     anyhow::ensure!(
         timeout_s.is_finite() && timeout_s > 0.0,
@@ -227,6 +247,11 @@ fn check(
     );
     let params = params_from_toml_str(plugin, params)?;
     let lib = search.find(plugin)?;
+    anyhow::ensure!(
+        memory_limit_bytes.is_none() || isolation == Isolation::Process || lib.command().is_some(),
+        "--memory-limit-mb needs a process of its own: add --isolation process"
+    );
+    let lib = lib.isolated(isolation, memory_limit_bytes);
     let frames = if lib.inputs().needs_frames() { Some(frames_of(&scene, solids)?) } else { None };
     let options = CheckOptions {
         params,

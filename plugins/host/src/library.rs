@@ -210,7 +210,8 @@ impl PluginLibrary {
         self.inner.descriptor.manifest.inputs
     }
 
-    /// The plugin's side of the handshake (ABI and SDK versions, features).
+    /// The plugin's side of the handshake (ABI and SDK versions, features); for a command, ABI
+    /// version 0, the SDK named in its hello, and the process protocol's version as a feature.
     pub fn hello(&self) -> &Hello {
         &self.inner.descriptor.hello
     }

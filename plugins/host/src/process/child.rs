@@ -35,7 +35,8 @@ pub(crate) struct Child {
     pub(crate) label: String,
     process: std::process::Child,
     stdin: Option<ChildStdin>,
-    stdout: ChildStdout,
+    /// Held open for `reader`, which reads its descriptor.
+    _stdout: ChildStdout,
     reader: Reader,
     tail: Arc<Mutex<VecDeque<String>>>,
     stderr_thread: Option<JoinHandle<()>>,
@@ -89,7 +90,7 @@ impl Child {
             label: label.to_string(),
             process,
             stdin: Some(stdin),
-            stdout,
+            _stdout: stdout,
             reader,
             tail,
             stderr_thread,
@@ -303,7 +304,6 @@ impl Drop for Child {
         }
         // Also ends anything the plugin started in its group.
         self.kill();
-        let _ = &self.stdout;
     }
 }
 
