@@ -211,6 +211,8 @@ pub struct RawArm {
 /// One perception stage.
 #[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+// `command`, `isolation` and `memory_limit_mb` repeat `RawModule`'s: serde's `flatten` would
+// switch off `deny_unknown_fields`, and an unknown key must stay an error with its place.
 pub struct RawStage {
     /// Plugin name or path (or `command`).
     #[serde(default)]

@@ -47,7 +47,7 @@ impl Default for InstanceOptions {
 const CREATE: &str = "create";
 
 /// A live instance in a plugin library. Not `Sync` by default: the stateful kinds are called
-/// with `&mut`; [`RawInstance::call_shared`] exists for the vocabulary kind only.
+/// through `transport::Instance::call` (`&mut`); `call_shared` alone is the vocabulary kind's.
 pub(crate) struct RawInstance {
     library: PluginLibrary,
     vtable: PluginVTable,
@@ -140,15 +140,6 @@ impl RawInstance {
     /// The library this instance lives in.
     pub(crate) fn library(&self) -> &PluginLibrary {
         &self.library
-    }
-
-    /// Calls `method` with exclusive access (the stateful kinds).
-    pub(crate) fn call<Req: Serialize, Resp: DeserializeOwned>(
-        &mut self,
-        method: Method,
-        request: &Req,
-    ) -> Result<Resp, HostError> {
-        self.call_shared(method, request)
     }
 
     /// Calls `method` through a shared reference: only sound for plugins whose method takes

@@ -71,7 +71,7 @@ impl Instance {
     /// Calls `observe`.
     pub(crate) fn observe(&mut self, request: &ObserveRequestRef<'_>) -> Result<Observation, HostError> {
         match self {
-            Instance::Library(i) => i.call(Method::Observe, request),
+            Instance::Library(i) => i.call_shared(Method::Observe, request),
             Instance::Process(i) => i.observe(request),
         }
     }

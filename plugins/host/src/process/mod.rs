@@ -110,23 +110,15 @@ impl ProcessInstance {
         &self.library
     }
 
-    fn exchange(
+    /// Sends one request and decodes its answer, holding the pipe once for both.
+    fn request<Resp: DeserializeOwned>(
         &self,
         method: &'static str,
         header: &[u8],
         payload: &[u8],
-    ) -> Result<(PluginMessage, Vec<u8>), HostError> {
-        let mut child = self.child.lock().unwrap_or_else(|p| p.into_inner());
-        child.exchange(method, header, payload, self.call_timeout)
-    }
-
-    fn finish<Resp: DeserializeOwned>(
-        &self,
-        method: &'static str,
-        answer: PluginMessage,
-        payload: Vec<u8>,
     ) -> Result<Resp, HostError> {
-        let child = self.child.lock().unwrap_or_else(|p| p.into_inner());
+        let mut child = self.child.lock().unwrap_or_else(|p| p.into_inner());
+        let (answer, payload) = child.exchange(method, header, payload, self.call_timeout)?;
         match (self.encoding, answer) {
             (Encoding::Json, answer) => child.json_value(method, answer),
             (Encoding::Postcard, PluginMessage::Ok { .. }) => wire::decode(&payload)
@@ -144,17 +136,16 @@ impl ProcessInstance {
         let name = method.name();
         let rejected =
             |detail: String| HostError::Rejected { plugin: self.library.name().into(), method: name, detail };
-        let (answer, payload) = match self.encoding {
+        match self.encoding {
             Encoding::Json => {
                 let header = serde_json::to_vec(&CallRef::new(name, request)).map_err(|e| rejected(e.to_string()))?;
-                self.exchange(name, &header, &[])?
+                self.request(name, &header, &[])
             }
             Encoding::Postcard => {
                 let payload = wire::encode(request).map_err(rejected)?;
-                self.exchange(name, postcard_call_header(method), &payload)?
+                self.request(name, postcard_call_header(method), &payload)
             }
-        };
-        self.finish(name, answer, payload)
+        }
     }
 
     /// Calls `observe`: in JSON, the frames' pixels go as blobs of the payload.
@@ -169,8 +160,7 @@ impl ProcessInstance {
             method: "observe",
             detail: e.to_string(),
         })?;
-        let (answer, payload) = self.exchange("observe", &header, &payload)?;
-        self.finish("observe", answer, payload)
+        self.request("observe", &header, &payload)
     }
 }
 
