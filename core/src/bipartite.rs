@@ -9,9 +9,27 @@
 //! while the paper's text writes `lambda * S_edge + (1 - lambda) * S_obj`. We follow
 //! Algorithm 1 (the "precise calculation"); the two agree at the paper's `lambda = 0.5`.
 //!
-//! **Empty ideal graph.** When the ideal graph has no object names (or no edges), nothing can
-//! be lost, so the corresponding recall is defined as 1. Scores are recalls: degraded names
-//! that the ideal graph lacks (false positives) do not lower them.
+//! **Time nodes with nothing to perceive.** A time node whose ideal set is empty (the viewpoint
+//! shows no object the vocabulary keeps) is left out of the scores and counted instead
+//! ([`MatchScores::empty_time_nodes`]): nothing can be lost there, and scoring it as perfect
+//! made an agent that stops at once on such a start viewpoint look like perfect perception
+//! (627 of 2349 R2R val_unseen start viewpoints have no ideal objects). Concretely:
+//!
+//! - `S_edge` is unchanged: an empty ideal node holds no ideal edge, so it adds nothing to
+//!   either count.
+//! - `S_obj` counts a degraded name as kept only when it was observed at a time node whose
+//!   ideal set is not empty. A name seen only where the ideal observation holds nothing is a
+//!   false positive there; under Algorithm 1 it would still "recover" the same name observed
+//!   ideally elsewhere on the trajectory, crediting a hallucination with a real object. So
+//!   the node is left out of both graphs: the scores are exactly those of the two graphs with
+//!   their empty-ideal time nodes deleted, and both recalls range over the same time nodes.
+//! - A graph with no empty time node scores exactly as Algorithm 1 says.
+//! - When the ideal graph has no object at all (every time node empty, or none), the scores
+//!   are undefined: [`MatchScores::scored`] is false, `S_obj`, `S_edge` and `S_match` are
+//!   written as 0.0, and every mean or bucket must skip the record.
+//!
+//! Scores are recalls: degraded names that the ideal graph lacks (false positives) do not
+//! lower them.
 
 use std::collections::BTreeSet;
 
@@ -34,15 +52,37 @@ pub struct TemporalObjectGraph {
     nodes: Vec<TimeNode>,
 }
 
-/// The matching scores of a degraded graph against the ideal graph.
+/// The matching scores of a degraded graph against the ideal graph (see the [module
+/// docs](self) for time nodes with nothing to perceive).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MatchScores {
-    /// Object recall: distinct names kept / distinct ideal names.
+    /// Object recall: distinct ideal names kept / distinct ideal names, a name kept when it was
+    /// observed at a time node whose ideal set is not empty. 0.0 when not [`scored`](Self::scored).
     pub s_obj: f64,
-    /// Edge recall: `(t, name)` pairs kept / ideal pairs.
+    /// Edge recall: `(t, name)` pairs kept / ideal pairs. 0.0 when not [`scored`](Self::scored).
     pub s_edge: f64,
-    /// `lambda * s_obj + (1 - lambda) * s_edge`.
+    /// `lambda * s_obj + (1 - lambda) * s_edge`. 0.0 when not [`scored`](Self::scored).
     pub s_match: f64,
+    /// Whether the scores are defined: false when the ideal graph has no object at any time
+    /// node, and then the three scores are 0.0 and must be left out of every mean. Records
+    /// written before the field existed read back as scored.
+    #[serde(default = "scored_by_default")]
+    pub scored: bool,
+    /// Time nodes whose ideal set is empty ("nothing to perceive"), left out of the scores.
+    #[serde(default)]
+    pub empty_time_nodes: u32,
+}
+
+fn scored_by_default() -> bool {
+    true
+}
+
+impl MatchScores {
+    /// The scores of an ideal graph with no object: undefined (`scored` false, scores 0.0),
+    /// with `empty_time_nodes` time nodes that had nothing to perceive.
+    pub fn unscored(empty_time_nodes: u32) -> Self {
+        Self { s_obj: 0.0, s_edge: 0.0, s_match: 0.0, scored: false, empty_time_nodes }
+    }
 }
 
 impl TemporalObjectGraph {
@@ -93,30 +133,32 @@ impl TemporalObjectGraph {
         self.nodes.iter().filter(move |n| n.names.contains(name)).map(|n| n.t)
     }
 
-    /// Algorithm 1: scores of `self` (the degraded graph) against `ideal`.
+    /// Algorithm 1: scores of `self` (the degraded graph) against `ideal`, time nodes whose ideal
+    /// set is empty left out (module docs).
     ///
     /// Edges are compared by `(t, name)`: the two graphs must share their time axis (the
     /// harness builds the ideal graph from ideal observations at the same time nodes).
     pub fn match_against(&self, ideal: &TemporalObjectGraph, lambda: f64) -> MatchScores {
+        let empty_time_nodes = ideal.nodes.iter().filter(|n| n.names.is_empty()).count() as u32;
         let ideal_names = ideal.object_names();
-        let deg_names = self.object_names();
-        let s_obj = if ideal_names.is_empty() {
-            1.0
-        } else {
-            ideal_names.intersection(&deg_names).count() as f64 / ideal_names.len() as f64
-        };
+        if ideal_names.is_empty() {
+            return MatchScores::unscored(empty_time_nodes);
+        }
+        // Degraded names count where the ideal observation has something to perceive (a degraded
+        // node beyond the ideal time axis counts, as in Algorithm 1).
+        let has_ideal = |t: u32| ideal.nodes.get(t as usize).is_none_or(|n| !n.names.is_empty());
+        let deg_names: BTreeSet<&str> =
+            self.nodes.iter().filter(|n| has_ideal(n.t)).flat_map(|n| n.names.iter().map(String::as_str)).collect();
+        let s_obj = ideal_names.intersection(&deg_names).count() as f64 / ideal_names.len() as f64;
+        // Not zero: some ideal node holds a name. Empty ideal nodes add no edge to either count.
         let ideal_edges = ideal.edge_count();
-        let s_edge = if ideal_edges == 0 {
-            1.0
-        } else {
-            let kept: usize = ideal
-                .nodes
-                .iter()
-                .map(|node| self.nodes.get(node.t as usize).map_or(0, |d| d.names.intersection(&node.names).count()))
-                .sum();
-            kept as f64 / ideal_edges as f64
-        };
-        MatchScores { s_obj, s_edge, s_match: lambda * s_obj + (1.0 - lambda) * s_edge }
+        let kept: usize = ideal
+            .nodes
+            .iter()
+            .map(|node| self.nodes.get(node.t as usize).map_or(0, |d| d.names.intersection(&node.names).count()))
+            .sum();
+        let s_edge = kept as f64 / ideal_edges as f64;
+        MatchScores { s_obj, s_edge, s_match: lambda * s_obj + (1.0 - lambda) * s_edge, scored: true, empty_time_nodes }
     }
 
     /// A compact text form for prompts: one line per time node, `t3@<vp8>: chair, door`.
@@ -159,20 +201,59 @@ mod tests {
     }
 
     #[test]
-    fn empty_ideal_scores_one_and_false_positives_do_not_count() {
+    fn an_ideal_graph_with_nothing_to_perceive_is_not_scored() {
         let ideal = graph(&[&[], &[]]);
         let deg = graph(&[&["ghost"], &[]]);
         let s = deg.match_against(&ideal, 0.5);
-        assert_eq!((s.s_obj, s.s_edge, s.s_match), (1.0, 1.0, 1.0));
+        assert_eq!(s, MatchScores::unscored(2));
+        assert_eq!((s.s_obj, s.s_edge, s.s_match, s.scored, s.empty_time_nodes), (0.0, 0.0, 0.0, false, 2));
+        // No time node at all: nothing to score either.
+        let s = TemporalObjectGraph::new().match_against(&TemporalObjectGraph::new(), 0.5);
+        assert_eq!(s, MatchScores::unscored(0));
+    }
+
+    #[test]
+    fn false_positives_do_not_count() {
         let ideal = graph(&[&["chair"]]);
         let deg = graph(&[&["chair", "ghost"]]);
-        assert_eq!(deg.match_against(&ideal, 0.5).s_match, 1.0);
+        let s = deg.match_against(&ideal, 0.5);
+        assert_eq!((s.s_match, s.scored, s.empty_time_nodes), (1.0, true, 0));
+    }
+
+    #[test]
+    fn empty_time_nodes_are_left_out_and_counted() {
+        // t0 and t2 show nothing; t1 and t3 hold chair, door and sofa.
+        let ideal = graph(&[&[], &["chair", "door"], &[], &["sofa"]]);
+        // The same degraded observations with and without the empty nodes score the same.
+        let deg = graph(&[&["ghost"], &["chair"], &[], &["sofa"]]);
+        let s = deg.match_against(&ideal, 0.5);
+        let without = graph(&[&["chair"], &["sofa"]]).match_against(&graph(&[&["chair", "door"], &["sofa"]]), 0.5);
+        assert_eq!((s.s_obj, s.s_edge, s.s_match), (without.s_obj, without.s_edge, without.s_match));
+        assert!((s.s_obj - 2.0 / 3.0).abs() < 1e-12 && (s.s_edge - 2.0 / 3.0).abs() < 1e-12);
+        assert_eq!((s.scored, s.empty_time_nodes), (true, 2));
+        assert_eq!(without.empty_time_nodes, 0);
+        // A name observed only where the ideal set is empty recovers nothing, even though the
+        // ideal graph holds it elsewhere (Algorithm 1 alone would count the door as kept).
+        let deg = graph(&[&["door"], &["chair"], &["door"], &["sofa"]]);
+        let s = deg.match_against(&ideal, 0.5);
+        assert!((s.s_obj - 2.0 / 3.0).abs() < 1e-12, "{s:?}");
+        assert!((s.s_edge - 2.0 / 3.0).abs() < 1e-12, "{s:?}");
+    }
+
+    #[test]
+    fn records_without_the_new_fields_read_back_as_scored() {
+        let old: MatchScores = serde_json::from_str(r#"{"s_obj":1.0,"s_edge":0.5,"s_match":0.75}"#).unwrap();
+        assert_eq!(old, MatchScores { s_obj: 1.0, s_edge: 0.5, s_match: 0.75, scored: true, empty_time_nodes: 0 });
+        let s = MatchScores::unscored(3);
+        let back: MatchScores = serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap();
+        assert_eq!(back, s);
     }
 
     #[test]
     fn edges_need_the_same_time() {
-        let ideal = graph(&[&["chair"], &[]]);
-        let deg = graph(&[&[], &["chair"]]);
+        // Every name is kept, but each at the other time node.
+        let ideal = graph(&[&["chair"], &["table"]]);
+        let deg = graph(&[&["table"], &["chair"]]);
         let s = deg.match_against(&ideal, 0.5);
         assert_eq!(s.s_obj, 1.0);
         assert_eq!(s.s_edge, 0.0);
