@@ -20,6 +20,16 @@ pub enum OptionAction {
         /// Index into `PlannerInput::candidates`.
         candidate: usize,
     },
+    /// Grounded mode: MoveTo the neighbour (one hop) whose direction shows `object`, an
+    /// observed object; written `go <label>` like [`OptionAction::Move`].
+    Toward {
+        /// The number in the option's text (`go <label>`): its rank in the prompt.
+        label: usize,
+        /// Index into `PlannerInput::candidates`.
+        candidate: usize,
+        /// The observed object the move is grounded in (the first one the prompt names).
+        object: String,
+    },
     /// Approach the object with this label.
     Approach(String),
     /// Go through the object with this label.
@@ -35,10 +45,22 @@ pub enum OptionAction {
 }
 
 impl OptionAction {
+    /// Whether the option moves the agent without ending the episode (`go`, Approach,
+    /// Through), as opposed to the stop options and the answers to the stop question.
+    pub fn moves(&self) -> bool {
+        matches!(
+            self,
+            OptionAction::Move { .. }
+                | OptionAction::Toward { .. }
+                | OptionAction::Approach(_)
+                | OptionAction::Through(_)
+        )
+    }
+
     /// The option's text, as the model must write it.
     pub fn text(&self) -> String {
         match self {
-            OptionAction::Move { label, .. } => format!("go {label}"),
+            OptionAction::Move { label, .. } | OptionAction::Toward { label, .. } => format!("go {label}"),
             OptionAction::Approach(l) => format!("approach {l}"),
             OptionAction::Through(l) => format!("through {l}"),
             OptionAction::StopAt(l) => format!("stop at {l}"),

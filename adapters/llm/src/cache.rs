@@ -60,9 +60,21 @@ impl ResponseCache {
 
     /// The key of a request body.
     pub fn key(body: &Value) -> String {
+        Self::key_in(None, body)
+    }
+
+    /// The key of a request body in `namespace` (`None`: [`ResponseCache::key`]'s, unchanged
+    /// from earlier versions). Requests of different namespaces never share an entry, even
+    /// when their bodies are equal: the `llm` planner's grounded mode has its own.
+    pub fn key_in(namespace: Option<&str>, body: &Value) -> String {
         let mut h = Sha256::new();
         h.update(KEY_VERSION.as_bytes());
         h.update(b"\n");
+        if let Some(ns) = namespace {
+            h.update(b"namespace=");
+            h.update(ns.as_bytes());
+            h.update(b"\n");
+        }
         // serde_json writes a Value deterministically for a given construction order.
         h.update(body.to_string().as_bytes());
         h.finalize().iter().map(|b| format!("{b:02x}")).collect()

@@ -73,6 +73,7 @@ pub struct ChatClient {
     http: Client,
     api_key: Option<Secret>,
     cache: Option<ResponseCache>,
+    namespace: Option<String>,
     policy: RetryPolicy,
     rng: ChaCha8Rng,
     stats: ClientStats,
@@ -105,6 +106,7 @@ impl ChatClient {
             http,
             api_key,
             cache: config.cache_dir.clone().map(ResponseCache::new),
+            namespace: None,
             policy: RetryPolicy::of(&config),
             rng: ChaCha8Rng::seed_from_u64(config.jitter_seed),
             stats: ClientStats::default(),
@@ -122,6 +124,23 @@ impl ChatClient {
         &self.url
     }
 
+    /// Sets the response-cache namespace ([`ResponseCache::key_in`]); `None` (the default)
+    /// keeps the plain keys.
+    pub fn set_cache_namespace(&mut self, namespace: Option<String>) {
+        self.namespace = namespace;
+    }
+
+    /// The response-cache namespace.
+    pub fn cache_namespace(&self) -> Option<&str> {
+        self.namespace.as_deref()
+    }
+
+    /// The cache key of a request for `messages` under `constraint` (whether or not a cache is
+    /// configured).
+    pub fn cache_key(&self, messages: &[ChatMessage], constraint: &OutputConstraint) -> String {
+        ResponseCache::key_in(self.namespace.as_deref(), &request_body(&self.config, messages, constraint))
+    }
+
     /// Counters since the client was built.
     pub fn stats(&self) -> ClientStats {
         self.stats
@@ -136,7 +155,7 @@ impl ChatClient {
     ) -> Result<Completion, LlmError> {
         let start = Instant::now();
         let body = request_body(&self.config, messages, constraint);
-        let key = ResponseCache::key(&body);
+        let key = ResponseCache::key_in(self.namespace.as_deref(), &body);
         // One identical request in flight at a time, so all of them get the first one's answer.
         let _claim = self.cache.as_ref().map(|c| c.claim(&key));
         if let Some(cache) = &self.cache

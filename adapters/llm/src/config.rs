@@ -139,6 +139,15 @@ pub struct LlmPlannerConfig {
     /// Offer `go` towards visited viewpoints (only when every direction is visited
     /// otherwise).
     pub offer_visited: bool,
+    /// The paper's mode (as the `landmark` planner's `grounded`): every move targets an
+    /// observed object. The options are the neighbours whose direction shows an observed
+    /// object (`go <k>`: a MoveTo to that neighbour, one hop, naming the object) and box skills
+    /// on the observed objects; each is described only by the object names perception reports
+    /// there (no direction words, stairs or hop counts), and the directions are not ordered by
+    /// the instruction's turn words. With nothing observed the planner stops without a call:
+    /// without perception it cannot move (the paper's SR is 0 at rho = 0). Answers are cached
+    /// apart from the default mode's.
+    pub grounded: bool,
 }
 
 impl Default for LlmPlannerConfig {
@@ -163,6 +172,7 @@ impl Default for LlmPlannerConfig {
             stop_question: true,
             bare_answers: true,
             offer_visited: false,
+            grounded: false,
         }
     }
 }

@@ -8,7 +8,8 @@
 //! - [`cache`]: a content-addressed on-disk response cache (sha256 of the request body; the
 //!   API key is never part of it).
 //! - [`answer`]: the offered options, their JSON-schema / GBNF constraint and the strict parser.
-//! - [`options`]: the options of one call (directions, box skills, stop when due).
+//! - [`options`]: the options of one call (directions, box skills, stop when due; in the
+//!   paper's grounded mode only moves towards observed objects).
 //! - [`progress`]: the instruction as a clause chain and how far along it the agent is.
 //! - [`prompt`]: the compact planner prompt.
 //! - [`planner`]: the `llm` planner ([`LlmPlanner`], a [`vlnbound_core::Planner`]).

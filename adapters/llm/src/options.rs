@@ -7,6 +7,10 @@
 //! option far more often than its share; see [`crate::progress`]). Under
 //! [`StopPolicy::Offered`] (the earlier behaviour) `stop` and `stop at <mentioned label>` are
 //! always offered, last.
+//!
+//! In the paper's grounded mode ([`grounded_options`], `grounded = true`) every move option
+//! targets an observed object: `go <k>` only towards a neighbour whose direction shows one
+//! (MoveTo that neighbour, naming the object), and the box skills on the observed objects.
 
 use std::collections::BTreeSet;
 
@@ -67,6 +71,125 @@ pub fn options_with_cue(
         actions.push(OptionAction::Stop);
     }
     AnswerOptions::new(actions)
+}
+
+/// The options of one call in the grounded mode (`config.grounded`): the stop options as
+/// [`options_with_cue`] gives them, then one `go <k>` ([`OptionAction::Toward`]) per
+/// neighbour whose direction shows an observed object (visited ones only when no other is
+/// left, unless `offer_visited`), ordered by [`grounded_order`], then the box skills on the
+/// observed objects. Nothing here reads a heading as text or the instruction's turn and
+/// stairs words; with nothing observed the list holds no move (and then only `stop`).
+pub fn grounded_options(
+    input: &PlannerInput,
+    instruction: &str,
+    config: &LlmPlannerConfig,
+    cue: &StopCue,
+    clause: Option<&ClauseText>,
+    goal: Option<&ClauseText>,
+) -> AnswerOptions {
+    let targets = box_targets(input, instruction, config.max_box_targets);
+    let mut actions: Vec<OptionAction> = Vec::new();
+    if config.stop_policy == StopPolicy::Cued {
+        match cue {
+            StopCue::GoalSeen(labels) => actions.extend(labels.iter().map(|l| OptionAction::StopAt(l.clone()))),
+            StopCue::Budget => actions.push(OptionAction::Stop),
+            StopCue::None => {}
+        }
+    }
+    let rank = MentionRank::new(instruction, clause, goal);
+    let mut order = grounded_order(input, config.max_move_hops, &rank);
+    let visited = |i: &usize| input.visited.iter().any(|v| v == &input.candidates[*i].viewpoint);
+    if !config.offer_visited && order.iter().any(|i| !visited(i)) {
+        order.retain(|i| !visited(i));
+    }
+    for (label, candidate) in order.into_iter().enumerate() {
+        let objects = grounded_objects(&input.candidates[candidate], &rank, config.max_objects_per_candidate.max(1));
+        if let Some(object) = objects.first() {
+            actions.push(OptionAction::Toward { label, candidate, object: object.to_string() });
+        }
+    }
+    for (label, _) in &targets {
+        if config.through_labels.iter().any(|t| t == label) {
+            actions.push(OptionAction::Through(label.clone()));
+        }
+        actions.push(OptionAction::Approach(label.clone()));
+    }
+    if config.stop_policy == StopPolicy::Offered {
+        for (label, mentioned) in &targets {
+            if *mentioned {
+                actions.push(OptionAction::StopAt(label.clone()));
+            }
+        }
+        if input.t > 0 || config.stop_at_start {
+            actions.push(OptionAction::Stop);
+        }
+    }
+    if actions.is_empty() {
+        actions.push(OptionAction::Stop);
+    }
+    AnswerOptions::new(actions)
+}
+
+/// How strongly the instruction points at an observed label, for the grounded mode's order:
+/// 0 when the clause under way mentions it, 1 the goal clause, 2 anywhere in the instruction,
+/// 3 not at all. Perception decides what is listed; this only orders it.
+#[derive(Debug, Clone)]
+pub struct MentionRank {
+    clause: String,
+    goal: String,
+    instruction: String,
+}
+
+impl MentionRank {
+    /// The rank of labels against `instruction` and its clause under way and goal clause.
+    pub fn new(instruction: &str, clause: Option<&ClauseText>, goal: Option<&ClauseText>) -> Self {
+        let text = |c: Option<&ClauseText>| c.map(|c| c.text.to_lowercase()).unwrap_or_default();
+        Self { clause: text(clause), goal: text(goal), instruction: instruction.to_lowercase() }
+    }
+
+    /// The rank of one label (0 best, 3 unmentioned).
+    pub fn of(&self, label: &str) -> u8 {
+        if label.is_empty() {
+            3
+        } else if mentions(&self.clause, label) {
+            0
+        } else if mentions(&self.goal, label) {
+            1
+        } else if mentions(&self.instruction, label) {
+            2
+        } else {
+            3
+        }
+    }
+}
+
+/// The objects observed in candidate `c`'s direction as the grounded prompt names them: the
+/// best-ranked first (stable), distinct, non-empty, at most `max`.
+pub fn grounded_objects<'a>(c: &'a Candidate, rank: &MentionRank, max: usize) -> Vec<&'a str> {
+    let mut out: Vec<&str> = Vec::new();
+    for o in c.objects.iter().map(String::as_str).filter(|o| !o.trim().is_empty()) {
+        if !out.contains(&o) {
+            out.push(o);
+        }
+    }
+    out.sort_by_key(|o| rank.of(o));
+    out.truncate(max);
+    out
+}
+
+/// The grounded mode's candidates, in prompt order: only those whose direction shows an
+/// observed object; unvisited first, then by the best [`MentionRank`] of their objects, then
+/// in [`direction_order`] (the agent's own heading, never the instruction's direction words).
+pub fn grounded_order(input: &PlannerInput, max_move_hops: usize, rank: &MentionRank) -> Vec<usize> {
+    let mut order = direction_order(input, max_move_hops);
+    order.retain(|&i| input.candidates[i].objects.iter().any(|o| !o.trim().is_empty()));
+    let key = |i: usize| {
+        let c = &input.candidates[i];
+        let visited = input.visited.iter().any(|v| v == &c.viewpoint);
+        (visited, c.objects.iter().map(|o| rank.of(o)).min().unwrap_or(3))
+    };
+    order.sort_by_key(|&i| key(i));
+    order
 }
 
 /// The options of one call as [`StopPolicy::Offered`] lists them, whatever the configured
@@ -184,5 +307,58 @@ mod tests {
         empty.candidates.clear();
         empty.detections.clear();
         assert_eq!(options_with_cue(&empty, instr, &cfg, &StopCue::None, None).texts(), ["stop"]);
+    }
+
+    #[test]
+    fn grounded_moves_each_target_an_observed_object() {
+        let input = sample_input();
+        let cfg = LlmPlannerConfig { grounded: true, ..LlmPlannerConfig::default() };
+        let instr = "Walk past the sofa and stop at the table.";
+        let o = grounded_options(&input, instr, &cfg, &StopCue::None, None, None);
+        // vp1 (behind, visited) is left out; vp3 shows the sofa (mentioned) and a door.
+        assert_eq!(
+            o.texts(),
+            ["go 0", "approach sofa", "approach table", "through door", "approach door"],
+            "{:?}",
+            o.actions()
+        );
+        assert_eq!(o.actions()[0], OptionAction::Toward { label: 0, candidate: 1, object: "sofa".into() });
+        let seen: Vec<&str> = input.detections.iter().map(|d| d.label.as_str()).collect();
+        for a in o.actions() {
+            let object = match a {
+                OptionAction::Toward { object, .. } => object,
+                OptionAction::Approach(l) | OptionAction::Through(l) => l,
+                other => panic!("not a grounded move: {other:?}"),
+            };
+            assert!(seen.contains(&object.as_str()), "{object} is not observed");
+        }
+        // A direction showing nothing is never offered; with nothing observed only stop is left.
+        let mut bare = sample_input();
+        bare.candidates.iter_mut().for_each(|c| c.objects.clear());
+        let o = grounded_options(&bare, instr, &cfg, &StopCue::None, None, None);
+        assert!(!o.actions().iter().any(|a| matches!(a, OptionAction::Toward { .. } | OptionAction::Move { .. })));
+        assert_eq!(o.texts()[0], "approach sofa");
+        bare.detections.clear();
+        assert_eq!(grounded_options(&bare, instr, &cfg, &StopCue::None, None, None).texts(), ["stop"]);
+        // The stop options of the cue come first, as in the default mode.
+        let goal = grounded_options(&input, instr, &cfg, &StopCue::GoalSeen(vec!["table".into()]), None, None);
+        assert_eq!(goal.texts()[..2], ["stop at table", "go 0"]);
+    }
+
+    #[test]
+    fn grounded_order_follows_the_instructions_objects_not_its_turn_words() {
+        let mut input = sample_input();
+        input.visited.clear();
+        let cfg = LlmPlannerConfig { grounded: true, ..LlmPlannerConfig::default() };
+        let clause =
+            ClauseText { text: "turn right to the table".into(), stop: false, turn_rad: Some(1.57), vertical: None };
+        // Default order: vp3 (ahead-right) before vp1 (behind). The clause names the table, seen
+        // towards vp1: grounded, vp1 comes first; its turn word plays no part.
+        let o = grounded_options(&input, "turn right to the table", &cfg, &StopCue::None, Some(&clause), None);
+        assert_eq!(o.actions()[0], OptionAction::Toward { label: 0, candidate: 0, object: "table".into() });
+        assert_eq!(o.actions()[1], OptionAction::Toward { label: 1, candidate: 1, object: "sofa".into() });
+        let plain = ClauseText { text: "go on".into(), ..clause };
+        let o = grounded_options(&input, "go on", &cfg, &StopCue::None, Some(&plain), None);
+        assert_eq!(o.actions()[0], OptionAction::Toward { label: 0, candidate: 1, object: "sofa".into() });
     }
 }

@@ -8,6 +8,11 @@
 //! gives a logged fallback decision flagged `PlanUsage::fallback`. Transport failures that
 //! outlast the retries are errors (the episode fails visibly rather than drifting on
 //! fallbacks).
+//!
+//! In the grounded mode (`grounded = true`, the paper's) the options are only moves towards
+//! observed objects ([`crate::options::grounded_options`]), described by the objects alone; with
+//! none the planner stops without a call, a lone option is taken without one, and the fallback
+//! is the first grounded option. Its requests are cached under [`GROUNDED_CACHE_NAMESPACE`].
 
 use serde::{Deserialize, Serialize};
 use vlnbound_core::heading::angle_between;
@@ -18,12 +23,16 @@ use crate::answer::{AnswerOptions, OptionAction};
 use crate::client::{ChatClient, ClientStats};
 use crate::config::{ConstraintMode, LlmPlannerConfig, StopPolicy};
 use crate::error::LlmError;
-use crate::options::options_with_cue;
+use crate::options::{grounded_options, options_with_cue};
 use crate::progress::{Progress, StopCue};
 use crate::prompt::{
     REASK_BARE_PROMPT, REASK_PROMPT, direction_word, messages, move_target, progress_messages, stop_question,
 };
 use crate::wire::ChatMessage;
+
+/// The response-cache namespace of the grounded mode (the default mode has none, so its keys
+/// are those of earlier runs).
+pub const GROUNDED_CACHE_NAMESPACE: &str = "llm-planner-mode=grounded";
 
 /// Totals of one episode (reset by [`Planner::reset`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -78,7 +87,11 @@ impl LlmPlanner {
     /// Validates `config` and builds the client.
     pub fn new(config: LlmPlannerConfig) -> Result<Self, LlmError> {
         config.validate()?;
-        let client = ChatClient::new(config.client.clone())?;
+        let mut client = ChatClient::new(config.client.clone())?;
+        if config.grounded {
+            // A grounded run never reads a default-mode answer, whatever the prompts.
+            client.set_cache_namespace(Some(GROUNDED_CACHE_NAMESPACE.into()));
+        }
         Ok(Self {
             config,
             client,
@@ -103,6 +116,12 @@ impl LlmPlanner {
     /// The client's counters (retries, timeouts, ...), over the planner's lifetime.
     pub fn client_stats(&self) -> ClientStats {
         self.client.stats()
+    }
+
+    /// The response-cache namespace of this planner's requests (`None` in the default mode:
+    /// the plain keys; [`GROUNDED_CACHE_NAMESPACE`] in the grounded mode).
+    pub fn cache_namespace(&self) -> Option<&str> {
+        self.client.cache_namespace()
     }
 
     /// Every fallback decision taken so far (all episodes).
@@ -214,6 +233,13 @@ impl Planner for LlmPlanner {
             return Ok(PlanOutput { decision: Decision::Stop, usage });
         }
         self.progress.update(input, self.config.expected_moves);
+        if self.config.grounded
+            && !self.offered(input, &instruction, &StopCue::None).actions().iter().any(OptionAction::moves)
+        {
+            // Grounded: nothing observed that a move could target (or every such move was
+            // tried here). Without perception the planner cannot move: stop, without a call.
+            return Ok(self.record(input, Decision::Stop, usage));
+        }
         let mut cue = if cued { self.progress.stop_cue(input, &self.config) } else { StopCue::None };
         let mut decided = None;
         if self.config.stop_question && cue != StopCue::None {
@@ -224,44 +250,75 @@ impl Planner for LlmPlanner {
         let decision = match decided {
             Some(d) => d,
             None => {
-                let options = options_with_cue(input, &instruction, &self.config, &cue, self.progress.current());
-                // A re-plan at the same step must not repeat a decision that led back here
-                // (the same prompt gives the same answer: a loop until the loop calls it stuck).
-                let options = AnswerOptions::new(
-                    options
-                        .actions()
-                        .iter()
-                        .filter(|a| {
-                            let d = to_decision(a, input, self.config.max_move_hops);
-                            !self.chosen.iter().any(|(t, c)| *t == input.t && *c == d)
-                        })
-                        .cloned(),
-                );
-                let msgs = if self.config.progress_prompt {
-                    progress_messages(input, &self.progress, &options, self.bare(), &self.config)
-                } else {
-                    messages(input, &instruction, &options, &self.config)
-                };
-                match self.ask(msgs, &options, &mut usage, input.t)? {
-                    Ok(action) => to_decision(&action, input, self.config.max_move_hops),
-                    Err((errors, answers)) => {
-                        let d = fallback_decision(input, self.config.max_move_hops);
-                        tracing::warn!(t = input.t, decision = ?d, "llm planner: two malformed answers; fallback decision");
-                        usage.fallback = true;
-                        self.episode.fallbacks += 1;
-                        let instr_id = self.ctx.as_ref().map_or_else(String::new, |c| c.instr_id.clone());
-                        self.fallbacks.push(FallbackRecord {
-                            instr_id,
-                            t: input.t,
-                            errors,
-                            answers,
-                            decision: d.clone(),
-                        });
-                        d
-                    }
+                let options = self.offered(input, &instruction, &cue);
+                match options.actions() {
+                    // Grounded: one option left is no choice; take it without a call.
+                    [only] if self.config.grounded => to_decision(only, input, self.config.max_move_hops),
+                    [] if self.config.grounded => Decision::Stop,
+                    _ => self.ask_options(input, &instruction, &options, &mut usage)?,
                 }
             }
         };
+        Ok(self.record(input, decision, usage))
+    }
+}
+
+impl LlmPlanner {
+    /// The options of this call in the configured mode, less the decisions already taken at
+    /// this step (a re-plan there must not repeat one that led back here: the same prompt
+    /// gives the same answer, a loop until the loop calls it stuck).
+    fn offered(&self, input: &PlannerInput, instruction: &str, cue: &StopCue) -> AnswerOptions {
+        let options = if self.config.grounded {
+            grounded_options(input, instruction, &self.config, cue, self.progress.current(), self.progress.goal())
+        } else {
+            options_with_cue(input, instruction, &self.config, cue, self.progress.current())
+        };
+        AnswerOptions::new(
+            options
+                .actions()
+                .iter()
+                .filter(|a| {
+                    let d = to_decision(a, input, self.config.max_move_hops);
+                    !self.chosen.iter().any(|(t, c)| *t == input.t && *c == d)
+                })
+                .cloned(),
+        )
+    }
+
+    /// Asks for one of `options` and maps the answer (or, after two malformed answers, the
+    /// logged fallback) to a decision.
+    fn ask_options(
+        &mut self,
+        input: &PlannerInput,
+        instruction: &str,
+        options: &AnswerOptions,
+        usage: &mut PlanUsage,
+    ) -> Result<Decision, ModuleError> {
+        let msgs = if self.config.progress_prompt {
+            progress_messages(input, &self.progress, options, self.bare(), &self.config)
+        } else {
+            messages(input, instruction, options, &self.config)
+        };
+        Ok(match self.ask(msgs, options, usage, input.t)? {
+            Ok(action) => to_decision(&action, input, self.config.max_move_hops),
+            Err((errors, answers)) => {
+                let d = if self.config.grounded {
+                    grounded_fallback_decision(options, input)
+                } else {
+                    fallback_decision(input, self.config.max_move_hops)
+                };
+                tracing::warn!(t = input.t, decision = ?d, "llm planner: two malformed answers; fallback decision");
+                usage.fallback = true;
+                self.episode.fallbacks += 1;
+                let instr_id = self.ctx.as_ref().map_or_else(String::new, |c| c.instr_id.clone());
+                self.fallbacks.push(FallbackRecord { instr_id, t: input.t, errors, answers, decision: d.clone() });
+                d
+            }
+        })
+    }
+
+    /// Records `decision` as taken at this step and adds `usage` to the episode's totals.
+    fn record(&mut self, input: &PlannerInput, decision: Decision, usage: PlanUsage) -> PlanOutput {
         self.chosen.retain(|(t, _)| *t == input.t);
         self.chosen.push((input.t, decision.clone()));
         self.episode.plans += 1;
@@ -269,12 +326,12 @@ impl Planner for LlmPlanner {
         self.episode.cache_hits += usage.cache_hits;
         self.episode.prompt_tokens += usage.prompt_tokens;
         self.episode.completion_tokens += usage.completion_tokens;
-        Ok(PlanOutput { decision, usage })
+        PlanOutput { decision, usage }
     }
 }
 
 /// Maps an option to the core decision; `go <i>` targets [`move_target`] of candidate `i`
-/// within `max_move_hops`.
+/// within `max_move_hops` (a grounded `go`, [`OptionAction::Toward`], the neighbour itself).
 pub fn to_decision(action: &OptionAction, input: &PlannerInput, max_move_hops: usize) -> Decision {
     let sg = |skill, label: &str, stop_after| {
         Decision::Go(Subgoal { skill, target_label: Some(label.to_string()), target_viewpoint: None, stop_after })
@@ -289,12 +346,29 @@ pub fn to_decision(action: &OptionAction, input: &PlannerInput, max_move_hops: u
             }),
             None => Decision::Stop,
         },
+        // Grounded: one hop to the neighbour the object lies towards, naming the object (as the
+        // landmark planner's grounded mode walks on after an Approach that did not move).
+        OptionAction::Toward { candidate, object, .. } => match input.candidates.get(*candidate) {
+            Some(c) => Decision::Go(Subgoal {
+                skill: Skill::MoveTo,
+                target_label: Some(object.clone()),
+                target_viewpoint: Some(c.viewpoint.clone()),
+                stop_after: false,
+            }),
+            None => Decision::Stop,
+        },
         OptionAction::Approach(l) => sg(Skill::Approach, l, false),
         OptionAction::Through(l) => sg(Skill::Through, l, false),
         OptionAction::StopAt(l) => sg(Skill::Approach, l, true),
         // Yes and No answer the stop question, which maps them itself.
         OptionAction::Stop | OptionAction::Yes | OptionAction::No => Decision::Stop,
     }
+}
+
+/// The grounded mode's fallback: the first offered option that moves towards an observed
+/// object (`go`, Approach or Through); Stop when there is none.
+pub fn grounded_fallback_decision(options: &AnswerOptions, input: &PlannerInput) -> Decision {
+    options.actions().iter().find(|a| a.moves()).map_or(Decision::Stop, |a| to_decision(a, input, 1))
 }
 
 /// The fallback: `go` to the unvisited candidate closest to straight ahead (any candidate if

@@ -45,7 +45,8 @@ pub fn messages(
     options: &AnswerOptions,
     config: &LlmPlannerConfig,
 ) -> Vec<ChatMessage> {
-    vec![ChatMessage::system(SYSTEM_PROMPT), ChatMessage::user(user_text(input, instruction, options, config))]
+    let system = if config.grounded { GROUNDED_SYSTEM_PROMPT } else { SYSTEM_PROMPT };
+    vec![ChatMessage::system(system), ChatMessage::user(user_text(input, instruction, options, config))]
 }
 
 /// The system message of the progress prompt (shorter: every call pays for it).
@@ -58,8 +59,26 @@ pub const BARE_SYSTEM_PROMPT: &str = "Guide a robot. Reply with one option.";
 /// The re-ask after a malformed bare answer.
 pub const REASK_BARE_PROMPT: &str = "Not valid. Reply with one option from the list, copied exactly.";
 
-fn system(bare: bool) -> ChatMessage {
-    ChatMessage::system(if bare { BARE_SYSTEM_PROMPT } else { PROGRESS_SYSTEM_PROMPT })
+/// The system message of the grounded mode's progress prompt with bare answers (another text
+/// than the default mode's, so the two modes never share a request).
+pub const GROUNDED_BARE_SYSTEM_PROMPT: &str = "Guide a robot to objects it sees. Reply with one option.";
+
+/// The system message of the grounded mode's progress prompt with JSON answers.
+pub const GROUNDED_PROGRESS_SYSTEM_PROMPT: &str = "You guide a robot along an instruction, only towards objects it \
+sees. Pick the best option. Answer JSON {\"choice\": \"<option>\"}.";
+
+/// The system message of the grounded mode's full prompt.
+pub const GROUNDED_SYSTEM_PROMPT: &str = "You guide a robot through a house by following a navigation instruction; \
+it can only move towards objects it sees. Pick the single best next option. Answer only with JSON \
+{\"choice\": \"<option>\"}.";
+
+fn system(bare: bool, grounded: bool) -> ChatMessage {
+    ChatMessage::system(match (bare, grounded) {
+        (true, false) => BARE_SYSTEM_PROMPT,
+        (false, false) => PROGRESS_SYSTEM_PROMPT,
+        (true, true) => GROUNDED_BARE_SYSTEM_PROMPT,
+        (false, true) => GROUNDED_PROGRESS_SYSTEM_PROMPT,
+    })
 }
 
 /// The stop question, asked when the stop is due ([`StopCue`]): the goal clause, the moves
@@ -84,7 +103,7 @@ pub fn stop_question(
         }
     }
     s.push_str("Is the robot at the goal?\nyes\nno\n");
-    vec![system(bare), ChatMessage::user(s)]
+    vec![system(bare, config.grounded), ChatMessage::user(s)]
 }
 
 /// The messages of one call with the progress prompt: the clause under way and the goal
@@ -107,7 +126,7 @@ pub fn progress_messages(
     history(&mut s, input, config);
     let _ = writeln!(s, "See: {}", visible(input));
     option_lines(&mut s, input, options, config, false);
-    vec![system(bare), ChatMessage::user(s)]
+    vec![system(bare, config.grounded), ChatMessage::user(s)]
 }
 
 fn user_text(input: &PlannerInput, instruction: &str, options: &AnswerOptions, config: &LlmPlannerConfig) -> String {
@@ -146,10 +165,25 @@ fn visible(input: &PlannerInput) -> String {
 }
 
 /// One line per option; `hops` adds the reach of a `go` (the progress prompt leaves it out:
-/// three tokens a line that a small model does not use).
+/// three tokens a line that a small model does not use). A grounded `go` ([`OptionAction::Toward`])
+/// is described by the observed objects in its direction only: its object first, then the
+/// others, at most `max_objects_per_candidate`.
 fn option_lines(s: &mut String, input: &PlannerInput, options: &AnswerOptions, config: &LlmPlannerConfig, hops: bool) {
     for (action, text) in options.actions().iter().zip(options.texts()) {
         match action {
+            OptionAction::Toward { candidate, object, .. } => {
+                let Some(c) = input.candidates.get(*candidate) else { continue };
+                let mut objs: Vec<&str> = vec![object.as_str()];
+                for o in c.objects.iter().map(String::as_str) {
+                    if objs.len() >= config.max_objects_per_candidate.max(1) {
+                        break;
+                    }
+                    if !o.trim().is_empty() && !objs.contains(&o) {
+                        objs.push(o);
+                    }
+                }
+                let _ = writeln!(s, "{text}: {}", objs.join(", "));
+            }
             OptionAction::Move { candidate, .. } => {
                 let Some(c) = input.candidates.get(*candidate) else { continue };
                 let dir = direction_word(c.heading_rad - input.heading_rad);
@@ -348,6 +382,33 @@ pub(crate) mod tests {
         );
         let q = stop_question(&input, &p, &StopCue::Budget, true, &cfg);
         assert_eq!(q[1].content, "Goal: stop at the table\nMove 2 of about 5.\nIs the robot at the goal?\nyes\nno\n");
+    }
+
+    #[test]
+    fn the_grounded_prompt_describes_directions_by_their_objects_only() {
+        let input = sample_input();
+        let cfg = LlmPlannerConfig { grounded: true, ..LlmPlannerConfig::default() };
+        let instr = "Walk past the sofa and turn left. Stop at the table.";
+        let mut p = Progress::new(instr);
+        p.update(&input, cfg.expected_moves);
+        let o = crate::options::grounded_options(&input, instr, &cfg, &StopCue::None, p.current(), p.goal());
+        let msgs = progress_messages(&input, &p, &o, true, &cfg);
+        assert_eq!(msgs[0].content, GROUNDED_BARE_SYSTEM_PROMPT);
+        // The default mode's line is `go 0: ahead-right, up, sofa, door`.
+        assert_eq!(
+            msgs[1].content,
+            "Move 2. Now (3/3): stop at the table\nSee: door, sofa, table\n\
+             go 0: sofa, door\napproach sofa\napproach table\nthrough door\napproach door\n"
+        );
+        let full = messages(&input, instr, &o, &LlmPlannerConfig { max_graph_nodes: 4, ..cfg.clone() });
+        assert_eq!(full[0].content, GROUNDED_SYSTEM_PROMPT);
+        let u = &full[1].content;
+        assert!(u.contains("Options:\ngo 0: sofa, door\napproach sofa\n"), "{u}");
+        for word in ["ahead", "right", "behind", "hop", "up", "visited"] {
+            assert!(!u.lines().any(|l| l.starts_with("go ") && l.contains(word)), "{word} in {u}");
+        }
+        let q = stop_question(&input, &p, &StopCue::Budget, true, &cfg);
+        assert_eq!(q[0].content, GROUNDED_BARE_SYSTEM_PROMPT);
     }
 
     #[test]
