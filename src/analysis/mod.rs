@@ -21,6 +21,7 @@ pub mod controls;
 mod curves;
 pub mod gap;
 pub mod interp;
+pub mod paired;
 pub mod planner;
 pub mod stats;
 pub mod sweeps;
