@@ -10,6 +10,8 @@
 //!   and the reference-path `oracle`.
 //! - [`perception`]: ideal perception and the [`PerceptionChain`] that stacks stages.
 //! - [`mapper`]: the fallback [`NormalizingMapper`] and the loop's label cache.
+//! - [`order`]: the canonical order of detections, which makes every module's decisions
+//!   independent of the order perception returns its detections in.
 //! - [`scene`]: a scan's graph and object table with per-viewpoint data precomputed.
 #![deny(missing_docs)]
 
@@ -17,6 +19,7 @@ pub mod episode;
 mod error;
 pub mod mapper;
 pub mod navigator;
+pub mod order;
 pub mod perception;
 pub mod planner;
 pub mod scene;

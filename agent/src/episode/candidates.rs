@@ -145,7 +145,8 @@ impl Search<'_> {
 impl LoopWorkspace {
     /// Fills `self.plan.candidates` for the viewpoint `cur`: its neighbours, each with the labels
     /// of the current detections whose heading from the agent is closest to that candidate's
-    /// heading and within `sector_rad`, and the viewpoints further that way (module docs).
+    /// heading and within `sector_rad` (in the detections' canonical order, so by label), and the
+    /// viewpoints further that way (module docs).
     pub(crate) fn fill_candidates(&mut self, scene: &Scene, cur: NodeIdx, sector_rad: f64, route_hops: u32) {
         let graph = scene.graph();
         let here = graph.position(cur);

@@ -24,6 +24,10 @@
 //!   as [`EpisodeOutcome::Stuck`].
 //! - A module error ends the episode as [`EpisodeOutcome::Failed`] with the module and reason;
 //!   the trajectory so far is kept. The loop never panics on module output.
+//! - **Canonical order.** The mapped detections of each time node are sorted into
+//!   [`crate::order`]'s canonical order before the audit, the candidates, the planner and the
+//!   navigator see them, so the order a perception module returns them in changes nothing:
+//!   two arms that observe the same objects give identical episodes.
 //! - With `audit_perception`, each time node also compares the mapped detections with the
 //!   viewpoint's ideal objects ([`audit`]), summed in [`EpisodeRecord::audit`].
 //! - Latencies live in [`EpisodeRecord::timing`] only, so records compare byte for byte without it.

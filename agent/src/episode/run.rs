@@ -239,6 +239,10 @@ impl LoopWorkspace {
                 false
             }
         });
+        // One canonical order for everything downstream (audit, candidates, planner, navigator):
+        // the order a perception module happens to return must not reach a tie-break, or two
+        // arms observing the same objects would walk different paths.
+        crate::order::canonicalize(&mut detections);
         // Time node t in both graphs.
         let viewpoint = scene.graph().id(node);
         let mut names: Vec<&str> = detections.iter().map(|d| d.label.as_str()).collect();

@@ -7,7 +7,9 @@
 //!   horizontal heading from the agent is closest to the heading of that viewpoint is chosen
 //!   (if the hint is not in `V_nav`, the nearest object is). On later steps of the same subgoal
 //!   the same object is followed: same `object_id` when perception reports ids, otherwise the
-//!   target-labelled box nearest to the last chosen centre.
+//!   target-labelled box nearest to the last chosen centre. Equal costs (and several boxes with
+//!   the followed id) go to the first detection in the canonical order ([`crate::order`]), not
+//!   to the first in input order, so the choice does not depend on the order of the detections.
 //! - **Done.** A box skill is done when `v*` is the current viewpoint ([`NavigatorOutput::Arrived`]),
 //!   or when the move ends within `reach_radius_m` of `p_target` (`subgoal_done` on the move).
 //!   MoveTo is done once its viewpoint is reached: in one move when the target is in `V_nav`;
@@ -32,6 +34,7 @@ use vlnbound_core::modules::{NavigatorOutput, PlanReason};
 use vlnbound_core::{Detection, EpisodeContext, ModuleError, Navigator, NavigatorInput, Skill, Subgoal, heading_of};
 
 use crate::AgentError;
+use crate::order::cmp_detections;
 use skills::{CollisionRadius, approach_point, heading_vector, nearest_navigable, through_point, unit_towards};
 
 /// Parameters of the [`SkillNavigator`].
@@ -178,18 +181,24 @@ fn choose_target<'a>(input: &'a NavigatorInput, label: &str, hint: Option<&str>)
 fn track_target<'a>(input: &'a NavigatorInput, label: &str, active: &Active) -> Option<&'a Detection> {
     let same_label = || input.detections.iter().filter(move |d| d.label == label);
     if let Some(id) = active.object_id.as_deref()
-        && let Some(d) = same_label().find(|d| d.object_id.as_deref() == Some(id))
+        && let Some(d) = same_label().filter(|d| d.object_id.as_deref() == Some(id)).min_by(|a, b| cmp_detections(a, b))
     {
         return Some(d);
     }
     argmin(same_label(), |d| (d.bbox.center - active.center).norm())
 }
 
+/// The detection of least cost; equal costs go to the first in the canonical order, so the
+/// result does not depend on the order of `items`.
 fn argmin<'a>(items: impl Iterator<Item = &'a Detection>, cost: impl Fn(&Detection) -> f64) -> Option<&'a Detection> {
     let mut best: Option<(&Detection, f64)> = None;
     for d in items {
         let c = cost(d);
-        if best.is_none_or(|(_, bc)| c < bc) {
+        let better = match best {
+            None => true,
+            Some((bd, bc)) => c.total_cmp(&bc).then_with(|| cmp_detections(d, bd)).is_lt(),
+        };
+        if better {
             best = Some((d, c));
         }
     }

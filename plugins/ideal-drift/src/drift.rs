@@ -25,9 +25,10 @@ pub struct DriftedBox {
 /// Translates `ideal` along the sign vector `signs` (`{-1, +1}^3`, world or box axes) so that
 /// the IoU with `ideal` is `target_iou`.
 ///
-/// With world axes the translation is `t * signs`; with box axes `t * R signs`. A box of zero
-/// volume (or with a non-finite coordinate) has no defined IoU: it is returned unmoved with
-/// `achieved_iou = None` (the calibrated drift goes to 0 as a side shrinks to 0 anyway).
+/// With world axes the translation is `t * signs`; with box axes `t * R signs`. At
+/// `target_iou = 1` the box is returned bit-identical to `ideal` (IoU 1, no translation). A box
+/// of zero volume (or with a non-finite coordinate) has no defined IoU: it is returned unmoved
+/// with `achieved_iou = None` (the calibrated drift goes to 0 as a side shrinks to 0 anyway).
 pub fn drift_box(ideal: &OrientedBox, signs: &Vector3<f64>, axes: DriftAxes, target_iou: f64) -> DriftedBox {
     let unmoved = DriftedBox { bbox: *ideal, delta_in_world: Vector3::zeros(), achieved_iou: None };
     let placed = ideal.center.iter().chain(ideal.rotation.matrix().iter()).all(|v| v.is_finite());
@@ -40,6 +41,10 @@ pub fn drift_box(ideal: &OrientedBox, signs: &Vector3<f64>, axes: DriftAxes, tar
         DriftAxes::Box => (r * signs, *signs),
     };
     match calibrate(&ideal.size, &dir_in_box, target_iou) {
+        // No drift (phi = 1) leaves the box as it is, bit for bit: adding a zero translation
+        // would turn a centre coordinate of -0.0 into 0.0, and phi = 1 must be the ideal
+        // observation exactly.
+        Some(c) if c.t == 0.0 => DriftedBox { achieved_iou: Some(c.achieved_iou), ..unmoved },
         Some(c) => {
             let delta_in_world = dir_in_world * c.t;
             DriftedBox { bbox: ideal.translated(&delta_in_world), delta_in_world, achieved_iou: Some(c.achieved_iou) }

@@ -128,6 +128,34 @@ fn seeds_change_directions_and_phi_one_changes_nothing() {
     }
 }
 
+/// The bits of a box: centre, size, rotation.
+fn bits(b: &OrientedBox) -> Vec<u64> {
+    b.center.iter().chain(b.size.iter()).chain(b.rotation.matrix().iter()).map(|v| v.to_bits()).collect()
+}
+
+#[test]
+fn phi_one_returns_the_ideal_boxes_bit_for_bit() {
+    // Signed zeros are where a zero translation would show (-0.0 + 0.0 is 0.0).
+    let mut objects = scene();
+    objects.push(object(
+        "signed-zero",
+        "chair",
+        OrientedBox::from_yaw(Point3::new(-0.0, 0.0, -0.0), Vector3::new(0.5, 0.5, 0.5), -0.0),
+    ));
+    for axes in ["world", "box"] {
+        for seed in [0, 3, 9] {
+            let mut m = module(json!({"target_iou": 1.0, "axes": axes, "seed": seed}));
+            m.reset(&ctx(seed)).unwrap();
+            let obs = m.observe(&input("s", "v1", objects.clone())).unwrap();
+            assert_eq!(obs.detections.len(), objects.len());
+            for (d, o) in obs.detections.iter().zip(&objects) {
+                assert_eq!(bits(&d.bbox), bits(&o.bbox), "{axes} seed {seed} {}", o.id);
+                assert_eq!(d.achieved_iou, Some(1.0));
+            }
+        }
+    }
+}
+
 #[test]
 fn degenerate_boxes_stay_put_without_nan() {
     let flat =

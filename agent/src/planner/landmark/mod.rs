@@ -19,6 +19,10 @@
 //!    shows one (and when that Approach ends where it started, MoveTo that neighbour, naming the
 //!    object), or stop when no direction shows one: every move is grounded in an observed object.
 //!
+//! **Order.** Decisions do not depend on the order of the detections or of a candidate's
+//! objects: where several labels qualify, the least (by string order) is taken, which is the
+//! first in the order the episode loop hands them on ([`crate::order`]).
+//!
 //! Landmark phrases are mapped through the vocabulary mapper (vocabulary `"instruction"`);
 //! a label matches a clause when it equals a mapped phrase or shares its canonical head word
 //! ([`super::lexicon::canonical_head`]); room words also match the objects that signal the room.
@@ -291,11 +295,17 @@ impl LandmarkPlanner {
                 p.enter(p.clause + 1, moves);
                 continue;
             }
+            // The least matching label (not the first in input order): the choice must not depend
+            // on the order of the detections. The loop hands them on sorted by label, so there
+            // the two agree.
             let seen = |door: bool| {
-                let k = det
-                    .iter()
-                    .position(|&l| if door { c.toward.matches_door(l, labels) } else { c.toward.matches(l, labels) })?;
-                Some(input.detections[k].label.as_str())
+                det.iter()
+                    .zip(&input.detections)
+                    .filter(
+                        |&(&l, _)| if door { c.toward.matches_door(l, labels) } else { c.toward.matches(l, labels) },
+                    )
+                    .map(|(_, d)| d.label.as_str())
+                    .min()
             };
             let box_target = if p.box_failed {
                 None
@@ -362,14 +372,17 @@ impl LandmarkPlanner {
                     let Some(cand) = best_candidate_where(input, &at, &cfg, labels, usable) else {
                         return Decision::Stop;
                     };
-                    // The clause's own landmark when it lies that way, else the first object there.
+                    // The clause's own landmark when it lies that way, else another object there;
+                    // the least label in either case, whatever the order of `objects` (the
+                    // loop lists them by label, so this is the first).
                     let fresh = || cand.objects.iter().filter(|o| !tried.contains(*o));
                     let label = fresh()
-                        .find(|o| {
+                        .filter(|o| {
                             let id = labels.id(o);
                             c.toward.matches(id, labels)
                         })
-                        .or_else(|| fresh().next());
+                        .min()
+                        .or_else(|| fresh().min());
                     let Some(label) = label.cloned() else { return Decision::Stop };
                     p.tried.1.push(label.clone());
                     p.approached = Some((moves, label.clone(), cand.viewpoint.clone()));
