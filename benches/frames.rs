@@ -20,6 +20,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 fn main() {
     let spec = DatasetSpec::Synthetic {
         seed: 7,
+        world_seeds: vec![],
         houses: 12,
         split: Split::ValUnseen,
         episodes: vec![],

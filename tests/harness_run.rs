@@ -25,7 +25,8 @@ fn scratch(name: &str) -> PathBuf {
     vlnbound_testkit::scratch_dir("harness", name)
 }
 
-/// A small experiment: masking and drift sweeps on a 6-house synthetic world.
+/// The test experiment: two replicate worlds (so determinism, resume and shards are checked with
+/// `world_seeds`, issue 22), a masking and a drift sweep, and `extra_arms`.
 fn experiment(dir: &Path, extra_arms: &str) -> PathBuf {
     let text = format!(
         r#"
@@ -34,7 +35,7 @@ name = "harness-test"
 seeds = [0, 1]
 [dataset]
 kind = "synthetic"
-seed = 11
+world_seeds = [11, 12]
 houses = 6
 split = "train"
 sample = 40
@@ -304,16 +305,29 @@ fn quickstart_runs_and_its_report_has_every_figure_and_table() {
         assert!(svg.contains("<svg") && svg.contains("SR") | svg.contains("S_match"), "{fig}.svg lacks its labels");
     }
     let md = String::from_utf8(read(&report.join("README.md"))).unwrap();
-    assert!(md.contains("| slow-retention[retention=0.2] |") && md.contains("saturation at retention"), "{md}");
+    assert!(md.contains("| retention-random[retention=0.2] |") && md.contains("## Verdicts (paired tests"), "{md}");
     // Drift moves boxes, never names: S_match stays 1 and is reported as constant, not fitted.
-    assert!(md.contains("`fast-drift` (Bound)") && md.contains("S_match constant at 1.000"), "{md}");
+    assert!(md.contains("`drift` (Bound") && md.contains("S_match constant at 1.000"), "{md}");
+    assert!(md.contains("saturates from rho") || md.contains("no saturation shown"), "{md}");
+    assert!(md.contains("### The language-only floor") && md.contains("### Replicate worlds"), "{md}");
     let csv = String::from_utf8(read(&report.join("arms.csv"))).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 12, "a header and one row per arm");
+    assert_eq!(csv.lines().count(), 1 + 23, "a header and one row per arm");
     let curves = String::from_utf8(read(&report.join("curves.csv"))).unwrap();
-    assert_eq!(curves.lines().filter(|l| l.starts_with("retention,")).count(), 6);
+    assert_eq!(curves.lines().filter(|l| l.starts_with("retention,")).count(), 16);
     assert_eq!(curves.lines().filter(|l| l.starts_with("target_iou,")).count(), 6);
     let json: serde_json::Value = serde_json::from_slice(&read(&report.join("report.json"))).unwrap();
-    assert_eq!(json["arms"].as_array().unwrap().len(), 12);
+    assert_eq!(json["arms"].as_array().unwrap().len(), 23);
+    assert_eq!(json["worlds"], serde_json::json!([7, 11, 424242]));
+    // The issue's promise: under the grounded planner SR rises from (nearly) 0 without
+    // perception to a real level with all of it, on the pooled worlds.
+    let grounded =
+        json["retention"].as_array().unwrap().iter().find(|c| c["base"] == "retention-instruction-first").unwrap();
+    let points = grounded["points"].as_array().unwrap();
+    let sr = |p: &serde_json::Value| p["sr"]["value"].as_f64().unwrap();
+    assert!(sr(&points[0]) <= 0.02 && sr(points.last().unwrap()) >= 0.15, "{grounded}");
+    // Every pair of the 23 arms is tested, the floor against each bound.
+    assert_eq!(json["paired"]["pairs"].as_array().unwrap().len(), 23 * 22 / 2);
+    assert_eq!(json["paired"]["floors"].as_array().unwrap().len(), 3);
     // No temporary file is left behind by the atomic writes.
     let leftovers: Vec<_> = std::fs::read_dir(&report)
         .unwrap()
@@ -369,4 +383,41 @@ fn invalid_plugin_output_fails_the_episode_naming_the_plugin_and_the_reason() {
         recs.iter().any(|r| r["arm"] == "nan")
             && recs.iter().any(|r| !["nan", "outside", "foreign_id"].contains(&r["arm"].as_str().unwrap()))
     );
+}
+
+/// The block of `name` in README.md's "What to expect", without its stamp line (the commit
+/// changes with every commit).
+fn readme_block(readme: &str, name: &str) -> String {
+    let begin = format!("<!-- expect:{name} begin -->");
+    let end = format!("<!-- expect:{name} end -->");
+    let start = readme.find(&begin).unwrap_or_else(|| panic!("README.md has no block {begin}")) + begin.len();
+    let stop = readme[start..].find(&end).unwrap_or_else(|| panic!("README.md block {name} is not closed")) + start;
+    let block = readme[start..stop].trim_start_matches('\n');
+    let (stamp, body) = block.split_once("\n\n").unwrap_or_else(|| panic!("block {name} has no stamp line"));
+    assert!(stamp.contains("made by `scripts/readme_tables.sh") && stamp.contains("at commit"), "{stamp}");
+    body.to_string()
+}
+
+/// Issue 22, item 10: README figures come from code. The fast configs' blocks of "What to
+/// expect" are what a fresh run of each produces now (`scripts/readme_tables.sh` writes them),
+/// so a change that moves a number fails here until the README is regenerated.
+#[test]
+fn the_readme_tables_of_the_fast_configs_are_what_the_code_produces() {
+    require_plugins();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let d = scratch("readme-tables");
+    // The `fast` list of scripts/readme_tables.sh.
+    for name in ["quickstart", "paper_grounded_retention_synthetic"] {
+        let out = d.join(name);
+        let config = root.join(format!("configs/{name}.toml"));
+        run(&["run", config.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"]);
+        run(&["report", out.to_str().unwrap()]);
+        let produced = String::from_utf8(read(&out.join("report/expect.md"))).unwrap();
+        assert_eq!(
+            readme_block(&readme, name),
+            produced,
+            "README.md's block `{name}` differs from what the code produces: run `bash scripts/readme_tables.sh {name}`"
+        );
+    }
 }

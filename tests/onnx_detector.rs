@@ -189,7 +189,7 @@ params = {{ retention = 1.0 }}
 }
 
 #[test]
-fn the_validation_configs_place_each_variant_at_its_card_metrics() {
+fn the_validation_configs_mark_each_variant_with_its_card_metrics_and_place_it_by_audit() {
     for config in ["configs/paper_esam_validation.toml", "configs/paper_esam_validation_llm.toml"] {
         let text = std::fs::read_to_string(root().join(config)).unwrap();
         let exp: toml::Table = toml::from_str(&text).unwrap();
@@ -202,11 +202,17 @@ fn the_validation_configs_place_each_variant_at_its_card_metrics() {
             let model = stage["params"]["model"].as_str().unwrap();
             let name = Path::new(model).file_stem().unwrap().to_str().unwrap();
             let m = &card(name)["metrics"]["table"];
-            let measured = &arm["measured"];
+            // Placed where the run measures it (the audit), the card's proxies as markers.
+            assert!(arm.get("measured").is_none(), "{config}: {name}: `measured` would override the audit");
+            let card_values = &arm["card"];
             let round = |v: f64| (v * 1000.0).round() / 1000.0;
-            assert_eq!(measured["retention"].as_float(), Some(round(m["ap25"].as_f64().unwrap())), "{config}: {name}");
             assert_eq!(
-                measured["target_iou"].as_float(),
+                card_values["retention"].as_float(),
+                Some(round(m["ap25"].as_f64().unwrap())),
+                "{config}: {name}"
+            );
+            assert_eq!(
+                card_values["target_iou"].as_float(),
                 Some(round(m["instance_iou"].as_f64().unwrap())),
                 "{config}: {name}"
             );

@@ -168,12 +168,13 @@ fn two_real_arms_get_their_own_legend_entries() {
         let svg = read(run, &format!("{stem}.svg"));
         for (k, arm) in REAL.iter().enumerate() {
             // One series of its own, numbered as in every other figure, in the legend and the SVG.
-            let own: Vec<_> = chart.series.iter().filter(|s| s.label.starts_with(&format!("{arm} (real"))).collect();
+            let own: Vec<_> =
+                chart.series.iter().filter(|s| s.label.starts_with(&format!("{arm} (detector"))).collect();
             assert_eq!(own.len(), 1, "{stem}: {arm}: {:?}", chart.legend());
             assert_eq!(own[0].tag.as_deref(), Some(format!("{}", k + 1).as_str()), "{stem}: {arm}");
             assert_eq!(own[0].points.len(), 1, "{stem}: {arm}");
             // Two planners in the experiment: every entry names its own.
-            let entry = format!("{}  {arm} (real, planner landmark)", k + 1);
+            let entry = format!("{}  {arm} (detector, landmark default mode)", k + 1);
             assert!(chart.legend().contains(&entry) && svg.contains(&entry), "{stem}: no legend entry {entry:?}");
         }
         assert!(!chart.series.iter().any(|s| s.label.contains("broken")), "{stem}: the failed arm is drawn");

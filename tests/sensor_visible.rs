@@ -16,6 +16,7 @@ fn small_sensor() -> SensorConfig {
 fn episodes() -> ExperimentEpisodes {
     let spec = DatasetSpec::Synthetic {
         seed: 5,
+        world_seeds: vec![],
         houses: 3,
         split: Split::ValUnseen,
         episodes: vec![],

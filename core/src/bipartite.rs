@@ -65,16 +65,26 @@ pub struct MatchScores {
     pub s_match: f64,
     /// Whether the scores are defined: false when the ideal graph has no object at any time
     /// node, and then the three scores are 0.0 and must be left out of every mean. Records
-    /// written before the field existed read back as scored.
-    #[serde(default = "scored_by_default")]
+    /// written before the field existed read back as scored. Written only when false (and
+    /// `empty_time_nodes` only when not 0), so the records of runs the rule does not touch keep
+    /// their bytes.
+    #[serde(default = "scored_by_default", skip_serializing_if = "is_true")]
     pub scored: bool,
     /// Time nodes whose ideal set is empty ("nothing to perceive"), left out of the scores.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub empty_time_nodes: u32,
 }
 
 fn scored_by_default() -> bool {
     true
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
+}
+
+fn is_zero(n: &u32) -> bool {
+    *n == 0
 }
 
 impl MatchScores {

@@ -45,7 +45,9 @@ pub struct Curve {
     pub smatch_fit_means: Option<LinearFit>,
     /// The same over every episode run.
     pub smatch_fit_episodes: Option<LinearFit>,
-    /// Smallest control value whose SR interval overlaps the best point's interval.
+    /// Smallest control value whose SR interval overlaps the best point's interval (a
+    /// descriptive reading only: the report's verdict is the paired test's,
+    /// [`super::verdicts`]).
     pub saturation: Option<f64>,
 }
 
@@ -79,7 +81,7 @@ pub(super) fn is_pure(a: &ArmSummary, control: &str) -> bool {
 /// Whether the arm goes on a curve over `control` of its own: controlled by it alone, with at
 /// least one run that did not fail (an arm that failed everywhere has no SR to draw).
 fn on_curve(a: &ArmSummary, control: &str) -> bool {
-    is_pure(a, control) && a.has_results()
+    is_pure(a, control) && a.has_results() && a.role != Role::Floor
 }
 
 /// One curve over `quantity` per base name whose arms all carry that control alone, at distinct
@@ -157,11 +159,12 @@ pub(super) fn measured(arms: &[ArmSummary], quantity: Quantity) -> Vec<Curve> {
                 .iter()
                 .filter(|a| a.base == base && a.role == Role::Real && !is_pure(a, control) && a.has_results())
                 .filter_map(|a| {
-                    // A proxy measured offline (the `measured` table: AP@25, instance box IoU)
-                    // wins over the in-loop audit.
+                    // An explicit `measured` proxy wins over the in-loop audit: the retention of
+                    // the navigation vocabulary, and the IoU of the matched boxes (misses are
+                    // the retention axis's business, not the drift axis's).
                     let audit = a.perception.as_ref().map(|m| match quantity {
                         Quantity::Retention => m.retention,
-                        Quantity::Iou => m.iou,
+                        Quantity::Iou => m.matched_iou,
                     });
                     let x = a.controls.get(control).copied().or(audit)?;
                     Some(CurvePoint {
@@ -197,7 +200,10 @@ pub(super) fn fit_episodes(curves: &mut [Curve], records: &[&ResultRecord]) {
             .points
             .iter()
             .flat_map(|p| {
-                records.iter().filter(move |r| r.arm == p.arm && !r.failed()).map(move |r| (p.x, r.scores.s_match))
+                records
+                    .iter()
+                    .filter(move |r| r.arm == p.arm && !r.failed() && r.scores.scored)
+                    .map(move |r| (p.x, r.scores.s_match))
             })
             .collect();
         c.smatch_fit_episodes = linear_fit(&pts);

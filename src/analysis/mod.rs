@@ -25,6 +25,7 @@ pub mod paired;
 pub mod planner;
 pub mod stats;
 pub mod sweeps;
+pub mod verdicts;
 
 use std::collections::BTreeMap;
 
@@ -108,6 +109,24 @@ pub struct ArmSummary {
     pub s_match: f64,
     /// SR of each seed, in seed order.
     pub sr_by_seed: Vec<f64>,
+    /// SR on each replicate synthetic world, by world seed (empty for one world or R2R).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub sr_by_world: BTreeMap<u64, Rate>,
+    /// The model card's offline proxies of a real arm (`retention` = AP@25, `target_iou` =
+    /// instance box IoU), for the secondary markers.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub card: BTreeMap<String, f64>,
+    /// The order in which a masking stage drops objects (its `order` parameter:
+    /// `instruction-first`, `random`, `distance`), when the arm has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub miss_order: Option<String>,
+    /// Runs whose ideal graph held nothing to perceive (no S_match: left out of its means).
+    #[serde(default)]
+    pub unscored: usize,
+    /// Time nodes whose ideal set was empty, summed over the scored runs ("time nodes with
+    /// nothing to perceive").
+    #[serde(default)]
+    pub empty_time_nodes: u64,
     /// Episodes that failed in a module, with the first reasons.
     pub failed: usize,
     /// Up to five distinct failure reasons.
@@ -252,6 +271,12 @@ pub struct Analysis {
     /// The real arms' SR predicted from an audited bound grid, when the run has both.
     #[serde(default)]
     pub gap: Option<ExplainedGap>,
+    /// Replicate worlds the run pooled (empty for one world or R2R).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub worlds: Vec<u64>,
+    /// Paired comparisons of arms on identical episodes and the verdicts resting on them.
+    #[serde(default)]
+    pub paired: verdicts::PairedAnalysis,
 }
 
 impl Analysis {
@@ -282,6 +307,11 @@ pub fn analyse_with(
     episodes: usize,
     episode_hash: &str,
 ) -> Analysis {
+    // Replicates are worth a per-world breakdown only when there are several.
+    let worlds = match exp.dataset.worlds() {
+        w if w.len() > 1 => w,
+        _ => Vec::new(),
+    };
     let mut by_arm: BTreeMap<&str, Vec<&ResultRecord>> = BTreeMap::new();
     for &r in records {
         by_arm.entry(r.arm.as_str()).or_default().push(r);
@@ -292,7 +322,7 @@ pub fn analyse_with(
         .zip(planner::arm_planner_labels(exp))
         .map(|(a, label)| {
             let recs = by_arm.get(a.name.as_str()).map(Vec::as_slice).unwrap_or(&[]);
-            arm_summary(a, label, declarations.arm_controls(a), recs, &exp.seeds)
+            arm_summary(a, label, declarations.arm_controls(a), recs, &exp.seeds, &worlds)
         })
         .collect();
     let mut retention = curves::curves(&arms, Quantity::Retention);
@@ -311,7 +341,7 @@ pub fn analyse_with(
         records
             .iter()
             .copied()
-            .filter(|r| !r.failed() && pooled_arms.iter().any(|a| a.name == r.arm && keep(a)))
+            .filter(|r| !r.failed() && r.scores.scored && pooled_arms.iter().any(|a| a.name == r.arm && keep(a)))
             .collect()
     };
     let smatch_buckets = curves::buckets(&pooled_of(&|_| true), &exp.smatch_buckets);
@@ -324,6 +354,7 @@ pub fn analyse_with(
     let on_curves: Vec<&Curve> = retention.iter().chain(&drift).collect();
     let (sweeps, grids) = sweeps::sweeps(&arms, &on_curves, &control_keys);
     let gap = gap::explained_gap(&arms);
+    let paired = verdicts::analyse(exp, &arms, &retention, &drift, records);
     let mut bucket_planners: Vec<String> = Vec::new();
     for a in &pooled_arms {
         if !bucket_planners.contains(&a.planner_label) {
@@ -357,6 +388,8 @@ pub fn analyse_with(
         sweeps,
         grids,
         gap,
+        worlds,
+        paired,
     }
 }
 
@@ -366,6 +399,7 @@ fn arm_summary(
     controls: BTreeMap<String, f64>,
     recs: &[&ResultRecord],
     seeds: &[u64],
+    worlds: &[u64],
 ) -> ArmSummary {
     let summary = Summary::of(recs.iter().map(|r| &r.metrics));
     let k = recs.iter().filter(|r| r.metrics.success).count();
@@ -417,7 +451,17 @@ fn arm_summary(
             (scan, s)
         })
         .collect();
-    let scored: Vec<&ResultRecord> = recs.iter().copied().filter(|r| !r.failed()).collect();
+    let sr_by_world = worlds
+        .iter()
+        .map(|w| {
+            let of_world: Vec<_> =
+                recs.iter().filter(|r| crate::run::synthetic::world_of_scan(&r.scan) == Some(*w)).collect();
+            (*w, Rate::new(of_world.iter().filter(|r| r.metrics.success).count(), of_world.len()))
+        })
+        .collect();
+    // A run with nothing to perceive has no S_match (the ideal graph is empty): left out.
+    let finished: Vec<&ResultRecord> = recs.iter().copied().filter(|r| !r.failed()).collect();
+    let scored: Vec<&ResultRecord> = finished.iter().copied().filter(|r| r.scores.scored).collect();
     ArmSummary {
         name: spec.name.clone(),
         base: spec.base.clone(),
@@ -433,6 +477,17 @@ fn arm_summary(
         s_edge: mean(scored.iter().map(|r| r.scores.s_edge)),
         s_match: mean(scored.iter().map(|r| r.scores.s_match)),
         sr_by_seed,
+        sr_by_world,
+        card: spec.card.clone(),
+        miss_order: spec.stages.iter().find_map(|st| {
+            match st.params.get("order").and_then(serde_json::Value::as_str) {
+                Some(order) => Some(order.to_string()),
+                // The masking plugin's declared default.
+                None => (st.plugin == "ideal-masking").then(|| "instruction-first".to_string()),
+            }
+        }),
+        unscored: finished.len() - scored.len(),
+        empty_time_nodes: scored.iter().map(|r| u64::from(r.scores.empty_time_nodes)).sum(),
         failed: recs.iter().filter(|r| r.failed()).count(),
         failure_examples,
         planner,

@@ -9,8 +9,9 @@
 
 use std::collections::BTreeMap;
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use rand_distr::{Binomial, Distribution};
 use serde::{Deserialize, Serialize};
 
 mod sweep;
@@ -233,15 +234,17 @@ impl PairedOutcomes {
     /// A (named `arm_a`) against B: SRs, their difference, McNemar's p and the bootstrap
     /// interval of the difference.
     ///
-    /// The bootstrap depends only on the table and the seed, never on the episode order. The
-    /// `n` episodes are laid out by cell: indices `[0, both)` both, then `a_not_b`, then
-    /// `b_not_a`, then `neither`. With `rng = ChaCha8Rng::seed_from_u64(seed)`, replicate
-    /// `r = 0, 1, ...` draws `n` indices in order with `rng.random_range(0..n)` (`u64`; rand
-    /// 0.9's name for `gen_range`), the same index for both arms, counts the draws in the
-    /// `a_not_b` cell (`x`) and the `b_not_a` cell (`y`) and keeps `(x - y) / n`. The replicates
-    /// are sorted, and the 2.5% and 97.5% percentiles interpolate linearly between the closest
-    /// ranks (Hyndman and Fan's type 7, NumPy's default): for `h = (R - 1) q`, `v[floor h] +
-    /// (h - floor h) (v[floor h + 1] - v[floor h])`. Cost: `n * replicates` draws.
+    /// The bootstrap depends only on the table and the seed, never on the episode order. A
+    /// replicate resamples the `n` episodes with replacement, the same episode for both arms;
+    /// the difference of a replicate is `(x - y) / n` for `x` resampled episodes of the
+    /// `a_not_b` cell and `y` of the `b_not_a` cell, so only `(x, y)` is drawn, from its exact
+    /// multinomial law: with `rng = ChaCha8Rng::seed_from_u64(seed)`, replicate `r = 0, 1, ...`
+    /// draws `x ~ Binomial(n, a_not_b / n)`, then `y ~ Binomial(n - x, b_not_a / (n - a_not_b))`
+    /// (`rand_distr`'s `Binomial`, in that order). Two draws a replicate instead of `n` keep
+    /// every pair of a large sweep cheap. The replicates are sorted, and the 2.5% and 97.5%
+    /// percentiles interpolate linearly between the closest ranks (Hyndman and Fan's type 7,
+    /// NumPy's default): for `h = (R - 1) q`, `v[floor h] + (h - floor h) (v[floor h + 1] -
+    /// v[floor h])`.
     pub fn compare(&self, arm_a: &str, arm_b: &str, bootstrap: Bootstrap) -> PairedComparison {
         let n = self.episodes();
         let rate = |k: u64| if n == 0 { 0.0 } else { k as f64 / n as f64 };
@@ -273,22 +276,20 @@ impl PairedOutcomes {
         if n == 0 || bootstrap.replicates == 0 {
             return None;
         }
-        let a_from = self.both;
-        let b_from = a_from + self.a_not_b;
-        let b_to = b_from + self.b_not_a;
+        let (b, c) = (self.a_not_b, self.b_not_a);
+        let p_b = b as f64 / n as f64;
+        // With every episode in the a_not_b cell nothing else can be drawn.
+        let p_c_given = if n == b { 0.0 } else { c as f64 / (n - b) as f64 };
         let mut rng = ChaCha8Rng::seed_from_u64(bootstrap.seed);
+        let draw = |rng: &mut ChaCha8Rng, trials: u64, p: f64| -> u64 {
+            // p is a ratio of counts in [0, 1], so the law always exists; 0 draws otherwise.
+            Binomial::new(trials, p.clamp(0.0, 1.0)).map_or(0, |law| law.sample(rng))
+        };
         let mut diffs: Vec<f64> = (0..bootstrap.replicates)
             .map(|_| {
-                let (mut x, mut y) = (0_i64, 0_i64);
-                for _ in 0..n {
-                    let i = rng.random_range(0..n);
-                    if (a_from..b_from).contains(&i) {
-                        x += 1;
-                    } else if (b_from..b_to).contains(&i) {
-                        y += 1;
-                    }
-                }
-                (x - y) as f64 / n as f64
+                let x = draw(&mut rng, n, p_b);
+                let y = draw(&mut rng, n - x, p_c_given);
+                (x as f64 - y as f64) / n as f64
             })
             .collect();
         diffs.sort_by(f64::total_cmp);

@@ -56,7 +56,7 @@ pub(super) fn record(arm: &str, i: usize, scan: &str, success: bool, s_match: f6
             cls: 0.5,
             steps: 2,
         },
-        scores: MatchScores { s_obj: s_match, s_edge: s_match, s_match },
+        scores: MatchScores { s_obj: s_match, s_edge: s_match, s_match, scored: true, empty_time_nodes: 0 },
         time_nodes: 3,
         detections: 0,
         ideal_objects: 0,
@@ -169,10 +169,11 @@ fn measured_perception_pools_counts_and_places_undeclared_real_arms() {
             && (m.iou - 7.0 / 20.0).abs() < 1e-12,
         "{m:?}"
     );
-    // Placed at its measured values on both axes; the declared `esam` keeps its own curve.
+    // Placed at its audited values on both axes (retention; the matched boxes' IoU, misses
+    // being the retention axis's); the declared `esam` keeps its own curve.
     let on = |curves: &[Curve]| curves.iter().find(|c| c.base == "det").map(|c| (c.role, c.points[0].x));
     assert_eq!(on(&a.retention), Some((Role::Real, 0.4)));
-    assert_eq!(on(&a.drift), Some((Role::Real, 0.35)));
+    assert_eq!(on(&a.drift), Some((Role::Real, 7.0 / 8.0)));
     assert_eq!(a.retention.iter().find(|c| c.base == "esam").unwrap().points[0].x, 0.4);
     // Arms without an audit have none.
     assert!(a.arms[0].perception.is_none());

@@ -17,7 +17,9 @@ use std::path::Path;
 
 pub use error::{ConfigError, Location};
 pub use sensor::SensorSpec;
-pub use spec::{ArmSpec, DatasetSpec, Experiment, ModuleSource, ModuleSpec, Placement, Role, StageSpec};
+pub use spec::{
+    ArmSpec, DatasetSpec, Experiment, ModuleSource, ModuleSpec, PairedSettings, Placement, Role, StageSpec,
+};
 pub use validate::{
     BUILTIN_NAVIGATORS, BUILTIN_PLANNERS, BUILTIN_VOCABULARIES, CONTROLS, DEFAULT_CALL_TIMEOUT, toml_to_json,
 };

@@ -126,6 +126,11 @@ pub struct RawDataset {
     #[serde(default)]
     #[schemars(with = "Option<u64>")]
     pub seed: Option<Spanned<u64>>,
+    /// synthetic: replicate worlds, one seed each (instead of `seed`): every arm runs on the
+    /// episodes of each world; results are analysed per world and pooled.
+    #[serde(default)]
+    #[schemars(with = "Option<Vec<u64>>")]
+    pub world_seeds: Option<Spanned<Vec<u64>>>,
     /// synthetic: number of houses.
     #[serde(default)]
     #[schemars(with = "Option<usize>")]
@@ -188,17 +193,23 @@ pub struct RawArm {
     /// Arm name (sweep values are appended: `masking[retention=0.2]`).
     #[schemars(with = "String")]
     pub name: Spanned<String>,
-    /// `bound` for simulated perception (curves), `real` for detectors (points).
+    /// `bound` for simulated perception (curves), `real` for detectors (points), `floor` for
+    /// the language-only floor (a planner that needs no perception; a dashed line).
     #[serde(default)]
     #[schemars(with = "Option<String>")]
     pub role: Option<Spanned<String>>,
     /// Perception stages, run in order (drift may stack after masking).
     #[schemars(with = "Vec<RawStage>")]
     pub perception: Spanned<Vec<RawStage>>,
-    /// For real-perception arms: the measured proxies that place the arm on the plots
-    /// (`retention` = AP@25, `target_iou` = mean box IoU).
+    /// For real-perception arms: proxies that override the in-loop audit's placement on the
+    /// plots (`retention`, `target_iou`).
     #[serde(default)]
     pub measured: BTreeMap<String, f64>,
+    /// For real-perception arms: the model card's offline proxies (`retention` = AP@25,
+    /// `target_iou` = instance box IoU, the paper's), drawn as secondary markers joined to the
+    /// arm's audited placement.
+    #[serde(default)]
+    pub card: BTreeMap<String, f64>,
     /// A planner for this arm only.
     #[serde(default)]
     pub planner: Option<RawModule>,
@@ -252,4 +263,13 @@ pub struct RawAnalysis {
     #[serde(default)]
     #[schemars(with = "Option<Vec<f64>>")]
     pub smatch_buckets: Option<Spanned<Vec<f64>>>,
+    /// The equivalence tolerance of the saturation verdict, SR points (default 3): a sweep
+    /// value saturates only when its paired SR difference interval to the best lies within it.
+    #[serde(default)]
+    #[schemars(with = "Option<f64>")]
+    pub saturation_tolerance: Option<Spanned<f64>>,
+    /// The significance level of the paired tests (default 0.05).
+    #[serde(default)]
+    #[schemars(with = "Option<f64>")]
+    pub alpha: Option<Spanned<f64>>,
 }

@@ -55,6 +55,9 @@ pub struct Experiment {
     pub arms: Vec<ArmSpec>,
     /// Bucket edges of S_match.
     pub smatch_buckets: Vec<f64>,
+    /// The paired tests' settings (`[analysis]`).
+    #[serde(default)]
+    pub paired: PairedSettings,
     /// The `[sensor]` table as written (`None`: defaults, used only if an arm needs frames).
     /// Left out of run manifests when absent, so those of sensor-free runs read as before.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -86,8 +89,12 @@ pub enum DatasetSpec {
     },
     /// The synthetic world.
     Synthetic {
-        /// World seed.
+        /// World seed (the first of `world_seeds` when those are given).
         seed: u64,
+        /// Replicate worlds (empty: the one world of `seed`): every arm runs on the episodes of
+        /// each, in this order; instruction ids are prefixed `w<seed>-` so they stay distinct.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        world_seeds: Vec<u64>,
         /// Houses.
         houses: usize,
         /// Split.
@@ -99,6 +106,33 @@ pub enum DatasetSpec {
         /// Sample seed.
         sample_seed: u64,
     },
+}
+
+impl DatasetSpec {
+    /// The synthetic world seeds the dataset runs on (one for `seed`, the list for
+    /// `world_seeds`); empty for R2R.
+    pub fn worlds(&self) -> Vec<u64> {
+        match self {
+            DatasetSpec::R2r { .. } => Vec::new(),
+            DatasetSpec::Synthetic { world_seeds, .. } if !world_seeds.is_empty() => world_seeds.clone(),
+            DatasetSpec::Synthetic { seed, .. } => vec![*seed],
+        }
+    }
+}
+
+/// Settings of the paired tests behind the report's verdicts.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PairedSettings {
+    /// Significance level (two-sided).
+    pub alpha: f64,
+    /// Equivalence tolerance of the saturation verdict, as a rate (0.03 = 3 SR points).
+    pub tolerance: f64,
+}
+
+impl Default for PairedSettings {
+    fn default() -> Self {
+        Self { alpha: 0.05, tolerance: 0.03 }
+    }
 }
 
 /// Where a module comes from.
@@ -140,7 +174,8 @@ pub struct ModuleSpec {
     pub placement: Placement,
 }
 
-/// Whether an arm is simulated perception (a bound) or a real detector.
+/// Whether an arm is simulated perception (a bound), a real detector, or the language-only
+/// floor.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Role {
@@ -148,6 +183,9 @@ pub enum Role {
     Bound,
     /// Real perception: drawn as points.
     Real,
+    /// What a planner achieves from the instruction alone (no perception it relies on): drawn
+    /// as a dashed horizontal line under the bounds, compared with them by paired tests.
+    Floor,
 }
 
 /// One perception stage of an expanded arm.
@@ -182,8 +220,12 @@ pub struct ArmSpec {
     pub stages: Vec<StageSpec>,
     /// The swept values of this point, by parameter name (`retention`, `target_iou`).
     pub swept: BTreeMap<String, serde_json::Value>,
-    /// Measured proxies of a real arm (`retention` = AP@25, `target_iou` = box IoU).
+    /// Proxies of a real arm that override its audited placement (`retention`, `target_iou`).
     pub measured: BTreeMap<String, f64>,
+    /// The model card's offline proxies of a real arm (`retention` = AP@25, `target_iou` =
+    /// instance box IoU), drawn as secondary markers.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub card: BTreeMap<String, f64>,
     /// Planner override.
     pub planner: Option<ModuleSpec>,
     /// Vocabulary override for the arm's detections (sweep values included).

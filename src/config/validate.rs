@@ -9,7 +9,8 @@ use vlnbound_core::Split;
 
 use super::raw::{RawArm, RawDataset, RawExperiment, RawModule};
 use super::{
-    ArmSpec, ConfigError, DatasetSpec, Experiment, Location, ModuleSource, ModuleSpec, Placement, Role, StageSpec,
+    ArmSpec, ConfigError, DatasetSpec, Experiment, Location, ModuleSource, ModuleSpec, PairedSettings, Placement, Role,
+    StageSpec,
 };
 use vlnbound_plugin_host::Isolation;
 
@@ -185,6 +186,7 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
             v
         }
     };
+    let paired = paired_settings(&cx, raw.analysis.as_ref())?;
     Ok(Experiment {
         source: file.to_path_buf(),
         name,
@@ -206,9 +208,30 @@ pub(super) fn validate(file: &Path, source: &str, raw: RawExperiment) -> Result<
         vocabulary,
         arms,
         smatch_buckets,
+        paired,
         sensor: raw.sensor.as_ref().map(|t| super::sensor::validate(file, source, t)).transpose()?,
         sensor_visible_min_pixels: ideal_source(&cx, &raw.dataset)?,
     })
+}
+
+/// `analysis.alpha` and `analysis.saturation_tolerance` (SR points in the file, a rate here).
+fn paired_settings(cx: &Ctx<'_>, raw: Option<&super::raw::RawAnalysis>) -> Result<PairedSettings, ConfigError> {
+    let mut out = PairedSettings::default();
+    if let Some(a) = raw.and_then(|r| r.alpha.as_ref()) {
+        let v = *a.get_ref();
+        if !(v > 0.0 && v < 1.0) {
+            return Err(cx.at(a, "analysis.alpha", format!("expected a level in (0, 1), got {v}")));
+        }
+        out.alpha = v;
+    }
+    if let Some(t) = raw.and_then(|r| r.saturation_tolerance.as_ref()) {
+        let v = *t.get_ref();
+        if !(v > 0.0 && v <= 100.0) {
+            return Err(cx.at(t, "analysis.saturation_tolerance", format!("expected SR points in (0, 100], got {v}")));
+        }
+        out.tolerance = v / 100.0;
+    }
+    Ok(out)
 }
 
 /// `dataset.ideal` and `dataset.ideal_min_pixels`: the pixel threshold when the ideal
@@ -292,6 +315,9 @@ fn dataset(cx: &Ctx<'_>, raw: &RawDataset) -> Result<DatasetSpec, ConfigError> {
             if let Some(h) = &raw.houses {
                 return Err(cx.at(h, "dataset.houses", "`houses` applies to `kind = \"synthetic\"`"));
             }
+            if let Some(w) = &raw.world_seeds {
+                return Err(cx.at(w, "dataset.world_seeds", "`world_seeds` applies to `kind = \"synthetic\"`"));
+            }
             Ok(DatasetSpec::R2r {
                 split: split_of(None)?,
                 data: raw.data.as_ref().map(|d| relative_to_file(cx.file, d.get_ref())),
@@ -318,8 +344,23 @@ fn dataset(cx: &Ctx<'_>, raw: &RawDataset) -> Result<DatasetSpec, ConfigError> {
             if !(1..=10_000).contains(houses.get_ref()) {
                 return Err(cx.at(houses, "dataset.houses", "expected 1..=10000 houses"));
             }
+            let world_seeds = match &raw.world_seeds {
+                None => Vec::new(),
+                Some(w) => {
+                    if let Some(s) = &raw.seed {
+                        return Err(cx.at(s, "dataset.seed", "give either `seed` or `world_seeds`, not both"));
+                    }
+                    let v = w.get_ref().clone();
+                    let distinct: std::collections::BTreeSet<u64> = v.iter().copied().collect();
+                    if v.is_empty() || distinct.len() != v.len() {
+                        return Err(cx.at(w, "dataset.world_seeds", "expected a non-empty list of distinct seeds"));
+                    }
+                    v
+                }
+            };
             Ok(DatasetSpec::Synthetic {
-                seed: raw.seed.as_ref().map_or(0, |s| *s.get_ref()),
+                seed: world_seeds.first().copied().unwrap_or_else(|| raw.seed.as_ref().map_or(0, |s| *s.get_ref())),
+                world_seeds,
                 houses: *houses.get_ref(),
                 split: split_of(Some(Split::ValUnseen))?,
                 episodes: raw.episodes.clone(),
@@ -467,22 +508,33 @@ fn expand_arm(cx: &Ctx<'_>, i: usize, arm: &RawArm, budget: usize) -> Result<Vec
     let role = match arm.role.as_ref().map(|r| r.get_ref().as_str()) {
         None | Some("bound") => Role::Bound,
         Some("real") => Role::Real,
+        Some("floor") => Role::Floor,
         Some(other) => {
             let r = arm.role.as_ref().map_or_else(|| unreachable_span(&arm.name), |r| cx.loc(r));
             return Err(ConfigError {
                 file: cx.file.to_path_buf(),
                 location: r,
                 key_path: format!("arms[{i}].role"),
-                message: format!("expected `bound` or `real`, got `{other}`"),
+                message: format!("expected `bound`, `real` or `floor`, got `{other}`"),
             });
         }
     };
-    for key in arm.measured.keys() {
-        if !CONTROLS.contains(&key.as_str()) {
-            return Err(cx.plain(
-                format!("arms[{i}].measured.{key}"),
-                format!("unknown proxy; expected one of {}", CONTROLS.join(", ")),
-            ));
+    for (table, values) in [("measured", &arm.measured), ("card", &arm.card)] {
+        for (key, v) in values {
+            if !CONTROLS.contains(&key.as_str()) {
+                return Err(cx.plain(
+                    format!("arms[{i}].{table}.{key}"),
+                    format!("unknown proxy; expected one of {}", CONTROLS.join(", ")),
+                ));
+            }
+            if !(0.0..=1.0).contains(v) {
+                return Err(
+                    cx.plain(format!("arms[{i}].{table}.{key}"), format!("expected a value in [0, 1], got {v}"))
+                );
+            }
+        }
+        if !values.is_empty() && role != Role::Real {
+            return Err(cx.plain(format!("arms[{i}].{table}"), "applies to `role = \"real\"` arms only"));
         }
     }
     let stages = arm.perception.get_ref();
@@ -610,6 +662,7 @@ fn expand_arm(cx: &Ctx<'_>, i: usize, arm: &RawArm, budget: usize) -> Result<Vec
             stages: specs,
             swept,
             measured: arm.measured.clone(),
+            card: arm.card.clone(),
             planner,
             vocabulary,
         });

@@ -21,8 +21,10 @@ const PLOT_W: u32 = 720;
 const CHART_H: u32 = 520;
 /// Pixels per legend character (14 px DejaVu Sans, roughly).
 const CHAR_W: f64 = 7.6;
-/// Longest legend text, characters; longer labels are cut with an ellipsis.
-const LEGEND_CHARS: usize = 46;
+/// Longest legend line, characters; longer labels wrap at spaces onto further lines (never cut).
+const LEGEND_CHARS: usize = 48;
+/// Height of one legend line, pixels.
+const LEGEND_LINE_H: i32 = 18;
 
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,6 +38,10 @@ pub enum Style {
     /// Horizontal error bars: each point's `lo..hi` is an interval in x at height `y` (a
     /// predicted value's interval beside a measured one's vertical bar).
     HBar,
+    /// Open markers without error bars (a secondary placement, e.g. a model card's proxy).
+    Hollow,
+    /// A thin solid line through the points, no markers (joins two placements of one arm).
+    Link,
 }
 
 /// A point with its interval (`lo..hi`, equal to `y` when there is none).
@@ -64,6 +70,8 @@ pub struct Series {
     pub points: Vec<Pt>,
     /// A short text written beside every point (and leading the legend entry), if any.
     pub tag: Option<String>,
+    /// Texts written under each point, in point order (e.g. a bucket's `n`); empty for none.
+    pub point_labels: Vec<String>,
 }
 
 /// A chart: titles, axis ranges and series.
@@ -94,21 +102,33 @@ impl Chart {
 
     fn legend_width(&self) -> u32 {
         let chars = self.legend().iter().map(|l| l.chars().count()).max().unwrap_or(0);
-        (chars.min(LEGEND_CHARS) as f64 * CHAR_W + 56.0).clamp(160.0, 420.0) as u32
+        (chars.min(LEGEND_CHARS) as f64 * CHAR_W + 56.0).clamp(160.0, 560.0) as u32
     }
 }
 
 fn legend_text(s: &Series) -> String {
-    let text = match &s.tag {
+    match &s.tag {
         Some(t) => format!("{t}  {}", s.label),
         None => s.label.clone(),
-    };
-    if text.chars().count() > LEGEND_CHARS {
-        let cut: String = text.chars().take(LEGEND_CHARS - 1).collect();
-        format!("{cut}\u{2026}")
-    } else {
-        text
     }
+}
+
+/// `text` broken at spaces into lines of at most [`LEGEND_CHARS`] characters (a longer word
+/// keeps its own line whole).
+fn wrap(text: &str) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    let mut line = String::new();
+    for word in text.split(' ') {
+        if !line.is_empty() && line.chars().count() + 1 + word.chars().count() > LEGEND_CHARS {
+            lines.push(std::mem::take(&mut line));
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    lines.push(line);
+    lines
 }
 
 /// A y range that fits `values` (points and interval ends) with some room, snapped to a round
@@ -237,6 +257,16 @@ impl Chart {
                         )
                         .map_err(de)?;
                 }
+                Style::Hollow => {
+                    chart
+                        .draw_series(s.points.iter().map(|p| TriangleMarker::new((p.x, p.y), 9, color.stroke_width(2))))
+                        .map_err(de)?;
+                }
+                Style::Link => {
+                    chart
+                        .draw_series(LineSeries::new(s.points.iter().map(|p| (p.x, p.y)), color.stroke_width(1)))
+                        .map_err(de)?;
+                }
                 Style::Dashed => {
                     chart
                         .draw_series(DashedLineSeries::new(
@@ -247,6 +277,16 @@ impl Chart {
                         ))
                         .map_err(de)?;
                 }
+            }
+            if !s.point_labels.is_empty() {
+                let style = text_style(12.0, color);
+                chart
+                    .draw_series(
+                        s.points.iter().zip(&s.point_labels).map(|(p, l)| {
+                            EmptyElement::at((p.x, p.y)) + Text::new(l.clone(), (-14, 10), style.clone())
+                        }),
+                    )
+                    .map_err(de)?;
             }
             if let Some(tag) = &s.tag {
                 let style = text_style(14.0, color);
@@ -276,6 +316,10 @@ impl Chart {
                 Style::HBar => {
                     area.draw(&PathElement::new(vec![(x0 + 2, y), (x0 + 22, y)], c.stroke_width(2))).map_err(de)?;
                 }
+                Style::Hollow => area.draw(&TriangleMarker::new((x0 + 12, y), 7, c.stroke_width(2))).map_err(de)?,
+                Style::Link => {
+                    area.draw(&PathElement::new(vec![(x0, y), (x0 + 24, y)], c.stroke_width(1))).map_err(de)?;
+                }
                 Style::Dashed => {
                     for k in 0..2 {
                         let a = x0 + 14 * k;
@@ -283,8 +327,12 @@ impl Chart {
                     }
                 }
             }
-            area.draw(&Text::new(legend_text(s), (x0 + 34, y - 8), text_style(14.0, black))).map_err(de)?;
-            y += 24;
+            let lines = wrap(&legend_text(s));
+            for (k, line) in lines.iter().enumerate() {
+                let dy = k as i32 * LEGEND_LINE_H;
+                area.draw(&Text::new(line.clone(), (x0 + 34, y - 8 + dy), text_style(14.0, black))).map_err(de)?;
+            }
+            y += 24 + (lines.len() as i32 - 1) * LEGEND_LINE_H;
         }
         Ok(())
     }

@@ -6,7 +6,7 @@ use std::fmt::Write;
 use crate::analysis::stats::Rate;
 use crate::analysis::{Analysis, DRIFT, RETENTION};
 
-fn csv_field(s: &str) -> String {
+pub(super) fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_string() }
 }
 
@@ -18,11 +18,16 @@ fn rate_fields(r: &Rate) -> String {
 /// One row per arm. An arm whose every run failed has its metric fields empty.
 pub fn arms_csv(a: &Analysis) -> String {
     let mut s = String::from(
-        "arm,base,role,planner,retention,target_iou,runs,sr,sr_lo,sr_hi,osr,spl,spl_ref,ne_m,oracle_error_m,tl_m,ndtw,sdtw,cls,steps,s_obj,s_edge,s_match,planner_calls_per_step,llm_calls,prompt_tokens,completion_tokens,cache_hits,fallbacks,unmapped_detections,failed\n",
+        "arm,base,role,planner,retention,target_iou,runs,sr,sr_lo,sr_hi,osr,spl,spl_ref,ne_m,oracle_error_m,tl_m,ndtw,sdtw,cls,steps,s_obj,s_edge,s_match,planner_calls_per_step,llm_calls,prompt_tokens,completion_tokens,cache_hits,fallbacks,unmapped_detections,failed,audited_retention,audited_precision,audited_matched_iou,fp_per_viewpoint,aspect_factor,card_retention,card_target_iou,miss_order,unscored_runs,empty_time_nodes\n",
     );
     for x in &a.arms {
         let q = &x.summary;
         let ctl = |k: &str| x.controls.get(k).map_or(String::new(), |v| v.to_string());
+        let card = |k: &str| x.card.get(k).map_or(String::new(), |v| v.to_string());
+        // The in-loop audit (real arms, or every arm with `audit_perception`).
+        let audit = x.perception.as_ref().map_or(",,,,".to_string(), |m| {
+            format!("{},{},{},{},{}", m.retention, m.precision, m.matched_iou, m.fp_per_viewpoint, m.aspect_factor)
+        });
         // 16 fields, sr to s_match.
         let metrics = if x.has_results() {
             format!(
@@ -47,7 +52,7 @@ pub fn arms_csv(a: &Analysis) -> String {
         };
         let _ = writeln!(
             s,
-            "{},{},{:?},{},{},{},{},{metrics},{},{},{},{},{},{},{},{}",
+            "{},{},{:?},{},{},{},{},{metrics},{},{},{},{},{},{},{},{},{audit},{},{},{},{},{}",
             csv_field(&x.name),
             csv_field(&x.base),
             x.role,
@@ -62,7 +67,12 @@ pub fn arms_csv(a: &Analysis) -> String {
             x.planner.cache_hits,
             x.planner.fallbacks,
             x.perception.as_ref().map_or(String::new(), |m| m.unmapped.to_string()),
-            x.failed
+            x.failed,
+            card(RETENTION),
+            card(DRIFT),
+            x.miss_order.as_deref().map(csv_field).unwrap_or_default(),
+            x.unscored,
+            x.empty_time_nodes
         );
     }
     s

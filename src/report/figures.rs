@@ -4,15 +4,17 @@
 //! Bounds (simulated perception) are lines with 95% bands, one per curve. Every real arm is
 //! its own series: its own colour, legend entry and number, written beside its marker in every
 //! figure, so two detectors never share an entry; markers that would cover each other are
-//! moved apart sideways (the note under the title says so). SR axes fit the data and its
-//! intervals, so differences of a few points stay visible. With several planners the legend
-//! names each series' planner.
+//! moved apart sideways (the note under the title says so). A real arm sits at its audited
+//! placement (retention of the navigation vocabulary; matched-box IoU), its model card's proxy
+//! (AP@25; instance IoU) an open marker joined to it. The language-only floor is a dashed grey
+//! line. SR axes start at 0; legends name each bound's planner mode and miss order; S_match
+//! buckets print their `n`.
 
 use plotters::style::RGBColor;
 
 use super::chart::{BOUND, Chart, Pt, REAL, Series, Style, fit_range};
 use crate::analysis::stats::Rate;
-use crate::analysis::{Analysis, Bucket, Curve};
+use crate::analysis::{Analysis, ArmSummary, Bucket, Curve};
 use crate::config::Role;
 
 /// Bound curves, one colour each (blues and greens, apart from the real arms' colours).
@@ -40,64 +42,159 @@ fn pct(r: &Rate) -> Pt {
     Pt { x: 0.0, y: 100.0 * r.value, lo: 100.0 * r.lo, hi: 100.0 * r.hi }
 }
 
-/// How the figures name and colour things: real arms by number, planners when several.
+/// How the figures name and colour things: real arms by number, bounds by planner mode and
+/// miss order, planners when several.
 struct Labels<'a> {
     real: Vec<&'a str>,
     several_planners: bool,
-    planner_of: Vec<(&'a str, &'a str)>,
+    arms: &'a [ArmSummary],
+}
+
+/// The colour of the language-only floor (a neutral grey, apart from bounds and detectors).
+const FLOOR: RGBColor = RGBColor(90, 90, 90);
+
+/// A planner label's mode, as a legend says it: `grounded` for the paper-faithful mode.
+pub(super) fn planner_mode(planner: &str) -> String {
+    let name = planner.split_whitespace().next().unwrap_or(planner);
+    if planner.contains("\"grounded\":true") { format!("{name} grounded") } else { format!("{name} default mode") }
 }
 
 impl<'a> Labels<'a> {
     fn new(a: &'a Analysis) -> Self {
         let real = a.arms.iter().filter(|x| x.role == Role::Real && x.has_results()).map(|x| x.name.as_str()).collect();
-        let planner_of = a.arms.iter().map(|x| (x.name.as_str(), x.planner_label.as_str())).collect();
-        Self { real, several_planners: a.planner_labels().len() > 1, planner_of }
+        Self { real, several_planners: a.planner_labels().len() > 1, arms: &a.arms }
+    }
+
+    fn arm(&self, name: &str) -> Option<&'a ArmSummary> {
+        self.arms.iter().find(|x| x.name == name)
     }
 
     fn planner_suffix(&self, planner: &str) -> String {
-        if self.several_planners { format!(", planner {planner}") } else { String::new() }
+        if self.several_planners { format!(", {}", planner_mode(planner)) } else { String::new() }
+    }
+
+    /// The legend text of a bound curve: its base, planner mode and (masking) miss order.
+    fn bound_label(&self, c: &Curve) -> String {
+        let order = c
+            .points
+            .first()
+            .and_then(|p| self.arm(&p.arm))
+            .and_then(|a| a.miss_order.as_deref())
+            .map(|o| format!(", {o} order"))
+            .unwrap_or_default();
+        format!("{}: bound, {}{order}", c.base, planner_mode(&c.planner))
     }
 
     /// The series of one real arm at `point`.
     fn real_arm(&self, arm: &str, point: Pt) -> Series {
         let k = self.real.iter().position(|r| *r == arm).unwrap_or(self.real.len());
-        let planner = self.planner_of.iter().find(|(n, _)| *n == arm).map_or("", |(_, p)| p);
+        let planner = self.arm(arm).map_or("", |a| a.planner_label.as_str());
         Series {
-            label: format!("{arm} (real{})", self.planner_suffix(planner)),
+            label: format!("{arm} (detector{})", self.planner_suffix(planner)),
             style: Style::Points,
             color: REAL_COLORS[k % REAL_COLORS.len()],
             points: vec![point],
             tag: Some(format!("{}", k + 1)),
+            point_labels: Vec::new(),
         }
     }
 
-    /// One series per bound curve, one per point of a real curve.
+    /// One series per bound curve, one per point of a real curve; a real arm with a model
+    /// card proxy for `control` also gets an open marker there, joined to its placement.
     fn curves(&self, curves: &[Curve], y: impl Fn(&crate::analysis::CurvePoint) -> Pt) -> Vec<Series> {
         let mut out = Vec::new();
         let mut bound = 0usize;
+        let mut cards = Vec::new();
         for c in curves {
             match c.role {
                 Role::Bound => {
                     out.push(Series {
-                        label: format!("{} (bound{})", c.base, self.planner_suffix(&c.planner)),
+                        label: self.bound_label(c),
                         style: Style::Line,
                         color: BOUND_COLORS[bound % BOUND_COLORS.len()],
                         points: c.points.iter().map(|p| Pt { x: p.x, ..y(p) }).collect(),
                         tag: None,
+                        point_labels: Vec::new(),
                     });
                     bound += 1;
                 }
-                Role::Real => out.extend(c.points.iter().map(|p| self.real_arm(&p.arm, Pt { x: p.x, ..y(p) }))),
+                Role::Real | Role::Floor => {
+                    for p in &c.points {
+                        let placed = Pt { x: p.x, ..y(p) };
+                        let series = self.real_arm(&p.arm, placed);
+                        let card = self.arm(&p.arm).and_then(|a| a.card.get(&c.control)).copied();
+                        if let Some(cx) = card {
+                            let at = Pt { x: cx, y: placed.y, lo: placed.y, hi: placed.y };
+                            let link = [at, Pt { lo: placed.y, hi: placed.y, ..placed }];
+                            cards.push(Series {
+                                label: String::new(),
+                                style: Style::Link,
+                                points: link.to_vec(),
+                                tag: None,
+                                ..series.clone()
+                            });
+                            cards.push(Series {
+                                label: String::new(),
+                                style: Style::Hollow,
+                                points: vec![at],
+                                tag: None,
+                                ..series.clone()
+                            });
+                        }
+                        out.push(series);
+                    }
+                }
             }
+        }
+        if !cards.is_empty() {
+            let proxy =
+                if curves.iter().any(|c| c.control == crate::analysis::DRIFT) { "instance box IoU" } else { "AP@25" };
+            out.push(Series {
+                label: format!("open markers: the model card's {proxy} (the paper's proxy)"),
+                style: Style::Hollow,
+                color: FLOOR,
+                points: Vec::new(),
+                tag: None,
+                point_labels: Vec::new(),
+            });
+            out.extend(cards);
         }
         out
     }
+
+    /// A dashed line across the panel per floor arm at its SR, with its interval in the label.
+    fn floors(&self) -> Vec<Series> {
+        self.arms
+            .iter()
+            .filter(|a| a.role == Role::Floor && a.has_results())
+            .map(|a| {
+                let y = 100.0 * a.sr.value;
+                Series {
+                    label: format!(
+                        "{}: language-only floor, {} (SR {:.1} [{:.1}, {:.1}])",
+                        a.name,
+                        planner_mode(&a.planner_label),
+                        y,
+                        100.0 * a.sr.lo,
+                        100.0 * a.sr.hi
+                    ),
+                    style: Style::Dashed,
+                    color: FLOOR,
+                    points: [X_RANGE.0, X_RANGE.1].map(|x| Pt { x, y, lo: y, hi: y }).to_vec(),
+                    tag: None,
+                    point_labels: Vec::new(),
+                }
+            })
+            .collect()
+    }
 }
 
-/// An SR axis range over every point and interval end of `series`.
+/// An SR axis from 0 over every point and interval end of `series`: differences are read
+/// against the whole scale, not magnified by a zoomed axis.
 fn sr_range(series: &[Series]) -> (f64, f64) {
     let values = series.iter().flat_map(|s| s.points.iter().flat_map(|p| [p.y, p.lo, p.hi]));
-    fit_range(values, (0.0, 100.0), MIN_SR_SPAN)
+    let (_, hi) = fit_range(values.chain([0.0]), (0.0, 100.0), MIN_SR_SPAN);
+    (0.0, hi)
 }
 
 /// Moves real-arm markers that would cover each other apart along x, symmetrically about
@@ -146,12 +243,18 @@ fn bucket_points(buckets: &[Bucket]) -> Vec<Pt> {
     buckets.iter().filter(|b| b.sr.n > 0).map(|b| Pt { x: 0.5 * (b.lo + b.hi), ..pct(&b.sr) }).collect()
 }
 
+/// `n = ...` under each drawn bucket: a bucket's interval is only as wide as its count allows.
+fn bucket_counts(buckets: &[Bucket]) -> Vec<String> {
+    buckets.iter().filter(|b| b.sr.n > 0).map(|b| format!("n={}", b.sr.n)).collect()
+}
+
 /// The figures that the analyses have data for, with their file stems.
 pub fn figures(a: &Analysis) -> Vec<(&'static str, Chart)> {
     let labels = Labels::new(a);
     let mut out = Vec::new();
     if !a.retention.is_empty() {
-        let series = labels.curves(&a.retention, |p| pct(&p.sr));
+        let mut series = labels.floors();
+        series.extend(labels.curves(&a.retention, |p| pct(&p.sr)));
         out.push(("fig_a_sr_vs_retention", sr_chart("(a) SR vs retention ratio", "retention ratio rho_ret", series)));
         let mut series = Vec::new();
         // Each fit in its curve's colour (bound curves are coloured in order), named by it.
@@ -166,6 +269,7 @@ pub fn figures(a: &Analysis) -> Vec<(&'static str, Chart)> {
                     color: BOUND_COLORS[k % BOUND_COLORS.len()],
                     points: line,
                     tag: None,
+                    point_labels: Vec::new(),
                 });
             }
         }
@@ -193,6 +297,7 @@ pub fn figures(a: &Analysis) -> Vec<(&'static str, Chart)> {
             color: BOUND,
             points: bucket_points(&a.smatch_buckets),
             tag: None,
+            point_labels: bucket_counts(&a.smatch_buckets),
         }]
     } else {
         a.smatch_buckets_by_planner
@@ -204,6 +309,7 @@ pub fn figures(a: &Analysis) -> Vec<(&'static str, Chart)> {
                 color: BOUND_COLORS[k % BOUND_COLORS.len()],
                 points: bucket_points(&g.buckets),
                 tag: None,
+                point_labels: bucket_counts(&g.buckets),
             })
             .collect()
     };
@@ -215,7 +321,8 @@ pub fn figures(a: &Analysis) -> Vec<(&'static str, Chart)> {
         out.push(("fig_c_sr_vs_smatch", sr_chart("(c) SR vs matching score", "S_match (bucket centre)", series)));
     }
     if !a.drift.is_empty() {
-        let series = labels.curves(&a.drift, |p| pct(&p.sr));
+        let mut series = labels.floors();
+        series.extend(labels.curves(&a.drift, |p| pct(&p.sr)));
         out.push(("fig_d_sr_vs_target_iou", sr_chart("(d) SR vs target IoU", "target IoU phi_iou", series)));
     }
     out

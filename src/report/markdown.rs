@@ -13,8 +13,10 @@ pub fn markdown(a: &Analysis, m: &RunManifest, figures: &[&str]) -> String {
     let mut s = String::new();
     header(&mut s, a, m);
     arms(&mut s, a);
+    unscored(&mut s, a);
     planner_list(&mut s, a, m);
     curves(&mut s, a);
+    super::verdicts::sections(&mut s, a);
     s.push_str(&paper_tables(a));
     super::sweeps::sections(&mut s, a);
     perception(&mut s, a);
@@ -49,6 +51,24 @@ fn header(s: &mut String, a: &Analysis, m: &RunManifest) {
         &m.config_hash[..m.config_hash.len().min(16)],
         m.vlnbound_version
     );
+}
+
+fn unscored(s: &mut String, a: &Analysis) {
+    let lines: Vec<String> = a
+        .arms
+        .iter()
+        .filter(|x| x.unscored > 0 || x.empty_time_nodes > 0)
+        .map(|x| format!("`{}` {} run(s), {} time node(s)", x.name, x.unscored, x.empty_time_nodes))
+        .collect();
+    if !lines.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nNothing to perceive: a run whose ideal graph is empty has no S_match and is left out of its means \
+             (and of the buckets); a time node whose ideal set is empty is left out of the run's scores. Runs left \
+             out, and time nodes with nothing to perceive in the scored runs: {}.",
+            lines.join("; ")
+        );
+    }
 }
 
 fn arms(s: &mut String, a: &Analysis) {
@@ -128,7 +148,22 @@ fn curves(s: &mut String, a: &Analysis) {
                 continue;
             }
             let sat = c.saturation.map_or("-".to_string(), |v| format!("{v}"));
-            let _ = write!(s, "- `{}` ({:?}): saturation at {} = {sat}", c.base, c.role, c.control);
+            let order = c
+                .points
+                .first()
+                .and_then(|p| a.arms.iter().find(|x| x.name == p.arm))
+                .and_then(|x| x.miss_order.as_deref())
+                .map(|o| format!(", {o} order"))
+                .unwrap_or_default();
+            let _ = write!(
+                s,
+                "- `{}` ({:?}, {}{order}): Wilson intervals first overlap the best at {} = {sat} (descriptive; \
+                 the verdict is the paired test's, below)",
+                c.base,
+                c.role,
+                super::figures::planner_mode(&c.planner),
+                c.control
+            );
             if let Some(f) = c.smatch_fit_means.filter(|f| f.y_constant) {
                 let _ = write!(s, "; S_match constant at {:.3} (no fit)", f.intercept);
             } else if let Some(f) = c.smatch_fit_means {

@@ -4,10 +4,12 @@
 
 mod chart;
 mod csv;
+mod expect;
 mod figures;
 mod markdown;
 mod sweeps;
 mod tables;
+mod verdicts;
 
 use std::path::{Path, PathBuf};
 
@@ -15,6 +17,7 @@ use vlnbound_io::{write_atomic, write_json_atomic};
 
 pub use chart::{Chart, Pt, Series, Style};
 pub use csv::{arms_csv, buckets_csv, curves_csv, scenes_csv};
+pub use expect::expect_block;
 pub use figures::figures;
 pub use markdown::markdown;
 pub use sweeps::{gap_csv, sweep_figures, sweeps_csv};
@@ -54,7 +57,8 @@ pub fn write_report(run: &Path, out: Option<&Path>) -> Result<ReportFiles, Harne
         files.extend(save_atomic(chart, &dir.join(stem))?);
     }
     let fig_names: Vec<&str> = figs.iter().map(|f| f.0.as_str()).collect();
-    let text: [(&str, String); 7] = [
+    let text: [(&str, String); 10] = [
+        ("expect.md", expect_block(&analysis)),
         ("README.md", markdown(&analysis, &manifest, &fig_names)),
         ("arms.csv", arms_csv(&analysis)),
         ("scenes.csv", scenes_csv(&analysis)),
@@ -62,6 +66,8 @@ pub fn write_report(run: &Path, out: Option<&Path>) -> Result<ReportFiles, Harne
         ("buckets.csv", buckets_csv(&analysis)),
         ("sweeps.csv", sweeps_csv(&analysis)),
         ("gap.csv", gap_csv(&analysis)),
+        ("pairs.csv", verdicts::pairs_csv(&analysis)),
+        ("worlds.csv", verdicts::worlds_csv(&analysis)),
     ];
     for (name, body) in text {
         let p = dir.join(name);

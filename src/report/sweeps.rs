@@ -158,7 +158,7 @@ fn fitted(title: String, x_label: &str, xs: &[f64], series: Vec<Series>) -> Char
 }
 
 fn line(label: String, color: RGBColor, points: Vec<Pt>) -> Series {
-    Series { label, style: Style::Line, color, points, tag: None }
+    Series { label, style: Style::Line, color, points, tag: None, point_labels: Vec::new() }
 }
 
 /// The figures of the sweeps and the explained gap, with their file stems.
@@ -217,6 +217,7 @@ fn gap_chart(gap: &ExplainedGap) -> Chart {
             color,
             points: vec![Pt { x, y, lo: 100.0 * r.sr.lo, hi: 100.0 * r.sr.hi }],
             tag: Some(format!("{}", k + 1)),
+            point_labels: Vec::new(),
         });
         series.push(Series {
             label: String::new(),
@@ -224,6 +225,7 @@ fn gap_chart(gap: &ExplainedGap) -> Chart {
             color,
             points: vec![Pt { x, y, lo: 100.0 * r.predicted.lo, hi: 100.0 * r.predicted.hi }],
             tag: None,
+            point_labels: Vec::new(),
         });
     }
     let range = fit_range([lo, hi], (0.0, 100.0), 10.0);
@@ -233,6 +235,7 @@ fn gap_chart(gap: &ExplainedGap) -> Chart {
         color: BOUND,
         points: [range.0, range.1].map(|v| Pt { x: v, y: v, lo: v, hi: v }).to_vec(),
         tag: None,
+        point_labels: Vec::new(),
     });
     Chart {
         title: format!("Explained gap: detectors vs the bound grid `{}`", gap.grid_base),

@@ -151,7 +151,7 @@ impl JobContext {
                 elevation_rad: 0.0,
             }],
             metrics,
-            scores: MatchScores { s_obj: 0.0, s_edge: 0.0, s_match: 0.0 },
+            scores: MatchScores { s_obj: 0.0, s_edge: 0.0, s_match: 0.0, scored: false, empty_time_nodes: 0 },
             time_nodes: 0,
             detections: 0,
             ideal_objects: 0,

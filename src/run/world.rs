@@ -59,12 +59,25 @@ impl ExperimentEpisodes {
                 built.geometry = Geometry::Data(dir);
                 Ok(built)
             }
-            DatasetSpec::Synthetic { seed, houses, split, episodes, sample: n, sample_seed } => {
-                let world = Arc::new(crate::run::synthetic::generate(*seed, *houses)?);
-                let label = PathBuf::from(format!("<synthetic seed {seed}, {houses} houses>"));
+            DatasetSpec::Synthetic { seed, world_seeds, houses, split, episodes, sample: n, sample_seed } => {
+                let (world, label, source) = if world_seeds.is_empty() {
+                    (
+                        crate::run::synthetic::generate(*seed, *houses)?,
+                        format!("<synthetic seed {seed}, {houses} houses>"),
+                        format!("synthetic seed {seed} x {houses} houses, {split}"),
+                    )
+                } else {
+                    let seeds: Vec<String> = world_seeds.iter().map(u64::to_string).collect();
+                    (
+                        crate::run::synthetic::generate_replicates(world_seeds, *houses)?,
+                        format!("<synthetic worlds {}, {houses} houses each>", seeds.join(", ")),
+                        format!("synthetic worlds {} x {houses} houses, {split}", seeds.join(", ")),
+                    )
+                };
+                let world = Arc::new(world);
+                let label = PathBuf::from(label);
                 let all = world.episodes(*split);
                 let chosen = select(&label, all, &[], episodes, *n, *sample_seed)?;
-                let source = format!("synthetic seed {seed} x {houses} houses, {split}");
                 let mut built = Self::from_parts(source, *split, &label, chosen, |scan| world.scene(scan))?;
                 built.geometry = Geometry::Synthetic(world);
                 Ok(built)
