@@ -251,12 +251,15 @@ mod tests {
     }
 
     #[test]
-    fn records_without_the_new_fields_read_back_as_scored() {
+    fn records_without_the_new_fields_read_back_as_scored_and_keep_their_bytes() {
         let old: MatchScores = serde_json::from_str(r#"{"s_obj":1.0,"s_edge":0.5,"s_match":0.75}"#).unwrap();
         assert_eq!(old, MatchScores { s_obj: 1.0, s_edge: 0.5, s_match: 0.75, scored: true, empty_time_nodes: 0 });
+        // The defaults are left out, so such a record writes the same bytes again.
+        assert_eq!(serde_json::to_string(&old).unwrap(), r#"{"s_obj":1.0,"s_edge":0.5,"s_match":0.75}"#);
         let s = MatchScores::unscored(3);
-        let back: MatchScores = serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap();
-        assert_eq!(back, s);
+        let text = serde_json::to_string(&s).unwrap();
+        assert_eq!(text, r#"{"s_obj":0.0,"s_edge":0.0,"s_match":0.0,"scored":false,"empty_time_nodes":3}"#);
+        assert_eq!(serde_json::from_str::<MatchScores>(&text).unwrap(), s);
     }
 
     #[test]
