@@ -185,3 +185,40 @@ fn grounded_answers_are_cached_apart_from_the_default_modes() {
     assert_eq!(files_under(&dir).len(), 2);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn along_a_whole_episode_every_option_names_only_what_is_seen() {
+    let (ctx, scene, _) = first_val_unseen();
+    let server = ScriptedServer::start(vec![Reply::answer("go 0", 80, 2); 40]);
+    let mut planner = LlmPlanner::new(config(&server, true)).unwrap();
+    let rec = support::episode::run_ideal(&ctx, &scene, &mut planner, &LoopConfig::default());
+    assert!(!rec.failed(), "{:?}", rec.outcome);
+    assert!(rec.trajectory.len() > 1, "ideal perception lets it move");
+    let received = server.received();
+    assert!(!received.is_empty());
+    let directions = ["ahead", "left", "right", "behind", "hop", " up", "down", "visited"];
+    for (i, r) in received.iter().enumerate() {
+        let u = r.body["messages"][1]["content"].as_str().unwrap();
+        if i == 0 {
+            eprintln!("first grounded prompt:\n{u}");
+        }
+        if u.contains("Is the robot at the goal?") {
+            continue;
+        }
+        let seen: Vec<&str> =
+            u.lines().find_map(|l| l.strip_prefix("See: ")).expect("a See line").split(", ").collect();
+        let options: Vec<&str> =
+            u.lines().filter(|l| ["go ", "approach ", "through "].iter().any(|p| l.starts_with(p))).collect();
+        let g = r.body["grammar"].as_str().unwrap();
+        assert_eq!(options.len(), g.matches(" | ").count() + 1, "request {i}: one option line per alternative: {u}");
+        for line in options {
+            let (text, names) = match line.split_once(": ") {
+                Some((t, objs)) => (t, objs.split(", ").collect::<Vec<_>>()),
+                None => (line, vec![line.split_once(' ').unwrap().1]),
+            };
+            assert!(g.contains(&format!("\"{text}\"")), "request {i}: `{text}` not in the grammar {g}");
+            assert!(names.iter().all(|n| seen.contains(n)), "request {i}: `{line}` names what is not seen: {u}");
+            assert!(!directions.iter().any(|d| line.contains(d)), "request {i}: `{line}` has a direction");
+        }
+    }
+}
