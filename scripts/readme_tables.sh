@@ -14,7 +14,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 fast=(quickstart paper_grounded_retention_synthetic)
-slow=(paper_esam_validation quickstart_sensor_visible paper_slow_retention paper_fast_drift)
+slow=(paper_esam_validation quickstart_sensor_visible paper_slow_retention paper_fast_drift paper_grounded_retention)
 names=()
 case "${1:-}" in
     "") names=("${fast[@]}") ;;

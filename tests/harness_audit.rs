@@ -109,8 +109,10 @@ fn real_arms_are_measured_and_placed_on_the_curves() {
             .filter(|r| r["arm"].as_str().unwrap().starts_with("nearest["))
             .all(|r| r["perception"]["ideal"].as_u64().is_some())
     );
-    // nearest-k sits on the retention and drift axes at its measured values, as real points.
-    for (section, key) in [("retention", "retention"), ("drift", "iou")] {
+    // nearest-k sits on the retention and drift axes at its audited values, as real points: the
+    // retention, and on the drift axis the IoU of its matched boxes (misses are the retention
+    // axis's business).
+    for (section, key) in [("retention", "retention"), ("drift", "matched_iou")] {
         let curve = json[section]
             .as_array()
             .unwrap()

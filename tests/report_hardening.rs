@@ -190,21 +190,21 @@ fn two_real_arms_get_their_own_legend_entries() {
 }
 
 #[test]
-fn sr_axis_fits_the_data() {
+fn sr_axis_starts_at_zero_and_fits_the_data() {
     let run = shared();
     let figs = vlnbound::report::figures(&run.analysis);
     for stem in ["fig_a_sr_vs_retention", "fig_c_sr_vs_smatch", "fig_d_sr_vs_target_iou"] {
         let chart = figure(&figs, stem);
         let values: Vec<f64> =
             chart.series.iter().flat_map(|s| s.points.iter().flat_map(|p| [p.lo, p.y, p.hi])).collect();
-        let (lo, hi) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+        let hi = values.iter().fold(f64::NEG_INFINITY, |h, v| h.max(*v));
         let (y0, y1) = chart.y_range;
-        // Every point and interval is inside; the axis is not much wider than they are.
-        assert!(y0 <= lo && hi <= y1, "{stem}: {lo}..{hi} outside {y0}..{y1}");
-        assert!(y1 - y0 <= 1.3 * (hi - lo) + 10.0, "{stem}: axis {y0}..{y1} for data {lo}..{hi}");
-        assert!((0.0..=100.0).contains(&y0) && (0.0..=100.0).contains(&y1));
+        // Issue 22, item 9: SR is read against the whole scale from 0, never a zoomed window;
+        // the top fits the highest interval with some room.
+        assert_eq!(y0, 0.0, "{stem}");
+        assert!(hi <= y1 && y1 <= 1.3 * hi + 10.0 && y1 <= 100.0, "{stem}: axis {y0}..{y1} for data up to {hi}");
     }
-    // Differences of a few points: intervals 27..38 get an axis of at most 20..45, not 0..100.
+    // A 27 -> 38 rise no longer looks like a knee: the axis still starts at 0.
     let mut a = run.analysis.clone();
     for (c, (v, l, h)) in a
         .drift
@@ -217,7 +217,7 @@ fn sr_axis_fits_the_data() {
     let only_drift = Analysis { retention: vec![], smatch_buckets: vec![], smatch_buckets_by_planner: vec![], ..a };
     let figs = vlnbound::report::figures(&only_drift);
     let d = figure(&figs, "fig_d_sr_vs_target_iou");
-    assert!(d.y_range.0 >= 20.0 && d.y_range.1 <= 45.0, "{:?}", d.y_range);
+    assert!(d.y_range.0 == 0.0 && (38.0..=60.0).contains(&d.y_range.1), "{:?}", d.y_range);
 }
 
 #[test]

@@ -283,7 +283,7 @@ impl Chart {
                 chart
                     .draw_series(
                         s.points.iter().zip(&s.point_labels).map(|(p, l)| {
-                            EmptyElement::at((p.x, p.y)) + Text::new(l.clone(), (-14, 10), style.clone())
+                            EmptyElement::at((p.x, p.y)) + Text::new(l.clone(), (8, 6), style.clone())
                         }),
                     )
                     .map_err(de)?;
