@@ -5,6 +5,9 @@
 #   bash scripts/readme_tables.sh               # the fast configs (seconds each)
 #   bash scripts/readme_tables.sh --all         # also the slow ones (detectors, R2R: minutes)
 #   bash scripts/readme_tables.sh NAME...       # these configs only
+#   bash scripts/readme_tables.sh --resume NAME # keep runs/readme/NAME's finished episodes
+#                                               # (only when the episode code is unchanged:
+#                                               # the analyses and tables are redone)
 #
 # A block is README.md's text between `<!-- expect:NAME begin -->` and
 # `<!-- expect:NAME end -->`: a stamp line, then `report/expect.md` of a fresh run of
@@ -16,6 +19,11 @@ cd "$(dirname "$0")/.."
 fast=(quickstart paper_grounded_retention_synthetic)
 slow=(paper_esam_validation quickstart_sensor_visible paper_slow_retention paper_fast_drift paper_grounded_retention)
 names=()
+resume=0
+if [[ "${1:-}" == "--resume" ]]; then
+    resume=1
+    shift
+fi
 case "${1:-}" in
     "") names=("${fast[@]}") ;;
     --all) names=("${fast[@]}" "${slow[@]}") ;;
@@ -31,9 +39,14 @@ for name in "${names[@]}"; do
     [[ -f "$config" ]] || { echo "readme_tables: no config $config" >&2; exit 2; }
     grep -q "<!-- expect:$name begin -->" README.md || { echo "readme_tables: README.md has no block for $name" >&2; exit 2; }
     out="runs/readme/$name"
-    rm -rf "$out"
-    echo "[readme_tables] $name: running $config" >&2
-    "$bin" run "$config" --out "$out" -q
+    if [[ "$resume" == 1 ]]; then
+        echo "[readme_tables] $name: resuming $out" >&2
+        "$bin" run "$config" --out "$out" -q --resume
+    else
+        rm -rf "$out"
+        echo "[readme_tables] $name: running $config" >&2
+        "$bin" run "$config" --out "$out" -q
+    fi
     "$bin" report "$out" >/dev/null
     python3 - "$name" "$out/report/expect.md" "$commit" "$(date -u +%Y-%m-%d)" <<'PY'
 import sys

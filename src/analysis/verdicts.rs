@@ -84,6 +84,9 @@ pub enum Relation {
     Below,
     /// Significantly above every neighbour.
     Above,
+    /// Significantly above the lower neighbour and below the upper one: on the bound, between
+    /// its swept values.
+    Between,
     /// Not significantly different from at least one neighbour.
     NotDistinguished,
 }
@@ -187,6 +190,13 @@ pub fn analyse(
                     Relation::Below
                 } else if neighbours.iter().all(|q| significant(q) && q.diff > 0.0) {
                     Relation::Above
+                } else if let [lower, upper] = neighbours.as_slice()
+                    && significant(lower)
+                    && lower.diff > 0.0
+                    && significant(upper)
+                    && upper.diff < 0.0
+                {
+                    Relation::Between
                 } else {
                     Relation::NotDistinguished
                 };

@@ -38,7 +38,7 @@ pub enum Style {
     /// Horizontal error bars: each point's `lo..hi` is an interval in x at height `y` (a
     /// predicted value's interval beside a measured one's vertical bar).
     HBar,
-    /// Open markers without error bars (a secondary placement, e.g. a model card's proxy).
+    /// Open circles without error bars (a secondary placement, e.g. a model card's proxy).
     Hollow,
     /// A thin solid line through the points, no markers (joins two placements of one arm).
     Link,
@@ -259,7 +259,7 @@ impl Chart {
                 }
                 Style::Hollow => {
                     chart
-                        .draw_series(s.points.iter().map(|p| TriangleMarker::new((p.x, p.y), 9, color.stroke_width(2))))
+                        .draw_series(s.points.iter().map(|p| Circle::new((p.x, p.y), 7, color.stroke_width(2))))
                         .map_err(de)?;
                 }
                 Style::Link => {
@@ -316,7 +316,7 @@ impl Chart {
                 Style::HBar => {
                     area.draw(&PathElement::new(vec![(x0 + 2, y), (x0 + 22, y)], c.stroke_width(2))).map_err(de)?;
                 }
-                Style::Hollow => area.draw(&TriangleMarker::new((x0 + 12, y), 7, c.stroke_width(2))).map_err(de)?,
+                Style::Hollow => area.draw(&Circle::new((x0 + 12, y), 6, c.stroke_width(2))).map_err(de)?,
                 Style::Link => {
                     area.draw(&PathElement::new(vec![(x0, y), (x0 + 24, y)], c.stroke_width(1))).map_err(de)?;
                 }

@@ -56,6 +56,9 @@ pub fn expect_block(a: &Analysis) -> String {
     for sat in &v.saturation {
         let ax = if sat.control == crate::analysis::RETENTION { "rho" } else { "phi" };
         lines.push(match &sat.verdict {
+            Saturation::SaturatesFrom { x, .. } if *x == sat.best_x => {
+                format!("`{}` saturates from {ax} = {x}, its best value (every smaller one is significantly lower or outside the tolerance)", sat.base)
+            }
             Saturation::SaturatesFrom { x, p_holm, diff_lo, diff_hi, .. } => format!(
                 "`{}` saturates from {ax} = {x} (Holm p = {}, difference to the best [{:+.1}, {:+.1}] points)",
                 sat.base,
@@ -75,6 +78,7 @@ pub fn expect_block(a: &Analysis) -> String {
         let rel = match d.relation {
             Relation::Below => "below",
             Relation::Above => "above",
+            Relation::Between => "between the neighbours of",
             Relation::NotDistinguished => "not distinguished from",
         };
         let against: Vec<String> = d.neighbours.iter().map(|c| format!("`{}` {}", c.arm_b, diff_text(c))).collect();

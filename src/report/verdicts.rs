@@ -53,6 +53,11 @@ pub fn sections(s: &mut String, a: &Analysis) {
             let ax = axis(&sat.control);
             let best = format!("best SR at {ax} = {} (`{}`)", sat.best_x, sat.best_arm);
             let line = match &sat.verdict {
+                Saturation::SaturatesFrom { x, monotone, .. } if *x == sat.best_x => format!(
+                    "saturates from {ax} = {x}, where SR is highest: every smaller value is significantly lower or \
+                     outside the tolerance{}; {best}",
+                    if *monotone { "" } else { " (not every larger value passes)" }
+                ),
                 Saturation::SaturatesFrom { x, p_holm, diff_lo, diff_hi, monotone, .. } => format!(
                     "saturates from {ax} = {x}: SR there is not significantly below the best (Holm p = {}) and the \
                      difference interval [{}, {}] points lies within the tolerance{}; {best}",
@@ -95,6 +100,7 @@ pub fn sections(s: &mut String, a: &Analysis) {
             let verdict = match d.relation {
                 Relation::Below => "below the bound",
                 Relation::Above => "above the bound",
+                Relation::Between => "between the bound's neighbours (on the bound)",
                 Relation::NotDistinguished => "not distinguished",
             };
             for (k, c) in d.neighbours.iter().enumerate() {
