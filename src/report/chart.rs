@@ -282,9 +282,10 @@ impl Chart {
                 let style = text_style(12.0, color);
                 chart
                     .draw_series(
-                        s.points.iter().zip(&s.point_labels).map(|(p, l)| {
-                            EmptyElement::at((p.x, p.y)) + Text::new(l.clone(), (8, 6), style.clone())
-                        }),
+                        s.points
+                            .iter()
+                            .zip(&s.point_labels)
+                            .map(|(p, l)| EmptyElement::at((p.x, p.y)) + Text::new(l.clone(), (8, 6), style.clone())),
                     )
                     .map_err(de)?;
             }

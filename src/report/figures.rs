@@ -150,7 +150,9 @@ impl<'a> Labels<'a> {
             let proxy =
                 if curves.iter().any(|c| c.control == crate::analysis::DRIFT) { "instance box IoU" } else { "AP@25" };
             out.push(Series {
-                label: format!("open circles: the model card's {proxy} (the paper's proxy), joined to the audited placement"),
+                label: format!(
+                    "open circles: the model card's {proxy} (the paper's proxy), joined to the audited placement"
+                ),
                 style: Style::Hollow,
                 color: FLOOR,
                 points: Vec::new(),
