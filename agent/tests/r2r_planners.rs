@@ -24,9 +24,13 @@ fn landmark_beats_random_walk_and_oracle_reaches_every_goal_on_val_unseen() {
         let mut planner = kind.build(&world, LandmarkConfig::default());
         let records = support::run_all(&world, &contexts, planner.as_mut(), &config);
         assert!(records.iter().all(|r| !r.failed()), "{}: a module failed", kind.name());
-        // Ideal perception keeps every object: the degraded graph is the ideal graph.
+        // Ideal perception keeps every object: the degraded graph is the ideal graph (S_match 1),
+        // unless the walk saw nothing to perceive at all (no S_match: issue 22's rule).
         for r in records.iter().take(200) {
-            assert_eq!(r.graph.match_against(&r.ideal_graph, 0.5).s_match, 1.0, "{}", r.instr_id);
+            let scores = r.graph.match_against(&r.ideal_graph, 0.5);
+            let nothing = r.ideal_graph.object_names().is_empty();
+            assert_eq!(scores.scored, !nothing, "{}", r.instr_id);
+            assert!(nothing || scores.s_match == 1.0, "{}: {scores:?}", r.instr_id);
             assert_eq!(r.steps.len(), r.graph.len());
         }
         let metrics = support::score_all(&world, &records); // validates every trajectory
