@@ -87,6 +87,10 @@ pub struct ArmSummary {
     /// it was recorded.
     #[serde(default)]
     pub planner_label: String,
+    /// The planner and its mode ([`planner::planner_mode`]: `landmark grounded`); empty in
+    /// summaries written before it was recorded.
+    #[serde(default)]
+    pub planner_mode: String,
     /// Control values of this arm by curve key ([`RETENTION`], [`DRIFT`]).
     pub controls: BTreeMap<String, f64>,
     /// Its swept values by key ([`sweeps::swept_number`]); empty when a swept value is not a
@@ -322,7 +326,9 @@ pub fn analyse_with(
         .zip(planner::arm_planner_labels(exp))
         .map(|(a, label)| {
             let recs = by_arm.get(a.name.as_str()).map(Vec::as_slice).unwrap_or(&[]);
-            arm_summary(a, label, declarations.arm_controls(a), recs, &exp.seeds, &worlds)
+            let mut summary = arm_summary(a, label, declarations.arm_controls(a), recs, &exp.seeds, &worlds);
+            summary.planner_mode = planner::planner_mode(planner::planner_of(exp, a));
+            summary
         })
         .collect();
     let mut retention = curves::curves(&arms, Quantity::Retention);
@@ -467,6 +473,7 @@ fn arm_summary(
         base: spec.base.clone(),
         role: spec.role,
         planner_label,
+        planner_mode: String::new(),
         controls,
         swept: numeric_sweep(spec),
         runs: recs.len(),

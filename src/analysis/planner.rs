@@ -32,6 +32,18 @@ pub fn planner_name(spec: &ModuleSpec) -> String {
     }
 }
 
+/// The planner and its mode as a legend names it: `landmark grounded` for the paper-faithful
+/// mode (`grounded = true`), `llm default mode`; other planners by name alone.
+pub fn planner_mode(spec: &ModuleSpec) -> String {
+    let name = planner_name(spec);
+    let has_modes = matches!(&spec.source, ModuleSource::Builtin(k) if k == "landmark" || k == "llm");
+    if !has_modes {
+        return name;
+    }
+    let grounded = spec.params.get("grounded").and_then(serde_json::Value::as_bool).unwrap_or(false);
+    if grounded { format!("{name} grounded") } else { format!("{name} default mode") }
+}
+
 /// The planner's parameters as compact JSON, `None` when it has none.
 pub fn planner_params(spec: &ModuleSpec) -> Option<String> {
     let empty = match &spec.params {

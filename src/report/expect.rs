@@ -43,7 +43,7 @@ pub fn expect_block(a: &Analysis) -> String {
             s,
             "| {} | {role} | {} | {} | {:.1} | {:.1} | {:.1} | {:.3} |{spread}",
             x.name,
-            super::figures::planner_mode(&x.planner_label),
+            super::figures::planner_mode(a, &x.planner_label),
             rate_ci(&x.sr),
             100.0 * x.osr.value,
             100.0 * x.summary.spl,

@@ -48,21 +48,27 @@ struct Labels<'a> {
     real: Vec<&'a str>,
     several_planners: bool,
     arms: &'a [ArmSummary],
+    analysis: &'a Analysis,
 }
 
 /// The colour of the language-only floor (a neutral grey, apart from bounds and detectors).
 const FLOOR: RGBColor = RGBColor(90, 90, 90);
 
-/// A planner label's mode, as a legend says it: `grounded` for the paper-faithful mode.
-pub(super) fn planner_mode(planner: &str) -> String {
+/// The mode of the planner labelled `planner` in `a`, as a legend says it (`landmark
+/// grounded`): the recorded mode of an arm running it; from the label for summaries written
+/// before modes were recorded.
+pub(super) fn planner_mode(a: &Analysis, planner: &str) -> String {
+    if let Some(x) = a.arms.iter().find(|x| x.planner_label == planner && !x.planner_mode.is_empty()) {
+        return x.planner_mode.clone();
+    }
     let name = planner.split_whitespace().next().unwrap_or(planner);
-    if planner.contains("\"grounded\":true") { format!("{name} grounded") } else { format!("{name} default mode") }
+    if planner.contains("\"grounded\":true") { format!("{name} grounded") } else { name.to_string() }
 }
 
 impl<'a> Labels<'a> {
     fn new(a: &'a Analysis) -> Self {
         let real = a.arms.iter().filter(|x| x.role == Role::Real && x.has_results()).map(|x| x.name.as_str()).collect();
-        Self { real, several_planners: a.planner_labels().len() > 1, arms: &a.arms }
+        Self { real, several_planners: a.planner_labels().len() > 1, arms: &a.arms, analysis: a }
     }
 
     fn arm(&self, name: &str) -> Option<&'a ArmSummary> {
@@ -70,7 +76,7 @@ impl<'a> Labels<'a> {
     }
 
     fn planner_suffix(&self, planner: &str) -> String {
-        if self.several_planners { format!(", {}", planner_mode(planner)) } else { String::new() }
+        if self.several_planners { format!(", {}", planner_mode(self.analysis, planner)) } else { String::new() }
     }
 
     /// The legend text of a bound curve: its base, planner mode and (masking) miss order.
@@ -82,7 +88,7 @@ impl<'a> Labels<'a> {
             .and_then(|a| a.miss_order.as_deref())
             .map(|o| format!(", {o} order"))
             .unwrap_or_default();
-        format!("{}: bound, {}{order}", c.base, planner_mode(&c.planner))
+        format!("{}: bound, {}{order}", c.base, planner_mode(self.analysis, &c.planner))
     }
 
     /// The series of one real arm at `point`.
@@ -175,7 +181,7 @@ impl<'a> Labels<'a> {
                     label: format!(
                         "{}: language-only floor, {} (SR {:.1} [{:.1}, {:.1}])",
                         a.name,
-                        planner_mode(&a.planner_label),
+                        planner_mode(self.analysis, &a.planner_label),
                         y,
                         100.0 * a.sr.lo,
                         100.0 * a.sr.hi

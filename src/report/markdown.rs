@@ -161,7 +161,7 @@ fn curves(s: &mut String, a: &Analysis) {
                  the verdict is the paired test's, below)",
                 c.base,
                 c.role,
-                super::figures::planner_mode(&c.planner),
+                super::figures::planner_mode(a, &c.planner),
                 c.control
             );
             if let Some(f) = c.smatch_fit_means.filter(|f| f.y_constant) {

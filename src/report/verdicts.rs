@@ -78,7 +78,7 @@ pub fn sections(s: &mut String, a: &Analysis) {
                     }
                 ),
             };
-            let _ = writeln!(s, "- `{}` ({}): {line}", sat.base, super::figures::planner_mode(&sat.planner));
+            let _ = writeln!(s, "- `{}` ({}): {line}", sat.base, super::figures::planner_mode(a, &sat.planner));
         }
     }
     if !v.detectors.is_empty() {
