@@ -2,16 +2,13 @@
 //!
 //! Two arms on identical episodes differ only where one succeeds and the other fails, so a
 //! paired test sees differences that two independent Wilson intervals hide. This module gives
-//! the exact McNemar test ([`mcnemar_exact`]), a paired bootstrap interval of the SR difference
-//! ([`PairedOutcomes::compare`]), Holm's correction ([`holm`]), the episodes a McNemar test
-//! needs ([`episodes_needed`]), an equivalence check ([`equivalent`]) and a saturation verdict
+//! the exact McNemar test ([`mcnemar_exact`]), the exact paired bootstrap interval of the SR
+//! difference ([`PairedOutcomes::compare`], [`bootstrap_pmf`]), Holm's correction ([`holm`]),
+//! the episodes a McNemar test needs ([`episodes_needed`]), an equivalence check ([`equivalent`]) and a saturation verdict
 //! over a sweep ([`saturation`]). Every function is total and deterministic.
 
 use std::collections::BTreeMap;
 
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Binomial, Distribution};
 use serde::{Deserialize, Serialize};
 
 mod sweep;
@@ -19,9 +16,6 @@ pub use sweep::{
     Saturation, episodes_needed, episodes_needed_default, episodes_needed_real, holm, normal_cdf, normal_quantile,
     saturation,
 };
-
-/// Bootstrap replicates when none are asked for.
-pub const DEFAULT_REPLICATES: u64 = 2000;
 
 /// Exact two-sided McNemar p-value for `b` pairs where only A succeeded and `c` where only B
 /// did: `min(1, 2 P[X <= min(b, c)])` for `X ~ Binomial(b + c, 1/2)`, 1 when `b + c = 0`.
@@ -149,28 +143,6 @@ pub fn align<K: Ord>(a: impl IntoIterator<Item = (K, bool)>, b: impl IntoIterato
     out
 }
 
-/// How the bootstrap interval is drawn.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Bootstrap {
-    /// Replicates (0 gives the uninformative interval [-1, 1]).
-    pub replicates: u64,
-    /// Seed of the `ChaCha8Rng` stream.
-    pub seed: u64,
-}
-
-impl Bootstrap {
-    /// [`DEFAULT_REPLICATES`] replicates from `seed`.
-    pub fn seeded(seed: u64) -> Self {
-        Bootstrap { replicates: DEFAULT_REPLICATES, seed }
-    }
-}
-
-impl Default for Bootstrap {
-    fn default() -> Self {
-        Bootstrap::seeded(0)
-    }
-}
-
 /// Arm A against arm B on the same episodes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PairedComparison {
@@ -200,10 +172,6 @@ pub struct PairedComparison {
     pub diff_lo: f64,
     /// Upper end of that interval (1 with no episode).
     pub diff_hi: f64,
-    /// Bootstrap replicates drawn.
-    pub replicates: u64,
-    /// Bootstrap seed.
-    pub seed: u64,
 }
 
 impl PairedOutcomes {
@@ -231,25 +199,23 @@ impl PairedOutcomes {
         self.both + self.a_not_b + self.b_not_a + self.neither
     }
 
-    /// A (named `arm_a`) against B: SRs, their difference, McNemar's p and the bootstrap
+    /// A (named `arm_a`) against B: SRs, their difference, McNemar's p and the paired bootstrap
     /// interval of the difference.
     ///
-    /// The bootstrap depends only on the table and the seed, never on the episode order. A
-    /// replicate resamples the `n` episodes with replacement, the same episode for both arms;
-    /// the difference of a replicate is `(x - y) / n` for `x` resampled episodes of the
-    /// `a_not_b` cell and `y` of the `b_not_a` cell, so only `(x, y)` is drawn, from its exact
-    /// multinomial law: with `rng = ChaCha8Rng::seed_from_u64(seed)`, replicate `r = 0, 1, ...`
-    /// draws `x ~ Binomial(n, a_not_b / n)`, then `y ~ Binomial(n - x, b_not_a / (n - a_not_b))`
-    /// (`rand_distr`'s `Binomial`, in that order). Two draws a replicate instead of `n` keep
-    /// every pair of a large sweep cheap. The replicates are sorted, and the 2.5% and 97.5%
-    /// percentiles interpolate linearly between the closest ranks (Hyndman and Fan's type 7,
-    /// NumPy's default): for `h = (R - 1) q`, `v[floor h] + (h - floor h) (v[floor h + 1] -
-    /// v[floor h])`.
-    pub fn compare(&self, arm_a: &str, arm_b: &str, bootstrap: Bootstrap) -> PairedComparison {
+    /// The bootstrap is exact, not drawn: the percentile interval of the bootstrap distribution
+    /// itself (what infinitely many replicates would give), so it needs no seed, is the same on
+    /// every machine, and an independent computation can check it exactly. A replicate
+    /// resamples the `n` episodes with replacement, the same episode for both arms; its
+    /// difference is `(x - y) / n` for `x` resampled episodes of the `a_not_b` cell and `y` of
+    /// the `b_not_a` cell, `(x, y)` multinomial. With `m = x + y ~ Binomial(n, (b + c) / n)` and
+    /// `x | m ~ Binomial(m, b / (b + c))`, `P(x - y = k) = sum_m P(m) P(x = (m + k) / 2 | m)`
+    /// ([`bootstrap_pmf`]). The interval's ends are the smallest `k / n` whose cumulative
+    /// probability reaches 2.5% and 97.5%. Depends only on the 2x2 table.
+    pub fn compare(&self, arm_a: &str, arm_b: &str) -> PairedComparison {
         let n = self.episodes();
         let rate = |k: u64| if n == 0 { 0.0 } else { k as f64 / n as f64 };
         let (sr_a, sr_b) = (rate(self.both + self.a_not_b), rate(self.both + self.b_not_a));
-        let (diff_lo, diff_hi) = self.interval(bootstrap).unwrap_or((-1.0, 1.0));
+        let (diff_lo, diff_hi) = self.interval().unwrap_or((-1.0, 1.0));
         PairedComparison {
             arm_a: arm_a.to_string(),
             arm_b: arm_b.to_string(),
@@ -264,48 +230,86 @@ impl PairedOutcomes {
             p_mcnemar: mcnemar_exact(self.a_not_b, self.b_not_a),
             diff_lo,
             diff_hi,
-            replicates: bootstrap.replicates,
-            seed: bootstrap.seed,
         }
     }
 
-    /// The percentile interval of [`PairedOutcomes::compare`]; `None` without episodes or
-    /// replicates.
-    fn interval(&self, bootstrap: Bootstrap) -> Option<(f64, f64)> {
+    /// The 95% percentile interval of [`PairedOutcomes::compare`]; `None` without episodes.
+    fn interval(&self) -> Option<(f64, f64)> {
         let n = self.episodes();
-        if n == 0 || bootstrap.replicates == 0 {
+        if n == 0 {
             return None;
         }
-        let (b, c) = (self.a_not_b, self.b_not_a);
-        let p_b = b as f64 / n as f64;
-        // With every episode in the a_not_b cell nothing else can be drawn.
-        let p_c_given = if n == b { 0.0 } else { c as f64 / (n - b) as f64 };
-        let mut rng = ChaCha8Rng::seed_from_u64(bootstrap.seed);
-        let draw = |rng: &mut ChaCha8Rng, trials: u64, p: f64| -> u64 {
-            // p is a ratio of counts in [0, 1], so the law always exists; 0 draws otherwise.
-            Binomial::new(trials, p.clamp(0.0, 1.0)).map_or(0, |law| law.sample(rng))
+        let (pmf, offset) = bootstrap_pmf(n, self.a_not_b, self.b_not_a);
+        let quantile = |q: f64| -> f64 {
+            let mut cum = 0.0;
+            for (i, p) in pmf.iter().enumerate() {
+                cum += p;
+                if cum >= q {
+                    return (i as f64 - offset as f64) / n as f64;
+                }
+            }
+            (pmf.len() as f64 - 1.0 - offset as f64) / n as f64
         };
-        let mut diffs: Vec<f64> = (0..bootstrap.replicates)
-            .map(|_| {
-                let x = draw(&mut rng, n, p_b);
-                let y = draw(&mut rng, n - x, p_c_given);
-                (x as f64 - y as f64) / n as f64
-            })
-            .collect();
-        diffs.sort_by(f64::total_cmp);
-        Some((percentile(&diffs, 0.025), percentile(&diffs, 0.975)))
+        Some((quantile(0.025), quantile(0.975)))
     }
 }
 
-/// Type-7 percentile `q` of sorted, non-empty `v`.
-fn percentile(v: &[f64], q: f64) -> f64 {
-    let h = v.len().saturating_sub(1) as f64 * q;
-    let lo = h.floor() as usize;
-    match (v.get(lo), v.get(lo + 1)) {
-        (Some(a), Some(b)) => a + (h - lo as f64) * (b - a),
-        (Some(a), None) => *a,
-        _ => f64::NAN,
+/// The exact bootstrap distribution of `x - y` for `n` episodes of which `b` are in the
+/// `a_not_b` cell and `c` in the `b_not_a` cell: `pmf[k + offset] = P(x - y = k)` for
+/// `k = -offset ..= offset`. Terms below `e^-50` of the largest are left out (their total is
+/// far under the precision of a percentile); probabilities come from log-factorials summed
+/// once, so a pair costs about `(12 sd(m)) x (12 sd(x | m))` terms, not `n^2`.
+pub fn bootstrap_pmf(n: u64, b: u64, c: u64) -> (Vec<f64>, usize) {
+    let offset = n as usize;
+    let mut pmf = vec![0.0; 2 * offset + 1];
+    if b + c == 0 {
+        pmf[offset] = 1.0;
+        return (pmf, offset);
     }
+    let ln_fact = log_factorials(n);
+    let ln_choose = |m: u64, k: u64| ln_fact[m as usize] - ln_fact[k as usize] - ln_fact[(m - k) as usize];
+    let q = (b + c) as f64 / n as f64;
+    let r = b as f64 / (b + c) as f64;
+    // ln Binomial(k; m, p), with the edge probabilities 0 and 1 exact.
+    let ln_binom = |k: u64, m: u64, p: f64| -> f64 {
+        let term = |count: u64, prob: f64| if count == 0 { 0.0 } else { count as f64 * prob.ln() };
+        ln_choose(m, k) + term(k, p) + term(m - k, 1.0 - p)
+    };
+    let range = |trials: u64, p: f64| -> (u64, u64) {
+        // The mean +- 12 standard deviations (and at least 20 values) holds all the mass that
+        // matters: the tail beyond is below e^-70.
+        let mean = trials as f64 * p;
+        let half = (12.0 * (trials as f64 * p * (1.0 - p)).sqrt()).max(20.0);
+        (((mean - half).floor().max(0.0)) as u64, ((mean + half).ceil() as u64).min(trials))
+    };
+    let (m_lo, m_hi) = range(n, q);
+    for m in m_lo..=m_hi {
+        let ln_pm = ln_binom(m, n, q);
+        if ln_pm < -745.0 {
+            continue;
+        }
+        let (x_lo, x_hi) = range(m, r);
+        for x in x_lo..=x_hi {
+            let ln_p = ln_pm + ln_binom(x, m, r);
+            if ln_p > -745.0 {
+                // x - y = 2x - m.
+                pmf[(offset as i64 + 2 * x as i64 - m as i64) as usize] += ln_p.exp();
+            }
+        }
+    }
+    (pmf, offset)
+}
+
+/// `ln k!` for `k = 0..=n`, each a compensated running sum of `ln i`.
+fn log_factorials(n: u64) -> Vec<f64> {
+    let mut out = Vec::with_capacity(n as usize + 1);
+    let mut sum = Neumaier::default();
+    out.push(0.0);
+    for i in 1..=n {
+        sum.add((i as f64).ln());
+        out.push(sum.total());
+    }
+    out
 }
 
 /// Whether the paired difference interval lies within `[-tolerance, tolerance]` (false for a

@@ -1,5 +1,6 @@
 //! The paired statistics on hand cases, and against an independent Python computation (exact
-//! integer arithmetic for McNemar, Holm from its definition, `statistics.NormalDist`).
+//! integer arithmetic for McNemar and the bootstrap distribution, Holm from its definition,
+//! `statistics.NormalDist`).
 
 use std::io::Write;
 use std::process::{Command, Stdio};
@@ -41,8 +42,29 @@ def needed(d, q, alpha, power):
     z = NormalDist().inv_cdf
     return (z(1 - alpha / 2) * math.sqrt(q) + z(power) * math.sqrt(q - d * d)) ** 2 / (d * d)
 
+def bootstrap(n, b, c):
+    # The exact bootstrap distribution of x - y, summed over every multinomial (x, y, rest) in
+    # exact fractions; the interval's ends are the smallest k / n whose cumulative
+    # probability reaches 2.5% and 97.5%.
+    pmf = {}
+    for x in range(n + 1):
+        for y in range(n - x + 1):
+            ways = math.comb(n, x) * math.comb(n - x, y)
+            p = Fraction(ways * b**x * c**y * (n - b - c)**(n - x - y), n**n)
+            pmf[x - y] = pmf.get(x - y, 0) + p
+    ends = []
+    for q in (Fraction(25, 1000), Fraction(975, 1000)):
+        cum = Fraction(0)
+        for k in sorted(pmf):
+            cum += pmf[k]
+            if cum >= q:
+                ends.append(k / n)
+                break
+    return ends
+
 cases = json.load(sys.stdin)
 json.dump({
+    "bootstrap": [bootstrap(*t) for t in cases["bootstrap"]],
     "mcnemar": [mcnemar(b, c) for b, c in cases["mcnemar"]],
     "holm": [holm(p) for p in cases["holm"]],
     "needed": [needed(*c) for c in cases["needed"]],
@@ -119,10 +141,31 @@ fn against_python() {
         })
         .collect();
     let quantiles = [1e-300, 1e-12, 1e-6, 0.001, 0.02, 0.025, 0.03, 0.2, 0.5, 0.8, 0.975, 0.999_999];
-    let cases = json!({ "mcnemar": tables, "holm": holm_cases, "needed": needed_cases, "quantile": quantiles });
+    // Bootstrap tables small enough for the exact O(n^2) sum in fractions.
+    let boot_cases: Vec<(u64, u64, u64)> = (0..20)
+        .map(|_| {
+            let n = rng.random_range(1..=70u64);
+            let b = rng.random_range(0..=n);
+            (n, b, rng.random_range(0..=n - b))
+        })
+        .collect();
+    let cases = json!({
+        "mcnemar": tables, "holm": holm_cases, "needed": needed_cases, "quantile": quantiles, "bootstrap": boot_cases,
+    });
     let Some(answers) = reference(&cases) else { return };
-    let lengths = ["mcnemar", "holm", "needed", "quantile"].map(|k| answers[k].as_array().map_or(0, Vec::len));
-    assert_eq!(lengths, [tables.len(), holm_cases.len(), needed_cases.len(), quantiles.len()]);
+    let lengths =
+        ["mcnemar", "holm", "needed", "quantile", "bootstrap"].map(|k| answers[k].as_array().map_or(0, Vec::len));
+    assert_eq!(lengths, [tables.len(), holm_cases.len(), needed_cases.len(), quantiles.len(), boot_cases.len()]);
+    for (&(n, b, c), want) in boot_cases.iter().zip(answers["bootstrap"].as_array().unwrap()) {
+        let t = table(0, b, c, n - b - c).compare("a", "b");
+        let want = floats(want);
+        assert!(
+            (t.diff_lo - want[0]).abs() <= 1e-12 && (t.diff_hi - want[1]).abs() <= 1e-12,
+            "bootstrap interval of (n {n}, b {b}, c {c}): [{}, {}] vs Python {want:?}",
+            t.diff_lo,
+            t.diff_hi
+        );
+    }
     for ((b, c), want) in tables.iter().zip(floats(&answers["mcnemar"])) {
         let got = mcnemar_exact(*b, *c);
         assert!((got - want).abs() <= 1e-12, "McNemar ({b}, {c}): {got} vs Python {want}");
@@ -156,50 +199,38 @@ fn comparison_counts_and_rates() {
     let t = PairedOutcomes::from_aligned(&a, &b).unwrap();
     assert_eq!(t, table(1, 2, 1, 2));
     assert!(PairedOutcomes::from_aligned(&a, &b[1..]).is_none());
-    let c = t.compare("a", "b", Bootstrap::seeded(1));
-    assert_eq!((c.episodes, c.a_not_b, c.b_not_a, c.replicates, c.seed), (6, 2, 1, DEFAULT_REPLICATES, 1));
+    let c = t.compare("a", "b");
+    assert_eq!((c.episodes, c.a_not_b, c.b_not_a), (6, 2, 1));
     assert!((c.sr_a - 0.5).abs() < 1e-15 && (c.sr_b - 2.0 / 6.0).abs() < 1e-15);
     // n = 3, k = 1: 2 (1 + 3) / 8 = 1.
     assert!((c.diff - 1.0 / 6.0).abs() < 1e-15 && (c.p_mcnemar - 1.0).abs() < 1e-15);
     let back: PairedComparison = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
     assert_eq!(back, c);
     // No episode: nothing known about the difference; no discordance: the interval is a point.
-    let none = table(0, 0, 0, 0).compare("a", "b", Bootstrap::default());
+    let none = table(0, 0, 0, 0).compare("a", "b");
     assert_eq!((none.diff_lo, none.diff_hi, none.p_mcnemar, none.sr_a), (-1.0, 1.0, 1.0, 0.0));
-    let no_reps = t.compare("a", "b", Bootstrap { replicates: 0, seed: 0 });
-    assert_eq!((no_reps.diff_lo, no_reps.diff_hi), (-1.0, 1.0));
-    let same = table(40, 0, 0, 60).compare("a", "b", Bootstrap::default());
+    let same = table(40, 0, 0, 60).compare("a", "b");
     assert_eq!((same.diff_lo, same.diff_hi, same.p_mcnemar), (0.0, 0.0, 1.0));
 }
 
 #[test]
 fn bootstrap_matches_the_normal_approximation_at_large_n() {
-    // n = 4000 keeps the 3 x 2000 x 4000 draws a few seconds in a debug build.
     let t = table(1_200, 480, 320, 2_000);
-    let c = t.compare("a", "b", Bootstrap::seeded(7));
+    let c = t.compare("a", "b");
     let (n, d) = (4_000.0, 0.04);
     assert!((c.diff - d).abs() < 1e-15);
     assert!(c.diff_lo < d && d < c.diff_hi, "{c:?}");
     // The paired difference's variance: ((b + c) / n - d^2) / n.
     let normal = 2.0 * stats::Z95 * ((800.0 / n) - d * d).sqrt() / n.sqrt();
     let width = c.diff_hi - c.diff_lo;
-    assert!((width / normal - 1.0).abs() < 0.1, "bootstrap width {width} vs normal {normal}");
-    assert!(((c.diff_lo + c.diff_hi) / 2.0 - d).abs() < 0.1 * width, "{c:?}");
-    // Deterministic for a seed, another seed another interval.
-    assert_eq!(t.compare("a", "b", Bootstrap::seeded(7)), c);
-    let other = t.compare("a", "b", Bootstrap::seeded(8));
-    assert!((other.diff_lo, other.diff_hi) != (c.diff_lo, c.diff_hi), "{other:?}");
-}
-
-#[test]
-fn percentiles_interpolate_between_closest_ranks() {
-    let v = [1.0, 2.0, 3.0, 4.0];
-    // h = 3 q: 0.075 -> 1.075, 0.25 -> 1.75, 0.975 -> 3.925.
-    for (q, want) in [(0.0, 1.0), (0.025, 1.075), (0.25, 1.75), (0.975, 3.925), (1.0, 4.0)] {
-        assert!((percentile(&v, q) - want).abs() < 1e-12, "{q}: {}", percentile(&v, q));
-    }
-    assert_eq!(percentile(&[5.0], 0.975), 5.0);
-    assert!(percentile(&[], 0.5).is_nan());
+    assert!((width / normal - 1.0).abs() < 0.05, "bootstrap width {width} vs normal {normal}");
+    assert!(((c.diff_lo + c.diff_hi) / 2.0 - d).abs() < 0.05 * width, "{c:?}");
+    // The distribution sums to 1 (the left-out terms are negligible; the log-factorials of n = 4000
+    // carry about 1e-12 of relative error) and has mean b - c.
+    let (pmf, offset) = bootstrap_pmf(4_000, 480, 320);
+    let total: f64 = pmf.iter().sum();
+    let mean: f64 = pmf.iter().enumerate().map(|(i, p)| (i as f64 - offset as f64) * p).sum();
+    assert!((total - 1.0).abs() < 1e-10 && (mean - 160.0).abs() < 1e-6, "{total} {mean}");
 }
 
 #[test]
@@ -211,8 +242,8 @@ fn bootstrap_ignores_the_episode_order() {
     order.reverse();
     order.swap(3, 150);
     let (ra, rb): (Vec<bool>, Vec<bool>) = order.iter().map(|&i| (a[i], b[i])).unzip();
-    let first = PairedOutcomes::from_aligned(&a, &b).unwrap().compare("a", "b", Bootstrap::seeded(5));
-    let again = PairedOutcomes::from_aligned(&ra, &rb).unwrap().compare("a", "b", Bootstrap::seeded(5));
+    let first = PairedOutcomes::from_aligned(&a, &b).unwrap().compare("a", "b");
+    let again = PairedOutcomes::from_aligned(&ra, &rb).unwrap().compare("a", "b");
     assert_eq!(first, again);
 }
 
@@ -272,8 +303,6 @@ fn vs_best(arm: &str, diff: f64, lo: f64, hi: f64, p: f64) -> PairedComparison {
         p_mcnemar: p,
         diff_lo: lo,
         diff_hi: hi,
-        replicates: DEFAULT_REPLICATES,
-        seed: 0,
     }
 }
 

@@ -12,15 +12,10 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use super::paired::{self, Bootstrap, PairedComparison, PairedOutcomes, Saturation};
+use super::paired::{self, PairedComparison, PairedOutcomes, Saturation};
 use super::{ArmSummary, Curve};
 use crate::config::{Experiment, Role};
 use crate::run::ResultRecord;
-
-/// Bootstrap replicates of every interval.
-pub const BOOTSTRAP_REPLICATES: u64 = paired::DEFAULT_REPLICATES;
-/// Seed of the bootstrap (the intervals are deterministic).
-pub const BOOTSTRAP_SEED: u64 = 0x5eed_b007;
 
 /// The paired comparisons of a run and the verdicts resting on them.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -29,8 +24,6 @@ pub struct PairedAnalysis {
     pub alpha: f64,
     /// Equivalence tolerance of the saturation verdict, as a rate.
     pub tolerance: f64,
-    /// Bootstrap replicates behind every interval.
-    pub replicates: u64,
     /// Every pair of arms with results on shared episodes, in arm order (`a` before `b`).
     pub pairs: Vec<PairedComparison>,
     /// The saturation verdict of each bound curve.
@@ -132,9 +125,9 @@ impl<'a> Outcomes<'a> {
         Self { by_arm }
     }
 
-    fn compare(&self, a: &str, b: &str, boot: Bootstrap) -> Option<PairedComparison> {
+    fn compare(&self, a: &str, b: &str) -> Option<PairedComparison> {
         let (xa, xb) = (self.by_arm.get(a)?, self.by_arm.get(b)?);
-        Some(PairedOutcomes::from_aligned(xa, xb)?.compare(a, b, boot))
+        Some(PairedOutcomes::from_aligned(xa, xb)?.compare(a, b))
     }
 }
 
@@ -149,11 +142,10 @@ pub fn analyse(
     let settings = exp.paired;
     let with_results: Vec<&ArmSummary> = arms.iter().filter(|a| a.has_results()).collect();
     let outcomes = Outcomes::of(&with_results, records);
-    let boot = Bootstrap { replicates: BOOTSTRAP_REPLICATES, seed: BOOTSTRAP_SEED };
     let mut pairs = Vec::new();
     for (i, a) in with_results.iter().enumerate() {
         for b in &with_results[i + 1..] {
-            pairs.extend(outcomes.compare(&a.name, &b.name, boot));
+            pairs.extend(outcomes.compare(&a.name, &b.name));
         }
     }
     let curves: Vec<&Curve> = retention.iter().chain(drift).collect();
@@ -165,7 +157,7 @@ pub fn analyse(
             continue;
         };
         let points: Vec<(f64, PairedComparison)> =
-            c.points.iter().filter_map(|p| Some((p.x, outcomes.compare(&p.arm, &best.arm, boot)?))).collect();
+            c.points.iter().filter_map(|p| Some((p.x, outcomes.compare(&p.arm, &best.arm)?))).collect();
         saturation.push(SaturationVerdict {
             base: c.base.clone(),
             control: c.control.clone(),
@@ -181,7 +173,7 @@ pub fn analyse(
             let planner = arms.iter().find(|a| a.name == p.arm).map_or("", |a| a.planner_label.as_str());
             for c in bounds.iter().filter(|c| c.control == real.control && c.planner == planner) {
                 let neighbours: Vec<PairedComparison> =
-                    neighbours(c, p.x).into_iter().filter_map(|arm| outcomes.compare(&p.arm, arm, boot)).collect();
+                    neighbours(c, p.x).into_iter().filter_map(|arm| outcomes.compare(&p.arm, arm)).collect();
                 if neighbours.is_empty() {
                     continue;
                 }
@@ -215,8 +207,7 @@ pub fn analyse(
     for f in with_results.iter().filter(|a| a.role == Role::Floor) {
         for c in &bounds {
             let (Some(lo), Some(hi)) = (c.points.first(), c.points.last()) else { continue };
-            let (Some(at_min), Some(at_max)) =
-                (outcomes.compare(&f.name, &lo.arm, boot), outcomes.compare(&f.name, &hi.arm, boot))
+            let (Some(at_min), Some(at_max)) = (outcomes.compare(&f.name, &lo.arm), outcomes.compare(&f.name, &hi.arm))
             else {
                 continue;
             };
@@ -229,15 +220,7 @@ pub fn analyse(
             });
         }
     }
-    PairedAnalysis {
-        alpha: settings.alpha,
-        tolerance: settings.tolerance,
-        replicates: BOOTSTRAP_REPLICATES,
-        pairs,
-        saturation,
-        detectors,
-        floors,
-    }
+    PairedAnalysis { alpha: settings.alpha, tolerance: settings.tolerance, pairs, saturation, detectors, floors }
 }
 
 /// The arms of curve `c` to compare a placement `x` with: the point at `x` (within 1e-9), else

@@ -38,11 +38,11 @@ pub fn sections(s: &mut String, a: &Analysis) {
         s,
         "\n## Verdicts (paired tests on identical episodes)\n\n\
          Every pair of arms is compared on the episode runs they share: the exact McNemar test on success \
-         (two-sided) and a paired bootstrap 95% interval of the SR difference ({} replicates, seeded); all \
+         (two-sided) and the exact paired bootstrap 95% percentile interval of the SR difference (the bootstrap \
+         distribution itself, no sampling); all \
          {} pairs are in `report.json` (`paired.pairs`) and `pairs.csv`. Significance level {}; a sweep \
          saturates from the smallest value whose SR is not significantly below the sweep's best (Holm-corrected \
          across the sweep) and whose difference interval lies within +-{:.1} SR points.\n",
-        v.replicates,
         v.pairs.len(),
         v.alpha,
         100.0 * v.tolerance
