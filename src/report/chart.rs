@@ -42,6 +42,9 @@ pub enum Style {
     Hollow,
     /// A thin solid line through the points, no markers (joins two placements of one arm).
     Link,
+    /// Thin vertical bars from `lo` to `hi` with short caps, no markers (the range of a value
+    /// over replicates, e.g. the worlds).
+    Range,
 }
 
 /// A point with its interval (`lo..hi`, equal to `y` when there is none).
@@ -267,6 +270,15 @@ impl Chart {
                         .draw_series(LineSeries::new(s.points.iter().map(|p| (p.x, p.y)), color.stroke_width(1)))
                         .map_err(de)?;
                 }
+                Style::Range => {
+                    chart
+                        .draw_series(
+                            s.points
+                                .iter()
+                                .map(|p| ErrorBar::new_vertical(p.x, p.lo, p.y, p.hi, color.stroke_width(1), 6)),
+                        )
+                        .map_err(de)?;
+                }
                 Style::Dashed => {
                     chart
                         .draw_series(DashedLineSeries::new(
@@ -320,6 +332,14 @@ impl Chart {
                 Style::Hollow => area.draw(&Circle::new((x0 + 12, y), 6, c.stroke_width(2))).map_err(de)?,
                 Style::Link => {
                     area.draw(&PathElement::new(vec![(x0, y), (x0 + 24, y)], c.stroke_width(1))).map_err(de)?;
+                }
+                Style::Range => {
+                    area.draw(&PathElement::new(vec![(x0 + 12, y - 7), (x0 + 12, y + 7)], c.stroke_width(1)))
+                        .map_err(de)?;
+                    for dy in [-7, 7] {
+                        area.draw(&PathElement::new(vec![(x0 + 9, y + dy), (x0 + 15, y + dy)], c.stroke_width(1)))
+                            .map_err(de)?;
+                    }
                 }
                 Style::Dashed => {
                     for k in 0..2 {

@@ -7,7 +7,8 @@
 //! moved apart sideways (the note under the title says so). A real arm sits at its audited
 //! placement (retention of the navigation vocabulary; matched-box IoU), its model card's proxy
 //! (AP@25; instance IoU) an open marker joined to it. The language-only floor is a dashed grey
-//! line. SR axes start at 0; legends name each bound's planner mode and miss order; S_match
+//! line. With replicate worlds each bound point carries the range of its per-world SR (thin
+//! bars) beside the pooled curve and its band. SR axes start at 0; legends name each bound's planner mode and miss order; S_match
 //! buckets print their `n`.
 
 use plotters::style::RGBColor;
@@ -107,21 +108,34 @@ impl<'a> Labels<'a> {
 
     /// One series per bound curve, one per point of a real curve; a real arm with a model
     /// card proxy for `control` also gets an open marker there, joined to its placement.
-    fn curves(&self, curves: &[Curve], y: impl Fn(&crate::analysis::CurvePoint) -> Pt) -> Vec<Series> {
+    fn curves(&self, curves: &[Curve], sr_axis: bool, y: impl Fn(&crate::analysis::CurvePoint) -> Pt) -> Vec<Series> {
         let mut out = Vec::new();
         let mut bound = 0usize;
         let mut cards = Vec::new();
         for c in curves {
             match c.role {
                 Role::Bound => {
+                    let color = BOUND_COLORS[bound % BOUND_COLORS.len()];
+                    let points: Vec<Pt> = c.points.iter().map(|p| Pt { x: p.x, ..y(p) }).collect();
+                    let ranges = if sr_axis { self.world_ranges(c, &points) } else { Vec::new() };
                     out.push(Series {
                         label: self.bound_label(c),
                         style: Style::Line,
-                        color: BOUND_COLORS[bound % BOUND_COLORS.len()],
-                        points: c.points.iter().map(|p| Pt { x: p.x, ..y(p) }).collect(),
+                        color,
+                        points,
                         tag: None,
                         point_labels: Vec::new(),
                     });
+                    if !ranges.is_empty() {
+                        out.push(Series {
+                            label: format!("{}: range over the worlds", c.base),
+                            style: Style::Range,
+                            color,
+                            points: ranges,
+                            tag: None,
+                            point_labels: Vec::new(),
+                        });
+                    }
                     bound += 1;
                 }
                 Role::Real | Role::Floor => {
@@ -168,6 +182,22 @@ impl<'a> Labels<'a> {
             out.extend(cards);
         }
         out
+    }
+
+    /// The lowest and highest per-world SR of each point of a bound curve (pooled SR at `y`),
+    /// empty for a run of one world.
+    fn world_ranges(&self, c: &Curve, pooled: &[Pt]) -> Vec<Pt> {
+        c.points
+            .iter()
+            .zip(pooled)
+            .filter_map(|(p, at)| {
+                let per: Vec<f64> =
+                    self.arm(&p.arm)?.sr_by_world.values().filter(|r| r.n > 0).map(|r| 100.0 * r.value).collect();
+                let lo = per.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = per.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                (per.len() > 1).then_some(Pt { x: at.x, y: at.y, lo, hi })
+            })
+            .collect()
     }
 
     /// A dashed line across the panel per floor arm at its SR, with its interval in the label.
@@ -262,7 +292,7 @@ pub fn figures(a: &Analysis) -> Vec<(&'static str, Chart)> {
     let mut out = Vec::new();
     if !a.retention.is_empty() {
         let mut series = labels.floors();
-        series.extend(labels.curves(&a.retention, |p| pct(&p.sr)));
+        series.extend(labels.curves(&a.retention, true, |p| pct(&p.sr)));
         out.push(("fig_a_sr_vs_retention", sr_chart("(a) SR vs retention ratio", "retention ratio rho_ret", series)));
         let mut series = Vec::new();
         // Each fit in its curve's colour (bound curves are coloured in order), named by it.
@@ -281,7 +311,12 @@ pub fn figures(a: &Analysis) -> Vec<(&'static str, Chart)> {
                 });
             }
         }
-        series.extend(labels.curves(&a.retention, |p| Pt { x: p.x, y: p.s_match, lo: p.s_match, hi: p.s_match }));
+        series.extend(labels.curves(&a.retention, false, |p| Pt {
+            x: p.x,
+            y: p.s_match,
+            lo: p.s_match,
+            hi: p.s_match,
+        }));
         let moved = dodge(&mut series, X_RANGE, (0.0, 1.05));
         let note = moved.then(|| "coinciding markers offset sideways".to_string());
         out.push((
@@ -330,7 +365,7 @@ pub fn figures(a: &Analysis) -> Vec<(&'static str, Chart)> {
     }
     if !a.drift.is_empty() {
         let mut series = labels.floors();
-        series.extend(labels.curves(&a.drift, |p| pct(&p.sr)));
+        series.extend(labels.curves(&a.drift, true, |p| pct(&p.sr)));
         out.push(("fig_d_sr_vs_target_iou", sr_chart("(d) SR vs target IoU", "target IoU phi_iou", series)));
     }
     out

@@ -86,7 +86,10 @@ pub fn sections(s: &mut String, a: &Analysis) {
             s,
             "\n### Detectors against the bounds\n\n\
              Each detector at its audited placement (retention of the navigation vocabulary; matched-box IoU), \
-             beside its model card's proxy (AP@25; instance box IoU), against the bound's swept values around it.\n\n\
+             beside its model card's proxy (AP@25; instance box IoU), against the bound's swept values around it. \
+             Against a `random`-order retention bound is the comparison that matches how a detector misses \
+             (whatever the instruction names); an `instruction-first` bound keeps the instruction's objects \
+             longest, the kinder ceiling.\n\n\
              | detector | bound | placement (card) | bound arm | SR detector | SR bound | difference [95% CI], McNemar p | verdict |\n\
              |---|---|---:|---|---:|---:|---|---|"
         );
