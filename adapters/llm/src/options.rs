@@ -50,27 +50,7 @@ pub fn options_with_cue(
         order.retain(|i| !visited(i));
     }
     actions.extend(order.into_iter().enumerate().map(|(label, candidate)| OptionAction::Move { label, candidate }));
-    for (label, _) in &targets {
-        if config.through_labels.iter().any(|t| t == label) {
-            actions.push(OptionAction::Through(label.clone()));
-        }
-        actions.push(OptionAction::Approach(label.clone()));
-    }
-    if config.stop_policy == StopPolicy::Offered {
-        for (label, mentioned) in &targets {
-            if *mentioned {
-                actions.push(OptionAction::StopAt(label.clone()));
-            }
-        }
-        // Before the first move `stop` only when asked for, or when nothing else is possible.
-        if input.t > 0 || config.stop_at_start {
-            actions.push(OptionAction::Stop);
-        }
-    }
-    if actions.is_empty() {
-        actions.push(OptionAction::Stop);
-    }
-    AnswerOptions::new(actions)
+    finish_options(actions, &targets, input, config)
 }
 
 /// The options of one call in the grounded mode (`config.grounded`): the stop options as
@@ -108,18 +88,31 @@ pub fn grounded_options(
             actions.push(OptionAction::Toward { label, candidate, object: object.to_string() });
         }
     }
-    for (label, _) in &targets {
+    finish_options(actions, &targets, input, config)
+}
+
+/// The options both modes end with: the box skills on `targets` (Through for traversable
+/// labels, then Approach), the offered stops of `StopPolicy::Offered`, and `stop` alone when
+/// nothing else is possible.
+fn finish_options(
+    mut actions: Vec<OptionAction>,
+    targets: &[(String, bool)],
+    input: &PlannerInput,
+    config: &LlmPlannerConfig,
+) -> AnswerOptions {
+    for (label, _) in targets {
         if config.through_labels.iter().any(|t| t == label) {
             actions.push(OptionAction::Through(label.clone()));
         }
         actions.push(OptionAction::Approach(label.clone()));
     }
     if config.stop_policy == StopPolicy::Offered {
-        for (label, mentioned) in &targets {
+        for (label, mentioned) in targets {
             if *mentioned {
                 actions.push(OptionAction::StopAt(label.clone()));
             }
         }
+        // Before the first move `stop` only when asked for, or when nothing else is possible.
         if input.t > 0 || config.stop_at_start {
             actions.push(OptionAction::Stop);
         }
