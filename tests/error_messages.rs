@@ -94,3 +94,23 @@ fn a_failed_write_says_cannot_write() {
     let err = fails(&["report", s(&run), "--out", s(&blocker.join("report"))]);
     assert!(err.contains("cannot write") && !err.contains("cannot read"), "{err}");
 }
+
+/// Issue 25: `--workers 0` was accepted on the command line while `workers = 0` in the file is
+/// refused; one rule now, the same words, a usage error before anything runs.
+#[test]
+fn zero_workers_is_refused_on_the_command_line_as_in_the_file() {
+    let d = TempDir::new("msg", "workers");
+    let exp = experiment(&d.0, "retention = 1.0");
+    let out_dir = d.0.join("out");
+    let o = Command::new(vlnbound_testkit::vlnbound_bin!())
+        .args(["run", s(&exp), "--workers", "0", "--out", s(&out_dir), "-q"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("expected at least 1 worker"), "{err}");
+    assert!(!out_dir.exists(), "nothing may be written");
+    let text = std::fs::read_to_string(&exp).unwrap().replace("[dataset]", "workers = 0\n[dataset]");
+    std::fs::write(&exp, text).unwrap();
+    once(&fails(&["config", "check", s(&exp)]), "expected at least 1 worker");
+}

@@ -202,6 +202,22 @@ fn shards_merge_to_the_unsharded_run() {
     run(&args.iter().map(String::as_str).collect::<Vec<_>>());
     same_file(&full.join("results.jsonl"), &merged.join("results.jsonl"));
     same_file(&full.join("summary.json"), &merged.join("summary.json"));
+    merge_into_one_of_its_shards_is_refused(&dirs);
+}
+
+/// Issue 25: `merge A B --out A` replaced A's journal while reading it. The output may not be
+/// one of the inputs, however it is spelled, and the shard is left as it was.
+fn merge_into_one_of_its_shards_is_refused(dirs: &[PathBuf]) {
+    let before = read(&dirs[0].join("results.jsonl"));
+    let spelled = dirs[0].join(".");
+    let mut args = vec!["merge".to_string()];
+    args.extend(dirs.iter().map(|p| p.to_string_lossy().into_owned()));
+    args.extend(["--out".into(), spelled.to_string_lossy().into_owned()]);
+    let out = Command::new(bin()).args(&args).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("is one of the shards being merged"), "{err}");
+    assert_eq!(read(&dirs[0].join("results.jsonl")), before, "the shard's journal was touched");
 }
 
 #[test]

@@ -22,8 +22,8 @@ pub struct RunArgs {
     /// Output directory (default: the file's `output_dir`, else runs/<name>).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Worker threads (default: the file's, else all cores).
-    #[arg(long)]
+    /// Worker threads, at least 1 (default: the file's, else all cores).
+    #[arg(long, value_parser = at_least_one)]
     pub workers: Option<usize>,
     /// No progress bars.
     #[arg(long, short)]
@@ -46,6 +46,15 @@ pub struct MergeArgs {
     /// As for `run`: exit with code 3 when more than this share of an arm's runs failed.
     #[arg(long, default_value_t = vlnbound::exit::DEFAULT_MAX_FAILED_SHARE, value_parser = share)]
     pub max_failed_share: f64,
+}
+
+/// `--workers`: the rule of `experiment.workers`, at least 1 (issue 25: the command line took
+/// 0 where the file refused it).
+fn at_least_one(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(v) if v >= 1 => Ok(v),
+        _ => Err(format!("expected at least 1 worker, got `{text}`")),
+    }
 }
 
 fn share(text: &str) -> Result<f64, String> {

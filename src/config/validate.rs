@@ -498,11 +498,13 @@ pub const MAX_ARMS: usize = 10_000;
 /// most `budget` arms.
 fn expand_arm(cx: &Ctx<'_>, i: usize, arm: &RawArm, budget: usize) -> Result<Vec<ArmSpec>, ConfigError> {
     let base = arm.name.get_ref().clone();
-    if base.is_empty() || base.contains(['[', ']', '/', '\\']) {
+    // Control characters (a newline, a tab) would break the report's tables and the journals'
+    // readers (issue 25); the brackets and slashes are the sweep label's and the file names'.
+    if base.is_empty() || base.contains(['[', ']', '/', '\\']) || base.chars().any(char::is_control) {
         return Err(cx.at(
             &arm.name,
             format!("arms[{i}].name"),
-            "expected a non-empty name without `[`, `]`, `/` or `\\`",
+            "expected a non-empty name without `[`, `]`, `/`, `\\` or control characters",
         ));
     }
     let role = match arm.role.as_ref().map(|r| r.get_ref().as_str()) {

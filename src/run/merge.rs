@@ -16,6 +16,16 @@ use crate::analysis::{Analysis, analyse};
 /// runs per arm.
 pub fn merge(shards: &[PathBuf], out: &Path) -> Result<(Analysis, Vec<crate::exit::ArmFailures>), HarnessError> {
     let bad = |p: &Path, m: String| HarnessError::RunDir { path: p.to_path_buf(), message: m };
+    // Writing into a shard would replace its journal while it is being read (issue 25): refuse
+    // an output that is one of the inputs, however it is spelled.
+    if let Ok(out_real) = out.canonicalize()
+        && let Some(d) = shards.iter().find(|d| d.canonicalize().is_ok_and(|d| d == out_real))
+    {
+        return Err(bad(
+            out,
+            format!("is one of the shards being merged ({}): write the merge elsewhere", d.display()),
+        ));
+    }
     let mut manifests = Vec::new();
     for d in shards {
         let rd = RunDir { dir: d.clone() };
