@@ -65,12 +65,19 @@ pub(super) fn validate(file: &Path, source: &str, raw: &Spanned<toml::Table>) ->
         Some(toml::Value::Integer(n)) if (1..=65_536).contains(&n) => n as usize,
         Some(_) => return Err(err("cache_mb", "expected an integer number of megabytes in 1..=65536".into())),
     };
-    let config: SensorConfig = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
-        let message = e.message().trim().to_string();
-        // serde names the unknown or mistyped key in its message; point at it when it does.
-        let key = raw.get_ref().keys().find(|k| message.contains(&format!("`{k}`"))).cloned().unwrap_or_default();
-        err(&key, message)
-    })?;
+    let config: SensorConfig = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(
+        |e: serde_path_to_error::Error<toml::de::Error>| {
+            // The path names a mistyped value's key (`width = -5`, issue 25); serde's message
+            // names an unknown key.
+            let path = e.path().to_string();
+            let message = e.inner().message().trim().to_string();
+            let top = path.split('.').next().filter(|k| raw.get_ref().contains_key(*k)).map(str::to_string);
+            let key = top
+                .or_else(|| raw.get_ref().keys().find(|k| message.contains(&format!("`{k}`"))).cloned())
+                .unwrap_or_default();
+            err(&key, message)
+        },
+    )?;
     config.validate().map_err(|e| match &e {
         SensorError::Config { field, .. } => {
             let top = field.split('.').next().unwrap_or_default().to_string();
