@@ -127,6 +127,8 @@ fn another_protocol_version_or_garbage_on_stdout_is_refused_naming_the_command()
     let chatty = "import sys\nprint('hello, world: loading the model ' * 8)\nsys.stdout.flush()\nsys.stdin.read()";
     let e = raw_command(chatty).unwrap_err().to_string();
     assert!(e.contains("protocol error") || e.contains("not a plugin message"), "{e}");
+    // Issue 25: said to be text, and shown, not "a header of 1969382756 bytes".
+    assert!(e.contains("printed to stdout") && e.contains("hello, w"), "{e}");
     // Never answers: cut off at the deadline.
     let started = Instant::now();
     let e = raw_command("import time\ntime.sleep(60)").unwrap_err();

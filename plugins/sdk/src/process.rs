@@ -172,6 +172,15 @@ pub fn parse_prefix(prefix: [u8; 8]) -> Result<(usize, usize), FrameError> {
     let header = u32::from_le_bytes([prefix[0], prefix[1], prefix[2], prefix[3]]) as usize;
     let payload = u32::from_le_bytes([prefix[4], prefix[5], prefix[6], prefix[7]]) as usize;
     if header > MAX_HEADER_BYTES {
+        // Text where a frame should start is a print to stdout, which the protocol owns
+        // (issue 25: it read as "a header of 1969382756 bytes"): say so and show the text.
+        if prefix.iter().all(|b| b.is_ascii_graphic() || b.is_ascii_whitespace()) {
+            let text: String = prefix.iter().map(|&b| char::from(b)).collect();
+            return Err(FrameError::TooLarge(format!(
+                "the stream holds text where a frame should start ({text:?}...): the plugin printed to stdout, \
+                 which carries the protocol; write logs to stderr"
+            )));
+        }
         return Err(FrameError::TooLarge(format!("a header of {header} bytes (at most {MAX_HEADER_BYTES})")));
     }
     if payload > MAX_PAYLOAD_BYTES {

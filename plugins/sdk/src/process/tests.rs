@@ -130,3 +130,14 @@ fn a_blob_outside_the_payload_is_none() {
     let b = BlobRef { blob: [u64::MAX, 2], dtype: "|u1".into(), shape: vec![2] };
     assert!(b.slice(&[0u8; 4]).is_none());
 }
+
+/// Issue 25: stray text on a plugin's stdout was reported as "a header of 1969382756 bytes";
+/// now the error says it is text and shows it.
+#[test]
+fn text_where_a_frame_should_start_is_named_as_text() {
+    let err = parse_prefix(*b"loading ").unwrap_err().to_string();
+    assert!(err.contains("\"loading \"") && err.contains("printed to stdout"), "{err}");
+    // A binary prefix beyond the limit keeps the size message.
+    let err = parse_prefix([0xff, 0xff, 0xff, 0x7f, 0, 0, 0, 0]).unwrap_err().to_string();
+    assert!(err.contains("a header of") && !err.contains("stdout"), "{err}");
+}
