@@ -354,3 +354,31 @@ fn plugins_check_runs_on_the_synthetic_world() {
         .unwrap_or(0);
     assert!(detections > 0, "{out}");
 }
+
+/// Issue 25, item 8: one silent `NAME.plugin.toml` held `plugins list` for 60.7 s and a silent
+/// command stage held a run with `call_timeout_s = 3` for 60.1 s (a hard-coded describe
+/// deadline). The listing has its own short deadline (`--describe-timeout-s`, 5 s by default);
+/// a run gives hello and describe its call deadline.
+#[test]
+fn a_silent_command_plugin_is_cut_off_at_the_listing_and_the_run_deadlines() {
+    let d = temp_dir("silent");
+    std::fs::write(d.join("silent.plugin.toml"), "command = [\"sleep\", \"60\"]\n").unwrap();
+    let started = std::time::Instant::now();
+    let out = vlnbound(&["plugins", "list", "--plugin-dir", d.to_str().unwrap(), "--describe-timeout-s", "1"]);
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(started.elapsed() < std::time::Duration::from_secs(20), "the listing waited {:?}", started.elapsed());
+    assert!(text.contains("plugin `sleep 60`: hello timed out after 1."), "{text}");
+    let exp = d.join("exp.toml");
+    std::fs::write(
+        &exp,
+        "[experiment]\nname = \"silent\"\ncall_timeout_s = 2\n[dataset]\nkind = \"synthetic\"\nseed = 5\nhouses = 2\n\
+         sample = 2\n[[arms]]\nname = \"m\"\n[[arms.perception]]\ncommand = [\"sleep\", \"60\"]\n",
+    )
+    .unwrap();
+    let started = std::time::Instant::now();
+    let out = vlnbound(&["run", exp.to_str().unwrap(), "--out", d.join("out").to_str().unwrap(), "-q"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(started.elapsed() < std::time::Duration::from_secs(20), "the run waited {:?}", started.elapsed());
+    assert!(err.contains("hello timed out after 2.") && err.contains("arms[0].perception[0]"), "{err}");
+}

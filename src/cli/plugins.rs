@@ -30,6 +30,10 @@ pub enum PluginsCommand {
         /// Extra plugin directory (repeatable), searched last.
         #[arg(long = "plugin-dir")]
         plugin_dirs: Vec<PathBuf>,
+        /// Seconds a command plugin may take to answer hello and describe before it is listed
+        /// as silent (a listing should not wait a minute for one broken plugin).
+        #[arg(long, default_value_t = 5.0, value_parser = positive_seconds)]
+        describe_timeout_s: f64,
     },
     /// Run the conformance suite on a perception plugin (by manifest name or library path);
     /// exits non-zero if a check fails.
@@ -42,8 +46,8 @@ pub enum PluginsCommand {
         /// Number of timed observe calls.
         #[arg(long, default_value_t = 200)]
         calls: usize,
-        /// Per-call deadline, seconds.
-        #[arg(long, default_value_t = 10.0)]
+        /// Per-call deadline, seconds (a command plugin's hello and describe included).
+        #[arg(long, default_value_t = 10.0, value_parser = positive_seconds)]
         timeout_s: f64,
         /// Observe this scan of the data directory instead of the built-in room.
         #[arg(long)]
@@ -79,10 +83,22 @@ pub enum PluginsCommand {
     },
 }
 
+/// A positive, finite number of seconds.
+fn positive_seconds(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v < 86_400.0 => Ok(v),
+        _ => Err(format!("expected seconds in (0, 86400), got `{text}`")),
+    }
+}
+
 /// Runs `vlnbound plugins`.
 pub fn run(cmd: PluginsCommand) -> anyhow::Result<()> {
     match cmd {
-        PluginsCommand::List { verbose, all, plugin_dirs } => list(&SearchPath::standard(&plugin_dirs), verbose, all),
+        PluginsCommand::List { verbose, all, plugin_dirs, describe_timeout_s } => {
+            let search =
+                SearchPath::standard(&plugin_dirs).with_describe_timeout(Duration::from_secs_f64(describe_timeout_s));
+            list(&search, verbose, all)
+        }
         PluginsCommand::New { name, kind, lang, out } => {
             let dir = super::scaffold::new_plugin(&name, kind, lang, out.as_deref())?;
             println!("{}", dir.display());
@@ -118,7 +134,9 @@ pub fn run(cmd: PluginsCommand) -> anyhow::Result<()> {
                 None => (Scene::room(30), None),
             };
             let placement = (isolation, memory_limit_mb.map(|mb| mb << 20));
-            check(&SearchPath::standard(&plugin_dirs), &plugin, &params, scene, calls, timeout_s, placement)
+            // A command plugin answers hello and describe within the calls' deadline too.
+            let search = SearchPath::standard(&plugin_dirs).with_describe_timeout(Duration::from_secs_f64(timeout_s));
+            check(&search, &plugin, &params, scene, calls, timeout_s, placement)
         }
     }
 }

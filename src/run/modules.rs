@@ -75,7 +75,9 @@ impl ModuleFactory {
     /// Finds every plugin, parses every built-in module's parameters and instantiates every
     /// perception stage once, so that bad parameters fail here, naming the place in the file.
     pub fn new(exp: &Experiment) -> Result<Self, HarnessError> {
-        let search = SearchPath::standard(&exp.plugin_dirs);
+        // A command plugin answers hello and describe within the call deadline (issue 25: a
+        // silent one held the run for a hard-coded minute whatever `call_timeout_s` said).
+        let search = SearchPath::standard(&exp.plugin_dirs).with_describe_timeout(describe_timeout(exp));
         let options = InstanceOptions {
             call_timeout: exp.call_timeout.unwrap_or(std::time::Duration::from_secs(u32::MAX as u64)),
             ..InstanceOptions::default()
@@ -346,9 +348,15 @@ pub fn open(search: &SearchPath, exp: &Experiment, wanted: Wanted<'_>) -> Result
                 })
                 .collect::<Result<Vec<String>, HostError>>()?;
             let spec = CommandSpec::new(argv, &exp.source)?;
-            PluginLibrary::from_command(spec, None, DESCRIBE_TIMEOUT)
+            PluginLibrary::from_command(spec, None, describe_timeout(exp))
         }
     }
+}
+
+/// How long a command plugin may take to answer hello and describe in a run of `exp`: its call
+/// deadline, or [`DESCRIBE_TIMEOUT`] when calls have none.
+fn describe_timeout(exp: &Experiment) -> std::time::Duration {
+    exp.call_timeout.unwrap_or(DESCRIBE_TIMEOUT)
 }
 
 #[derive(serde::Deserialize)]

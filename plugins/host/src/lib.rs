@@ -39,6 +39,6 @@ pub use modules::{
 };
 pub use params::{params_from_toml, params_from_toml_str};
 pub use process::{CommandSpec, Isolation};
-pub use search::{DESCRIBE_TIMEOUT, Found, PLUGIN_PATH_ENV, SearchPath, open};
+pub use search::{DESCRIBE_TIMEOUT, Found, PLUGIN_PATH_ENV, SearchPath, open, open_within};
 pub use vlnbound_plugin_sdk::abi::ABI_VERSION;
 pub use vlnbound_plugin_sdk::{Control, Inputs, Manifest, ParamSpec, PluginKind, Quantity};

@@ -15,6 +15,8 @@ pub const PLUGIN_PATH_ENV: &str = "VLNBOUND_PLUGIN_PATH";
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SearchPath {
     dirs: Vec<PathBuf>,
+    /// How long a command plugin found here may take to answer hello and describe.
+    describe_timeout: Duration,
 }
 
 /// A library file found on the search path, loaded or not.
@@ -49,12 +51,25 @@ impl SearchPath {
                 unique.push(d);
             }
         }
-        Self { dirs: unique }
+        Self { dirs: unique, describe_timeout: DESCRIBE_TIMEOUT }
     }
 
     /// The directories, in search order.
     pub fn dirs(&self) -> &[PathBuf] {
         &self.dirs
+    }
+
+    /// The same path, whose command plugins must answer hello and describe within `timeout`
+    /// (a run's call deadline; a few seconds for a listing): a silent program is killed then,
+    /// not after [`DESCRIBE_TIMEOUT`].
+    pub fn with_describe_timeout(mut self, timeout: Duration) -> Self {
+        self.describe_timeout = timeout;
+        self
+    }
+
+    /// The deadline of a command plugin's hello and describe on this path.
+    pub fn describe_timeout(&self) -> Duration {
+        self.describe_timeout
     }
 
     /// Plugin files in the directories, in search order, sorted by name within a directory:
@@ -80,7 +95,11 @@ impl SearchPath {
 
     /// Loads every candidate (to read its manifest; a command plugin is started for it).
     pub fn discover(&self) -> Result<Vec<Found>, HostError> {
-        Ok(self.candidates()?.into_iter().map(|path| Found { library: open(&path), path }).collect())
+        Ok(self
+            .candidates()?
+            .into_iter()
+            .map(|path| Found { library: open_within(&path, self.describe_timeout), path })
+            .collect())
     }
 
     /// The plugin named `name_or_path`: a path (it contains a separator or ends with the
@@ -90,11 +109,12 @@ impl SearchPath {
     /// load are skipped (`vlnbound plugins list` shows why).
     pub fn find(&self, name_or_path: &str) -> Result<PluginLibrary, HostError> {
         if is_path(name_or_path) {
-            return open(Path::new(name_or_path));
+            return open_within(Path::new(name_or_path), self.describe_timeout);
         }
         for path in self.candidates()? {
             let named = plugin_file_name(&path).is_none_or(|n| n == name_or_path);
-            if let Some(lib) = named.then(|| open(&path).ok()).flatten().filter(|l| l.name() == name_or_path) {
+            let opened = named.then(|| open_within(&path, self.describe_timeout).ok()).flatten();
+            if let Some(lib) = opened.filter(|l| l.name() == name_or_path) {
                 return Ok(lib);
             }
         }
@@ -106,10 +126,16 @@ impl SearchPath {
 /// How long describing a command plugin may take (an interpreter starting and importing).
 pub const DESCRIBE_TIMEOUT: Duration = Duration::from_secs(60);
 
-/// Opens a plugin file: a library, or a command plugin's `NAME.plugin.toml`.
+/// Opens a plugin file: a library, or a command plugin's `NAME.plugin.toml` (given
+/// [`DESCRIBE_TIMEOUT`] to answer).
 pub fn open(path: &Path) -> Result<PluginLibrary, HostError> {
+    open_within(path, DESCRIBE_TIMEOUT)
+}
+
+/// [`open`], a command plugin given `describe_timeout` to answer hello and describe.
+pub fn open_within(path: &Path, describe_timeout: Duration) -> Result<PluginLibrary, HostError> {
     match plugin_file_name(path) {
-        Some(name) => PluginLibrary::from_command(CommandSpec::from_file(path)?, Some(name), DESCRIBE_TIMEOUT),
+        Some(name) => PluginLibrary::from_command(CommandSpec::from_file(path)?, Some(name), describe_timeout),
         None => PluginLibrary::load(path),
     }
 }
