@@ -168,22 +168,35 @@ role = "real"
 plugin = "onnx-detector"
 params = {{ model = "{}", stride = 3 }}
 [[arms]]
+name = "nan"
+role = "real"
+[[arms.perception]]
+plugin = "onnx-detector"
+params = {{ model = "{}", stride = 3 }}
+[[arms]]
 name = "ideal"
 [[arms.perception]]
 plugin = "ideal-masking"
 params = {{ retention = 1.0 }}
 "#,
-        dir.0.join("fails_at_runtime.onnx").display()
+        dir.0.join("fails_at_runtime.onnx").display(),
+        dir.0.join("nan_scores.onnx").display()
     );
     std::fs::write(&exp, text).unwrap();
     let out = dir.0.join("run");
-    run_with_failed_arms(&exp, &out, &["broken"]);
+    run_with_failed_arms(&exp, &out, &["broken", "nan"]);
     let lines = results(&out);
-    assert_eq!(lines.len(), 12, "6 episodes x 2 arms, none lost");
+    assert_eq!(lines.len(), 18, "6 episodes x 3 arms, none lost");
     for r in lines.iter().filter(|r| r["arm"] == "broken") {
         assert_eq!(r["outcome"], "failed", "{r}");
         let f = r["failure"].as_str().unwrap();
         assert!(f.contains("onnx-detector") && f.contains("inference failed"), "{f}");
+    }
+    // Issue 25, item 9: NaN scores fail the episode naming the point, not zero detections.
+    for r in lines.iter().filter(|r| r["arm"] == "nan") {
+        assert_eq!(r["outcome"], "failed", "{r}");
+        let f = r["failure"].as_str().unwrap();
+        assert!(f.contains("model output `score` is not finite at point 0 (NaN)"), "{f}");
     }
     assert!(lines.iter().filter(|r| r["arm"] == "ideal").all(|r| r["outcome"] != "failed"));
 }

@@ -6,6 +6,7 @@ bad-input tests (numpy + onnx, the venv of scripts/setup/python.sh):
   no_metadata.onnx          a conforming graph without any vlnbound.* metadata
   unknown_vocabulary.onnx   conforming, but its vocabulary is `coco`
   fails_at_runtime.onnx     conforming, but it gathers row 1e9 of its input: out of range at run time
+  nan_scores.onnx           conforming and runs, but every score it returns is NaN
 
 Usage: python3 scripts/train/make_bad_models.py OUT_DIR
 """
@@ -55,7 +56,7 @@ def metadata(vocabulary="scannet20"):
     }
 
 
-def classifier(input_name="features", features=18, reshape=False):
+def classifier(input_name="features", features=18, reshape=False, nan=False):
     """A linear layer to 3 classes, softmax, arg-max and max (optionally a failing Reshape first)."""
     w = numpy_helper.from_array(np.linspace(-1, 1, features * 3, dtype=np.float32).reshape(features, 3), "w")
     nodes, inits, x = [], [w], input_name
@@ -68,7 +69,11 @@ def classifier(input_name="features", features=18, reshape=False):
     nodes += [helper.make_node("MatMul", [x, "w"], ["logits"]),
               helper.make_node("Softmax", ["logits"], ["p"], axis=1),
               helper.make_node("ArgMax", ["logits"], ["label"], axis=1, keepdims=0),
-              helper.make_node("ReduceMax", ["p"], ["score"], axes=[1], keepdims=0)]
+              helper.make_node("ReduceMax", ["p"], ["p_max" if nan else "score"], axes=[1], keepdims=0)]
+    if nan:
+        # Scores times NaN: a model whose numbers went bad (issue 25, item 9).
+        inits += [numpy_helper.from_array(np.array([np.nan], dtype=np.float32), "nan")]
+        nodes += [helper.make_node("Mul", ["p_max", "nan"], ["score"])]
     return nodes, inits
 
 
@@ -80,7 +85,8 @@ def main():
     onnx.save(model(*classifier(features=n), features=n), out / "no_metadata.onnx")
     onnx.save(model(*classifier(features=n), features=n, metadata=metadata("coco")), out / "unknown_vocabulary.onnx")
     onnx.save(model(*classifier(features=n, reshape=True), features=n, metadata=metadata()), out / "fails_at_runtime.onnx")
-    print(f"wrote 4 models to {out}")
+    onnx.save(model(*classifier(features=n, nan=True), features=n, metadata=metadata()), out / "nan_scores.onnx")
+    print(f"wrote 5 models to {out}")
 
 
 if __name__ == "__main__":

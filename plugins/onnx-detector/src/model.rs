@@ -147,6 +147,11 @@ impl Model {
         if let Some(bad) = labels.iter().find(|&&l| l < 0 || l >= classes) {
             return Err(format!("the model returned class index {bad}, it has {classes} classes"));
         }
+        // A NaN score fails every threshold test, so its points vanished without a word
+        // (issue 25): the episode fails instead, naming the point.
+        if let Some(k) = scores.iter().position(|s| !s.is_finite()) {
+            return Err(format!("model output `score` is not finite at point {k} ({})", scores[k]));
+        }
         Ok((labels.to_vec(), scores.to_vec()))
     }
 }
