@@ -238,3 +238,25 @@ fn a_circuit_breaker_stops_an_arm_after_consecutive_failures_and_resume_runs_wha
     // Resume runs the skipped ones (which hang again, and trip the breaker again).
     assert_eq!(run_once(&["--resume"]), (6, 6));
 }
+
+/// Issue 25: a run refused an output directory that held results only after loading the world
+/// and rendering every sensor turn (17.7 s); it is refused before anything is loaded now.
+#[test]
+fn a_directory_with_results_is_refused_before_the_turns_are_rendered() {
+    let d = vlnbound_testkit::TempDir::new("hardening", "early-refusal");
+    let out = d.0.join("run");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("results.jsonl"), "{}\n").unwrap();
+    // Sensor-visible ideal sets render every viewpoint of 40 houses while loading.
+    let config = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/quickstart_sensor_visible.toml");
+    let started = std::time::Instant::now();
+    let o = Command::new(bin())
+        .args(["run", config.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("already holds results"), "{err}");
+    assert!(started.elapsed() < std::time::Duration::from_secs(3), "refused after {:?}", started.elapsed());
+    assert_eq!(std::fs::read_to_string(out.join("results.jsonl")).unwrap(), "{}\n", "the results were touched");
+    assert!(!out.join("run.json").exists(), "nothing may be written");
+}

@@ -64,12 +64,17 @@ pub struct RunReport {
 /// journals (reading back a resumed run), list the work, run it, analyse and write the outputs.
 pub fn run(exp: &Experiment, opts: &RunOptions) -> Result<RunReport, HarnessError> {
     let started = Instant::now();
-    let (world, factory) = load(exp, opts, started)?;
     let dir = opts.output_dir.clone().unwrap_or_else(|| match opts.shard {
         Some(s) => exp.output_dir.join(format!("shard-{}-of-{}", s.index, s.count)),
         None => exp.output_dir.clone(),
     });
     let run_dir = RunDir { dir: dir.clone() };
+    // A directory that holds results is refused before the world is loaded and the turns are
+    // rendered (issue 25: after 17.7 s); `prepare_dir` checks again under the lock.
+    if !opts.resume && has_results(&run_dir) {
+        return Err(already_holds_results(&dir));
+    }
+    let (world, factory) = load(exp, opts, started)?;
     let manifest = RunManifest {
         vlnbound_version: env!("CARGO_PKG_VERSION").to_string(),
         experiment: exp.clone(),
@@ -356,6 +361,18 @@ pub(crate) fn arm_failures(exp: &Experiment, records: &[&ResultRecord]) -> Vec<c
 /// Creates and locks the run directory, or checks that a resumed one holds this experiment.
 /// The lock is taken before anything is checked, so two runs started together cannot both
 /// find the directory empty.
+/// Whether a run directory holds results (a journal or a finished `results.jsonl`).
+fn has_results(run_dir: &RunDir) -> bool {
+    run_dir.journal().exists() || run_dir.results().exists()
+}
+
+fn already_holds_results(dir: &std::path::Path) -> HarnessError {
+    HarnessError::RunDir {
+        path: dir.to_path_buf(),
+        message: "already holds results; pass --resume to continue it, or remove it (or set another output_dir) to start afresh".into(),
+    }
+}
+
 fn prepare_dir(
     run_dir: &RunDir,
     manifest: &RunManifest,
@@ -366,7 +383,7 @@ fn prepare_dir(
     std::fs::create_dir_all(dir).map_err(|e| HarnessError::write(dir, e))?;
     let verb = if resume { "run --resume" } else { "run" };
     let lock = vlnbound_io::DirLock::try_acquire(dir, &format!("vlnbound {verb} {}", source.display()))?;
-    let has_results = run_dir.journal().exists() || run_dir.results().exists();
+    let has_results = has_results(run_dir);
     if run_dir.manifest().exists() {
         let old = run_dir.read_manifest()?;
         let same = old.config_hash == manifest.config_hash
@@ -379,10 +396,7 @@ fn prepare_dir(
             });
         }
         if !resume && has_results {
-            return Err(HarnessError::RunDir {
-                path: dir.clone(),
-                message: "already holds results; pass --resume to continue it, or remove it (or set another output_dir) to start afresh".into(),
-            });
+            return Err(already_holds_results(dir));
         }
     } else if resume && has_results {
         return Err(HarnessError::RunDir {
