@@ -82,6 +82,14 @@ fn read(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
+/// The pid of a process that has exited (its temporaries are stale).
+fn dead_pid() -> u32 {
+    let mut child = Command::new("true").spawn().unwrap();
+    let pid = child.id();
+    child.wait().unwrap();
+    pid
+}
+
 /// Asserts two files are byte-identical, showing the first differing line otherwise.
 fn same_file(a: &Path, b: &Path) {
     let (x, y) = (read(a), read(b));
@@ -196,12 +204,17 @@ fn shards_merge_to_the_unsharded_run() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // Issue 25: the temporaries a killed merge left are cleaned by the next one.
+    std::fs::create_dir_all(&merged).unwrap();
+    let stale = merged.join(format!(".run.json.tmp.{}.0", dead_pid()));
+    std::fs::write(&stale, b"half").unwrap();
     let mut args = vec!["merge".to_string()];
     args.extend(dirs.iter().map(|p| p.to_string_lossy().into_owned()));
     args.extend(["--out".into(), merged.to_string_lossy().into_owned()]);
     run(&args.iter().map(String::as_str).collect::<Vec<_>>());
     same_file(&full.join("results.jsonl"), &merged.join("results.jsonl"));
     same_file(&full.join("summary.json"), &merged.join("summary.json"));
+    assert!(!stale.exists(), "the killed merge's temporary is still there");
     merge_into_one_of_its_shards_is_refused(&dirs);
 }
 
@@ -312,6 +325,12 @@ fn quickstart_runs_and_its_report_has_every_figure_and_table() {
     let out = d.join("run");
     run(&["run", root.join("configs/quickstart.toml").to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"]);
     let report = d.join("report");
+    // Issue 25: the temporaries a killed report left are cleaned by the next one.
+    std::fs::create_dir_all(&report).unwrap();
+    let stale = [format!(".README.md.tmp.{}.0", dead_pid()), format!(".fig_a_sr_vs_retention.tmp-{}.png", dead_pid())];
+    for f in &stale {
+        std::fs::write(report.join(f), b"half").unwrap();
+    }
     run(&["report", out.to_str().unwrap(), "--out", report.to_str().unwrap()]);
     for fig in ["fig_a_sr_vs_retention", "fig_b_smatch_vs_retention", "fig_c_sr_vs_smatch", "fig_d_sr_vs_target_iou"] {
         let png = read(&report.join(format!("{fig}.png")));

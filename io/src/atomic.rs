@@ -54,6 +54,45 @@ pub fn remove_stale_temporaries(dir: &Path) -> Result<usize, IoError> {
     Ok(removed)
 }
 
+/// The process id a temporary file name carries: `.<name>.tmp.<pid>[.<n>]` ([`temporary_path`])
+/// or `.<name>.tmp-<pid>[.<ext>]` (the report's figures); `None` for other names.
+pub fn temporary_pid(file_name: &str) -> Option<u32> {
+    if !file_name.starts_with('.') {
+        return None;
+    }
+    let (_, tail) = file_name.rsplit_once(".tmp.").or_else(|| file_name.rsplit_once(".tmp-"))?;
+    let digits = tail.split('.').next()?;
+    if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    digits.parse().ok()
+}
+
+/// Removes the temporary files in `dir` (not recursive) whose process is gone: a `report` or a
+/// `merge` killed between create and rename leaves them, and the next one cleans up (issue 25)
+/// without touching those of a process still writing. A process counts as alive while
+/// `/proc/<pid>` exists; where there is no `/proc` nothing is removed. Returns how many.
+pub fn remove_temporaries_of_dead_processes(dir: &Path) -> Result<usize, IoError> {
+    if !Path::new("/proc/self").exists() {
+        return Ok(0);
+    }
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
+        Err(error) => return Err(IoError::Read { path: dir.to_path_buf(), error }),
+    };
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        let path = entry.path();
+        let Some(pid) = temporary_pid(&entry.file_name().to_string_lossy()) else { continue };
+        if path.is_file() && !Path::new("/proc").join(pid.to_string()).exists() {
+            std::fs::remove_file(&path).map_err(|error| IoError::Write { path: path.clone(), error })?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
+}
+
 /// Writes `bytes` to `path` atomically.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
     let tmp = temporary_path(path);
@@ -96,6 +135,35 @@ mod tests {
         let dir = vlnbound_testkit::TempDir::new("io", "atomic-fail");
         let e = write_atomic(&dir.0.join("missing-dir/out.json"), b"x").unwrap_err();
         assert!(e.to_string().starts_with("cannot write "), "{e}");
+    }
+
+    #[test]
+    fn temporaries_of_dead_processes_are_removed_and_a_live_ones_kept() {
+        let dir = vlnbound_testkit::TempDir::new("io", "dead");
+        // A process that has exited: its pid names no /proc entry (unless reused at once).
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        let live = std::process::id();
+        let names = [
+            format!(".README.md.tmp.{dead}.3"),
+            format!(".run.json.tmp.{dead}.0"),
+            format!(".fig_a.tmp-{dead}.png"),
+            format!(".README.md.tmp.{live}.1"),
+            "README.md".to_string(),
+        ];
+        for n in &names {
+            std::fs::write(dir.0.join(n), b"x").unwrap();
+        }
+        assert_eq!(remove_temporaries_of_dead_processes(&dir.0).unwrap(), 3);
+        let mut left: Vec<String> =
+            std::fs::read_dir(&dir.0).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        left.sort();
+        assert_eq!(left, [names[3].clone(), "README.md".to_string()]);
+        assert_eq!(temporary_pid(".x.tmp.12.4"), Some(12));
+        assert_eq!(temporary_pid(".x.tmp-12.svg"), Some(12));
+        assert_eq!(temporary_pid("x.tmp.12"), None);
+        assert_eq!(temporary_pid(".x.tmp.ab"), None);
     }
 
     #[test]

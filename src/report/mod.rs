@@ -50,6 +50,11 @@ pub fn write_report(run: &Path, out: Option<&Path>) -> Result<ReportFiles, Harne
     fill_planners(&mut analysis, &manifest.experiment);
     let dir = out.map_or_else(|| run.join("report"), Path::to_path_buf);
     std::fs::create_dir_all(&dir).map_err(|e| HarnessError::write(&dir, e))?;
+    // A report killed between create and rename left temporaries; those of dead processes go.
+    let stale = vlnbound_io::atomic::remove_temporaries_of_dead_processes(&dir)?;
+    if stale > 0 {
+        tracing::info!(files = stale, "removed temporary files of an interrupted report");
+    }
     let mut files = Vec::new();
     let mut figs: Vec<(String, Chart)> = figures(&analysis).into_iter().map(|(s, c)| (s.to_string(), c)).collect();
     figs.extend(sweep_figures(&analysis));

@@ -98,6 +98,12 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<(Analysis, Vec<crate::exi
     let out_dir = RunDir { dir: out.to_path_buf() };
     std::fs::create_dir_all(out.join("preds")).map_err(|e| HarnessError::write(out, e))?;
     let _lock = vlnbound_io::DirLock::try_acquire(out, "vlnbound merge")?;
+    // A merge killed between create and rename left temporaries; those of dead processes go.
+    let stale = vlnbound_io::atomic::remove_temporaries_of_dead_processes(out)?
+        + vlnbound_io::atomic::remove_temporaries_of_dead_processes(&out.join("preds"))?;
+    if stale > 0 {
+        tracing::info!(files = stale, "removed temporary files of an interrupted merge");
+    }
     let mut manifest = first.clone();
     manifest.shard = None;
     write_json_atomic(&out_dir.manifest(), &manifest).map_err(|e| bad(&out_dir.manifest(), e.to_string()))?;
