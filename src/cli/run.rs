@@ -13,7 +13,8 @@ pub struct RunArgs {
     /// Continue the run directory, skipping finished episodes.
     #[arg(long)]
     pub resume: bool,
-    /// Run only the deterministic slice `i/n` of the episodes (into `<output_dir>/shard-i-of-n`).
+    /// Run only the deterministic slice `i/n` of the episodes, into `<output_dir>/shard-i-of-n`
+    /// (with `--out D`: into D itself).
     #[arg(long)]
     pub shard: Option<Shard>,
     /// Data directory for R2R datasets (default: the file's, else $VLNBOUND_DATA).
