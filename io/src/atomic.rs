@@ -38,6 +38,12 @@ pub fn is_temporary(file_name: &str) -> bool {
 /// Removes the temporary files that a process killed between create and rename left in `dir`
 /// (not recursive); returns how many. A missing directory has none.
 pub fn remove_stale_temporaries(dir: &Path) -> Result<usize, IoError> {
+    remove_files_where(dir, is_temporary)
+}
+
+/// Removes the files of `dir` (not recursive) whose name `doomed` accepts; returns how many. A
+/// missing directory has none.
+fn remove_files_where(dir: &Path, doomed: impl Fn(&str) -> bool) -> Result<usize, IoError> {
     let entries = match std::fs::read_dir(dir) {
         Ok(e) => e,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
@@ -46,7 +52,7 @@ pub fn remove_stale_temporaries(dir: &Path) -> Result<usize, IoError> {
     let mut removed = 0;
     for entry in entries.flatten() {
         let path = entry.path();
-        if path.is_file() && is_temporary(&entry.file_name().to_string_lossy()) {
+        if path.is_file() && doomed(&entry.file_name().to_string_lossy()) {
             std::fs::remove_file(&path).map_err(|error| IoError::Write { path: path.clone(), error })?;
             removed += 1;
         }
@@ -76,21 +82,9 @@ pub fn remove_temporaries_of_dead_processes(dir: &Path) -> Result<usize, IoError
     if !Path::new("/proc/self").exists() {
         return Ok(0);
     }
-    let entries = match std::fs::read_dir(dir) {
-        Ok(e) => e,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
-        Err(error) => return Err(IoError::Read { path: dir.to_path_buf(), error }),
-    };
-    let mut removed = 0;
-    for entry in entries.flatten() {
-        let path = entry.path();
-        let Some(pid) = temporary_pid(&entry.file_name().to_string_lossy()) else { continue };
-        if path.is_file() && !Path::new("/proc").join(pid.to_string()).exists() {
-            std::fs::remove_file(&path).map_err(|error| IoError::Write { path: path.clone(), error })?;
-            removed += 1;
-        }
-    }
-    Ok(removed)
+    remove_files_where(dir, |name| {
+        temporary_pid(name).is_some_and(|pid| !Path::new("/proc").join(pid.to_string()).exists())
+    })
 }
 
 /// Writes `bytes` to `path` atomically.

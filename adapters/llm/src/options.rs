@@ -32,14 +32,7 @@ pub fn options_with_cue(
     clause: Option<&ClauseText>,
 ) -> AnswerOptions {
     let targets = box_targets(input, instruction, config.max_box_targets);
-    let mut actions: Vec<OptionAction> = Vec::new();
-    if config.stop_policy == StopPolicy::Cued {
-        match cue {
-            StopCue::GoalSeen(labels) => actions.extend(labels.iter().map(|l| OptionAction::StopAt(l.clone()))),
-            StopCue::Budget => actions.push(OptionAction::Stop),
-            StopCue::None => {}
-        }
-    }
+    let mut actions = cued_stops(cue, config);
     let mut order = match clause.filter(|_| config.clause_order) {
         Some(c) => clause_order(input, config.max_move_hops, c),
         None => direction_order(input, config.max_move_hops),
@@ -68,14 +61,7 @@ pub fn grounded_options(
     goal: Option<&ClauseText>,
 ) -> AnswerOptions {
     let targets = box_targets(input, instruction, config.max_box_targets);
-    let mut actions: Vec<OptionAction> = Vec::new();
-    if config.stop_policy == StopPolicy::Cued {
-        match cue {
-            StopCue::GoalSeen(labels) => actions.extend(labels.iter().map(|l| OptionAction::StopAt(l.clone()))),
-            StopCue::Budget => actions.push(OptionAction::Stop),
-            StopCue::None => {}
-        }
-    }
+    let mut actions = cued_stops(cue, config);
     let rank = MentionRank::new(instruction, clause, goal);
     let mut order = grounded_order(input, config.max_move_hops, &rank);
     let visited = |i: &usize| input.visited.iter().any(|v| v == &input.candidates[*i].viewpoint);
@@ -89,6 +75,18 @@ pub fn grounded_options(
         }
     }
     finish_options(actions, &targets, input, config)
+}
+
+/// The stop options both modes begin with under [`StopPolicy::Cued`]: `stop at <label>` for a
+/// goal landmark in sight, `stop` when the expected moves are used.
+fn cued_stops(cue: &StopCue, config: &LlmPlannerConfig) -> Vec<OptionAction> {
+    match (config.stop_policy, cue) {
+        (StopPolicy::Cued, StopCue::GoalSeen(labels)) => {
+            labels.iter().map(|l| OptionAction::StopAt(l.clone())).collect()
+        }
+        (StopPolicy::Cued, StopCue::Budget) => vec![OptionAction::Stop],
+        _ => Vec::new(),
+    }
 }
 
 /// The options both modes end with: the box skills on `targets` (Through for traversable
